@@ -1,0 +1,116 @@
+//! Command-line verbs: `run | validate | bench | sweep | fmu`.
+
+use crate::error::{Error, Result};
+use crate::runner::{self, RunOptions};
+use crate::scene::Scene;
+use std::path::PathBuf;
+
+const USAGE: &str = "usage: weirsph <verb> [args]
+  run <scene|file.toml> [--out DIR] [--h-over-dx N] [--t-end S] [--no-hydrostatic-correction]
+                        [--no-density-diffusion] [--threads N] [--snapshots] [--quiet]
+  validate <tank|...> [--out DIR] [--h-over-dx N] [--threads N]
+built-in scenes: tank";
+
+/// Parsed common flags.
+#[derive(Default)]
+struct Flags {
+    positional: Vec<String>,
+    out: Option<PathBuf>,
+    h_over_dx: Option<f64>,
+    t_end: Option<f64>,
+    no_corr: bool,
+    no_diff: bool,
+    threads: Option<usize>,
+    snapshots: bool,
+    quiet: bool,
+}
+
+fn parse(args: &[String]) -> Result<Flags> {
+    let mut f = Flags::default();
+    let mut it = args.iter();
+    let num = |name: &str, v: Option<&String>| -> Result<f64> {
+        let v = v.ok_or_else(|| Error::Input(format!("{name} needs a value")))?;
+        v.parse::<f64>()
+            .ok()
+            .filter(|x| x.is_finite() && *x > 0.0)
+            .ok_or_else(|| Error::Input(format!("{name}: `{v}` is not a positive number")))
+    };
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--out" => {
+                f.out =
+                    Some(PathBuf::from(it.next().ok_or_else(|| {
+                        Error::Input("--out needs a folder".into())
+                    })?))
+            }
+            "--h-over-dx" => f.h_over_dx = Some(num("--h-over-dx", it.next())?),
+            "--t-end" => f.t_end = Some(num("--t-end", it.next())?),
+            "--threads" => f.threads = Some(num("--threads", it.next())? as usize),
+            "--no-hydrostatic-correction" => f.no_corr = true,
+            "--no-density-diffusion" => f.no_diff = true,
+            "--snapshots" => f.snapshots = true,
+            "--quiet" => f.quiet = true,
+            s if s.starts_with("--") => {
+                return Err(Error::Input(format!("unknown flag {s}\n{USAGE}")))
+            }
+            s => f.positional.push(s.to_string()),
+        }
+    }
+    Ok(f)
+}
+
+fn apply(scene: &mut Scene, f: &Flags) -> Result<()> {
+    if let Some(n) = f.h_over_dx {
+        scene.set_h_over_dx(n)?;
+    }
+    if let Some(t) = f.t_end {
+        scene.set_t_end(t)?;
+    }
+    if f.no_corr {
+        scene.scheme.hydrostatic_correction = false;
+    }
+    if f.no_diff {
+        scene.scheme.density_diffusion = false;
+    }
+    Ok(())
+}
+
+/// Entry point of the binary.
+pub fn main(args: &[String]) -> Result<()> {
+    let Some(verb) = args.first() else {
+        return Err(Error::Input(USAGE.to_string()));
+    };
+    let f = parse(&args[1..])?;
+    match verb.as_str() {
+        "run" => {
+            let name = f.positional.first().map(String::as_str).unwrap_or("tank");
+            let mut scene = Scene::load(name)?;
+            apply(&mut scene, &f)?;
+            let out = f
+                .out
+                .clone()
+                .unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
+            let opts = RunOptions {
+                out: Some(out.clone()),
+                progress: !f.quiet,
+                threads: f.threads,
+                snapshots: true,
+            };
+            let (s, _) = runner::run(scene, &opts)?;
+            println!("{}", serde_json::to_string_pretty(&s).unwrap_or_default());
+            eprintln!("outputs in {}", out.display());
+            match s.error {
+                Some(e) => Err(Error::Unstable {
+                    t: s.t_reached,
+                    cause: e,
+                }),
+                None => Ok(()),
+            }
+        }
+        "help" | "--help" | "-h" => {
+            println!("{USAGE}");
+            Ok(())
+        }
+        v => Err(Error::Input(format!("unknown verb `{v}`\n{USAGE}"))),
+    }
+}

@@ -1,0 +1,283 @@
+//! Bounds-checked RGB raster with lines, discs, rectangles and bitmap text.
+
+use super::super::font5x7;
+use super::WHITE;
+
+/// Width in pixels of `s` drawn at font scale `k`.
+pub(super) fn text_w(s: &str, k: i64) -> i64 {
+    let n = s.chars().count() as i64;
+    if n == 0 {
+        0
+    } else {
+        (n * font5x7::ADVANCE as i64 - 1) * k
+    }
+}
+
+/// RGB raster with a clip rectangle; all drawing is bounds-checked.
+pub(super) struct Canvas {
+    /// Width in pixels.
+    pub(super) w: i64,
+    /// Height in pixels.
+    pub(super) h: i64,
+    /// Row-major RGB bytes.
+    pub(super) buf: Vec<u8>,
+    /// Inclusive clip rectangle (x0, y0, x1, y1).
+    pub(super) clip: (i64, i64, i64, i64),
+}
+
+impl Canvas {
+    pub(super) fn new(w: i64, h: i64) -> Canvas {
+        let buf = vec![255u8; (w * h * 3) as usize];
+        Canvas {
+            w,
+            h,
+            buf,
+            clip: (0, 0, w - 1, h - 1),
+        }
+    }
+
+    pub(super) fn set(&mut self, x: i64, y: i64, c: [u8; 3]) {
+        let (x0, y0, x1, y1) = self.clip;
+        if x >= x0.max(0) && x <= x1.min(self.w - 1) && y >= y0.max(0) && y <= y1.min(self.h - 1) {
+            let i = ((y * self.w + x) * 3) as usize;
+            self.buf[i..i + 3].copy_from_slice(&c);
+        }
+    }
+
+    pub(super) fn get(&self, x: i64, y: i64) -> [u8; 3] {
+        if x < 0 || y < 0 || x >= self.w || y >= self.h {
+            return WHITE;
+        }
+        let i = ((y * self.w + x) * 3) as usize;
+        [self.buf[i], self.buf[i + 1], self.buf[i + 2]]
+    }
+
+    /// Fills the inclusive rectangle spanned by two corners.
+    pub(super) fn fill(&mut self, xa: i64, ya: i64, xb: i64, yb: i64, c: [u8; 3]) {
+        let (x0, x1) = (xa.min(xb).max(-1), xa.max(xb).min(self.w));
+        let (y0, y1) = (ya.min(yb).max(-1), ya.max(yb).min(self.h));
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                self.set(x, y, c);
+            }
+        }
+    }
+
+    /// One-pixel rectangle outline.
+    pub(super) fn rect(&mut self, x0: i64, y0: i64, x1: i64, y1: i64, c: [u8; 3]) {
+        self.fill(x0, y0, x1, y0, c);
+        self.fill(x0, y1, x1, y1, c);
+        self.fill(x0, y0, x0, y1, c);
+        self.fill(x1, y0, x1, y1, c);
+    }
+
+    pub(super) fn disk(&mut self, cx: i64, cy: i64, r: i64, c: [u8; 3]) {
+        for dy in -r..=r {
+            for dx in -r..=r {
+                if dx * dx + dy * dy <= r * r + r {
+                    self.set(cx + dx, cy + dy, c);
+                }
+            }
+        }
+    }
+
+    /// Round brush of diameter `w` pixels centred on (x, y).
+    pub(super) fn brush(&mut self, x: i64, y: i64, w: u32, c: [u8; 3]) {
+        let w = w.max(1) as i64;
+        let off = (w - 1) as f64 / 2.0;
+        let r2 = (w * w) as f64 / 4.0 + 0.5;
+        for j in 0..w {
+            for i in 0..w {
+                let (dx, dy) = (i as f64 - off, j as f64 - off);
+                if dx * dx + dy * dy <= r2 {
+                    self.set(x + i - (w - 1) / 2, y + j - (w - 1) / 2, c);
+                }
+            }
+        }
+    }
+
+    /// Bresenham line of width `w`, clipped to the clip rectangle first.
+    /// `dash` = (on, off) lengths in pixels; `phase` carries the dash
+    /// position between consecutive segments.
+    pub(super) fn line(
+        &mut self,
+        a: (f64, f64),
+        b: (f64, f64),
+        w: u32,
+        c: [u8; 3],
+        dash: Option<(u32, u32)>,
+        phase: &mut u32,
+    ) {
+        let m = w as f64 + 1.0;
+        let (x0, y0, x1, y1) = self.clip;
+        let rect = (x0 as f64 - m, y0 as f64 - m, x1 as f64 + m, y1 as f64 + m);
+        let Some((a, b)) = clip_segment(a, b, rect) else {
+            return;
+        };
+        let (mut x, mut y) = (a.0.round() as i64, a.1.round() as i64);
+        let (xe, ye) = (b.0.round() as i64, b.1.round() as i64);
+        let (dx, dy) = ((xe - x).abs(), -(ye - y).abs());
+        let (sx, sy) = (if x < xe { 1 } else { -1 }, if y < ye { 1 } else { -1 });
+        let mut err = dx + dy;
+        loop {
+            let on = match dash {
+                Some((on, off)) => *phase % (on + off) < on,
+                None => true,
+            };
+            if on {
+                self.brush(x, y, w, c);
+            }
+            if x == xe && y == ye {
+                break;
+            }
+            *phase = phase.wrapping_add(1);
+            let e2 = 2 * err;
+            if e2 >= dy {
+                err += dy;
+                x += sx;
+            }
+            if e2 <= dx {
+                err += dx;
+                y += sy;
+            }
+        }
+    }
+
+    /// Draws `s` with its top-left corner at (x, y), font scale `k`.
+    pub(super) fn text(&mut self, x: i64, y: i64, s: &str, k: i64, c: [u8; 3]) {
+        self.glyphs(s, k, c, |gx, gy| (x + gx, y + gy));
+    }
+
+    /// Draws `s` rotated 90° anticlockwise (reading upwards), starting at
+    /// (x, y) = bottom-left corner of the rotated text.
+    pub(super) fn text_up(&mut self, x: i64, y: i64, s: &str, k: i64, c: [u8; 3]) {
+        self.glyphs(s, k, c, |gx, gy| (x + gy, y - gx));
+    }
+
+    /// Rasterises glyphs; `map` turns (along, down) text pixels into canvas
+    /// coordinates.
+    pub(super) fn glyphs(
+        &mut self,
+        s: &str,
+        k: i64,
+        c: [u8; 3],
+        map: impl Fn(i64, i64) -> (i64, i64),
+    ) {
+        let adv = font5x7::ADVANCE as i64 * k;
+        for (n, ch) in s.chars().enumerate() {
+            let drop = font5x7::descent(ch) as i64;
+            for (row, bits) in font5x7::glyph(ch).iter().enumerate() {
+                let row = row as i64 + drop;
+                for col in 0..font5x7::GLYPH_W as i64 {
+                    if bits >> (4 - col) & 1 == 0 {
+                        continue;
+                    }
+                    for j in 0..k {
+                        for i in 0..k {
+                            let (px, py) = map(n as i64 * adv + col * k + i, row * k + j);
+                            self.set(px, py, c);
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Liang-Barsky clipping of segment a-b to `(xmin, ymin, xmax, ymax)`.
+pub(super) fn clip_segment(
+    a: (f64, f64),
+    b: (f64, f64),
+    (xmin, ymin, xmax, ymax): (f64, f64, f64, f64),
+) -> Option<((f64, f64), (f64, f64))> {
+    if ![a.0, a.1, b.0, b.1].iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for (p, q) in [
+        (-dx, a.0 - xmin),
+        (dx, xmax - a.0),
+        (-dy, a.1 - ymin),
+        (dy, ymax - a.1),
+    ] {
+        if p == 0.0 {
+            if q < 0.0 {
+                return None;
+            }
+        } else {
+            let r = q / p;
+            if p < 0.0 {
+                t0 = t0.max(r);
+            } else {
+                t1 = t1.min(r);
+            }
+            if t0 > t1 {
+                return None;
+            }
+        }
+    }
+    Some((
+        (a.0 + t0 * dx, a.1 + t0 * dy),
+        (a.0 + t1 * dx, a.1 + t1 * dy),
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const RED: [u8; 3] = [255, 0, 0];
+
+    #[test]
+    fn segment_clipping() {
+        let r = clip_segment((-10.0, 5.0), (20.0, 5.0), (0.0, 0.0, 10.0, 10.0));
+        assert_eq!(r, Some(((0.0, 5.0), (10.0, 5.0))));
+        let outside = clip_segment((-1.0, -1.0), (-2.0, 5.0), (0.0, 0.0, 10.0, 10.0));
+        assert_eq!(outside, None);
+        let nan = clip_segment((f64::NAN, 0.0), (1.0, 1.0), (0.0, 0.0, 10.0, 10.0));
+        assert_eq!(nan, None);
+    }
+
+    #[test]
+    fn drawing_respects_clip_and_bounds() {
+        let mut c = Canvas::new(20, 10);
+        c.clip = (0, 0, 9, 9);
+        c.line((-100.0, 5.0), (1e9, 5.0), 1, RED, None, &mut 0);
+        assert_eq!(c.get(0, 5), RED);
+        assert_eq!(c.get(9, 5), RED);
+        assert_eq!(c.get(10, 5), WHITE);
+        c.disk(-5, -5, 3, RED);
+        c.fill(-100, -100, 100, 100, RED);
+        assert_eq!(c.get(15, 0), WHITE);
+        assert_eq!(c.buf.len(), 20 * 10 * 3);
+    }
+
+    #[test]
+    fn dashed_line_has_gaps() {
+        let mut c = Canvas::new(100, 3);
+        c.line((0.0, 1.0), (99.0, 1.0), 1, RED, Some((5, 5)), &mut 0);
+        let on: Vec<bool> = (0..100).map(|x| c.get(x, 1) == RED).collect();
+        assert!(on[0..5].iter().all(|&b| b) && on[5..10].iter().all(|&b| !b));
+        assert_eq!(on.iter().filter(|&&b| b).count(), 50);
+    }
+
+    #[test]
+    fn text_metrics_and_descenders() {
+        assert_eq!(text_w("", 2), 0);
+        assert_eq!(text_w("ab", 1), 11);
+        let mut c = Canvas::new(40, 20);
+        c.text(0, 0, "-", 1, RED);
+        assert_eq!(c.get(0, 3), RED);
+        assert_eq!(c.get(4, 3), RED);
+        assert_eq!(c.get(0, 2), WHITE);
+        // 'p' is drawn two rows lower: its stem reaches row 8.
+        c.text(10, 0, "p", 1, RED);
+        assert_eq!(c.get(10, 8), RED);
+        assert_eq!(c.get(10, 0), WHITE);
+        // Upward text: '-' becomes a vertical bar at column x + 3.
+        c.text_up(30, 15, "-", 1, RED);
+        assert_eq!(c.get(33, 15), RED);
+        assert_eq!(c.get(33, 11), RED);
+    }
+}

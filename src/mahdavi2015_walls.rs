@@ -1,0 +1,251 @@
+//! Multi-layer dummy-particle walls (Mahdavi & Talebbeydokhti 2015).
+//!
+//! A wall is a union of solid rectangles. Dummy particles sit on a square
+//! lattice of spacing Δx anchored at each rectangle's `anchor` (a point of its
+//! fluid-facing corner), shifted by `wall_offset`·Δx into the solid; only the
+//! `wall_layers` nodes nearest a face are kept (a node is kept when a point
+//! k·Δx away, k ≤ layers, in one of the 8 lattice directions, lies outside
+//! every solid). Nodes of the *first* layer (a point one step away is
+//! outside) also exert the soft repulsion of [`repulsion`]. A node within
+//! Δx/2 of an earlier one is dropped, so overlapping rectangles do not double
+//! particles.
+//!
+//! Dummy state (the paper is silent; this is the standard choice of
+//! METHOD.md §3): velocity zero; pressure extrapolated from the fluid
+//! neighbours with the hydrostatic term, `p_w = Σ_f (p_f + ρ_f g (z_f − z_w)) W V_f / Σ_f W V_f`
+//! (zero without fluid neighbours); density from the inverse EOS; mass `weight · ρ0 Δx²` (see [`WallNode::weight`]).
+
+use crate::scene::WallBlock;
+
+const TOL: f64 = 1e-9;
+
+/// Whether (x, z) lies inside (or on the boundary of) any rectangle.
+pub fn inside_any(walls: &[WallBlock], x: f64, z: f64, grow: f64) -> bool {
+    walls.iter().any(|w| {
+        x >= w.x[0] - grow - TOL
+            && x <= w.x[1] + grow + TOL
+            && z >= w.z[0] - grow - TOL
+            && z <= w.z[1] + grow + TOL
+    })
+}
+
+/// Whether (x, z) lies strictly inside any rectangle, by more than `margin`.
+pub fn strictly_inside_any(walls: &[WallBlock], x: f64, z: f64, margin: f64) -> bool {
+    walls.iter().any(|w| {
+        x > w.x[0] + margin && x < w.x[1] - margin && z > w.z[0] + margin && z < w.z[1] - margin
+    })
+}
+
+/// A generated dummy node.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WallNode {
+    /// x (m).
+    pub x: f64,
+    /// z (m).
+    pub z: f64,
+    /// Whether it belongs to the first (repulsive) layer.
+    pub first: bool,
+    /// Fraction of the node's Δx × Δx cell inside the solid (1 in the bulk,
+    /// ½ on a face, ¾ or ¼ at corners): its mass is `weight · ρ0 Δx²`, so
+    /// fluid cells and dummy cells tile the plane without overlap.
+    pub weight: f64,
+}
+
+/// Fraction of the cell of side `dx` centred at (x, z) inside the solids (4 × 4 samples).
+fn cell_fraction(walls: &[WallBlock], x: f64, z: f64, dx: f64) -> f64 {
+    let mut inside = 0;
+    for a in 0..4 {
+        for b in 0..4 {
+            let sx = x + (a as f64 - 1.5) * 0.25 * dx;
+            let sz = z + (b as f64 - 1.5) * 0.25 * dx;
+            if inside_any(walls, sx, sz, 0.0) {
+                inside += 1;
+            }
+        }
+    }
+    inside as f64 / 16.0
+}
+
+const DIRS: [(f64, f64); 8] = [
+    (1.0, 0.0),
+    (-1.0, 0.0),
+    (0.0, 1.0),
+    (0.0, -1.0),
+    (1.0, 1.0),
+    (1.0, -1.0),
+    (-1.0, 1.0),
+    (-1.0, -1.0),
+];
+
+/// Generates the dummy nodes of all wall rectangles, in a deterministic order.
+pub fn generate(walls: &[WallBlock], dx: f64, layers: usize, offset: f64) -> Vec<WallNode> {
+    let outside = |x: f64, z: f64| !inside_any(walls, x, z, 0.0);
+    let mut nodes: Vec<WallNode> = Vec::new();
+    let mut seen: std::collections::HashMap<(i64, i64), Vec<usize>> = Default::default();
+    let key = |x: f64, z: f64| ((x / dx).floor() as i64, (z / dx).floor() as i64);
+    let reach = layers as f64 * dx;
+    for w in walls {
+        let a = w.anchor.unwrap_or([0.0, 0.0]);
+        // Lattice x = a0 + (i + s_x·offset)·dx, where s_x shifts into the solid
+        // from the anchor's side: for an anchor on the left face (a0 ≈ x0) the
+        // solid is to the right of it.
+        let sx = if (a[0] - w.x[0]).abs() <= (a[0] - w.x[1]).abs() {
+            1.0
+        } else {
+            -1.0
+        };
+        let sz = if (a[1] - w.z[0]).abs() <= (a[1] - w.z[1]).abs() {
+            1.0
+        } else {
+            -1.0
+        };
+        // Only the part of the rectangle within `reach` of the outside matters;
+        // clip the scan to the rectangle expanded... limited to a band.
+        let xlo = w.x[0];
+        let xhi = w.x[1];
+        let zlo = w.z[0];
+        let zhi = w.z[1];
+        let i0 = ((xlo - a[0]) / dx - sx * offset).floor() as i64 - 1;
+        let i1 = ((xhi - a[0]) / dx - sx * offset).ceil() as i64 + 1;
+        let j0 = ((zlo - a[1]) / dx - sz * offset).floor() as i64 - 1;
+        let j1 = ((zhi - a[1]) / dx - sz * offset).ceil() as i64 + 1;
+        for j in j0..=j1 {
+            let z = a[1] + (j as f64 + sz * offset) * dx;
+            if z < zlo - TOL || z > zhi + TOL {
+                continue;
+            }
+            // Skip rows deep inside the solid quickly.
+            for i in i0..=i1 {
+                let x = a[0] + (i as f64 + sx * offset) * dx;
+                if x < xlo - TOL || x > xhi + TOL {
+                    continue;
+                }
+                if x - xlo > reach + dx
+                    && xhi - x > reach + dx
+                    && z - zlo > reach + dx
+                    && zhi - z > reach + dx
+                {
+                    // Far from this rectangle's own faces: it can still be near a
+                    // face of the union only if near another rectangle's edge,
+                    // which the generic test below would catch; but a node deep
+                    // inside its own rectangle is deep inside the union.
+                    continue;
+                }
+                let mut depth = None;
+                'k: for k in 1..=layers {
+                    for (ux, uz) in DIRS {
+                        if outside(x + ux * k as f64 * dx, z + uz * k as f64 * dx) {
+                            depth = Some(k);
+                            break 'k;
+                        }
+                    }
+                }
+                let Some(k) = depth else { continue };
+                let kk = key(x, z);
+                let mut dup = false;
+                for di in -1..=1 {
+                    for dj in -1..=1 {
+                        if let Some(v) = seen.get(&(kk.0 + di, kk.1 + dj)) {
+                            for &n in v {
+                                let d2 = (nodes[n].x - x).powi(2) + (nodes[n].z - z).powi(2);
+                                if d2 < 0.25 * dx * dx {
+                                    dup = true;
+                                }
+                            }
+                        }
+                    }
+                }
+                if dup {
+                    continue;
+                }
+                seen.entry(kk).or_default().push(nodes.len());
+                nodes.push(WallNode {
+                    x,
+                    z,
+                    first: k == 1,
+                    weight: cell_fraction(walls, x, z, dx),
+                });
+            }
+        }
+    }
+    nodes
+}
+
+/// Soft repulsion of a first-layer node on a fluid particle at squared
+/// distance `r2`: returns the factor `f` such that the acceleration is
+/// `f · x_ij` (x_ij from the wall node to the particle), with magnitude
+/// `a_max (1 − r/r0)²` for r < r0 and zero beyond.
+#[inline(always)]
+pub fn repulsion(r2: f64, r0: f64, a_max: f64) -> f64 {
+    if r2 >= r0 * r0 || r2 <= 0.0 {
+        return 0.0;
+    }
+    let r = r2.sqrt();
+    let q = 1.0 - r / r0;
+    a_max * q * q / r
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tank_walls() -> Vec<WallBlock> {
+        let b = |x: [f64; 2], z: [f64; 2]| WallBlock { x, z, anchor: None };
+        vec![
+            b([-1.0, 2.0], [-1.0, 0.0]),
+            b([-1.0, 0.0], [-1.0, 0.75]),
+            b([1.0, 2.0], [-1.0, 0.75]),
+        ]
+    }
+
+    #[test]
+    fn four_layers_on_the_bed_first_on_the_interface() {
+        let dx = 0.05;
+        let nodes = generate(&tank_walls(), dx, 4, 0.0);
+        // Column at x = 0.5: bed nodes at z = 0, -dx, -2dx, -3dx only.
+        let mut zs: Vec<f64> = nodes
+            .iter()
+            .filter(|n| (n.x - 0.5).abs() < 1e-9)
+            .map(|n| n.z)
+            .collect();
+        zs.sort_by(|a, b| b.partial_cmp(a).unwrap());
+        assert_eq!(zs.len(), 4, "{zs:?}");
+        for (k, z) in zs.iter().enumerate() {
+            assert!((z + k as f64 * dx).abs() < 1e-9);
+        }
+        let first: Vec<_> = nodes
+            .iter()
+            .filter(|n| (n.x - 0.5).abs() < 1e-9 && n.first)
+            .collect();
+        assert_eq!(first.len(), 1);
+        assert!(first[0].z.abs() < 1e-9);
+        // No duplicates anywhere.
+        for (i, a) in nodes.iter().enumerate() {
+            for b in &nodes[i + 1..] {
+                assert!((a.x - b.x).powi(2) + (a.z - b.z).powi(2) > 0.2 * dx * dx);
+            }
+        }
+    }
+
+    #[test]
+    fn offset_layers_sit_half_a_spacing_inside() {
+        let dx = 0.05;
+        let nodes = generate(&tank_walls(), dx, 4, 0.5);
+        let mut zs: Vec<f64> = nodes
+            .iter()
+            .filter(|n| (n.x - 0.525).abs() < 1e-9)
+            .map(|n| n.z)
+            .collect();
+        zs.sort_by(|a, b| b.partial_cmp(a).unwrap());
+        assert_eq!(zs.len(), 4, "{zs:?}");
+        assert!((zs[0] + 0.5 * dx).abs() < 1e-9);
+    }
+
+    #[test]
+    fn repulsion_is_compact_and_grows_toward_the_wall() {
+        assert_eq!(repulsion(1.0, 0.5, 10.0), 0.0);
+        let a = repulsion(0.1f64.powi(2), 0.5, 10.0) * 0.1;
+        let b = repulsion(0.3f64.powi(2), 0.5, 10.0) * 0.3;
+        assert!(a > b && b > 0.0);
+    }
+}

@@ -1,0 +1,293 @@
+//! Running a scene to its end with outputs: `series.csv`, `summary.json`,
+//! VTK snapshots, progress on the terminal. Used by every CLI verb.
+
+use crate::error::{Error, Result};
+use crate::particles::Kind;
+use crate::scene::Scene;
+use crate::simulation::{Diagnostics, Simulation};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Options of one run.
+#[derive(Clone, Debug, Default)]
+pub struct RunOptions {
+    /// Output folder (None: no files).
+    pub out: Option<PathBuf>,
+    /// Print a progress bar with ETA on stderr.
+    pub progress: bool,
+    /// Worker threads (None: all cores).
+    pub threads: Option<usize>,
+    /// Write VTK snapshots.
+    pub snapshots: bool,
+}
+
+/// The results of a run (also written as `summary.json`).
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct Summary {
+    /// Scene name.
+    pub scene: String,
+    /// H/Δx.
+    pub h_over_dx: f64,
+    /// Δx (m).
+    pub dx: f64,
+    /// Whether Π_ij was on.
+    pub hydrostatic_correction: bool,
+    /// Whether density diffusion was on.
+    pub density_diffusion: bool,
+    /// Simulated end time (s).
+    pub t_end: f64,
+    /// t_end in t* = t sqrt(g/H).
+    pub t_star_end: f64,
+    /// [E_pot(end) − E_pot(0)] / E_pot(0).
+    pub e_pot_drift: f64,
+    /// max over the run of max |ρ − ρ0|/ρ0 over the fluid (sampled at outputs).
+    pub max_density_variation: f64,
+    /// Max fluid speed at the end (m/s).
+    pub max_speed_end: f64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Wall-clock time of the stepping (s).
+    pub wall_s: f64,
+    /// Fluid particles at the end.
+    pub fluid_particles: usize,
+    /// Wall particles.
+    pub wall_particles: usize,
+    /// All particles (fluid + wall) at the end.
+    pub particles: usize,
+    /// (fluid + wall) particle-steps per second.
+    pub particle_steps_per_s: f64,
+    /// Fluid particle-steps per second.
+    pub fluid_particle_steps_per_s: f64,
+    /// Ordered pairs within the support, summed over all force evaluations, per wall second.
+    pub pair_interactions_per_s: f64,
+    /// Mean time step (s).
+    pub dt: f64,
+    /// Last time step (s).
+    pub dt_last: f64,
+    /// Reference sound speed (m/s).
+    pub c0: f64,
+    /// CFL number.
+    pub cfl: f64,
+    /// Worker threads.
+    pub threads: usize,
+    /// Error message if the run stopped early (the summary is still written).
+    pub error: Option<String>,
+    /// Time (s) at which it stopped.
+    pub t_reached: f64,
+}
+
+fn csv_header(scene: &Scene) -> String {
+    let mut h = String::from("t,t_star,e_pot,e_kin,max_density_variation,max_speed,max_z,fluid_particles,wall_particles,dt,steps");
+    for p in &scene.probe {
+        h.push(',');
+        h.push_str(&p.name);
+    }
+    h
+}
+
+fn csv_row(d: &Diagnostics, t_scale: f64, dt: f64) -> String {
+    let mut r = format!(
+        "{:.6},{:.5},{:.9e},{:.6e},{:.6e},{:.6e},{:.6},{},{},{:.6e},{}",
+        d.t,
+        d.t / t_scale,
+        d.e_pot,
+        d.e_kin,
+        d.max_density_variation,
+        d.max_speed,
+        d.max_z,
+        d.fluid_particles,
+        d.wall_particles,
+        dt,
+        d.steps
+    );
+    for v in &d.probes {
+        r.push_str(&format!(",{v:.6}"));
+    }
+    r
+}
+
+/// Writes a VTK snapshot of the current state.
+pub fn write_snapshot(sim: &Simulation, path: &Path) -> Result<()> {
+    let p = sim.particles();
+    let kind: Vec<f64> = p.kind.iter().map(|k| *k as u8 as f64).collect();
+    let pres = sim.pressures().to_vec();
+    let fields = [
+        ("kind", kind),
+        ("pressure", pres),
+        ("density", p.rho.clone()),
+        ("u", p.u.clone()),
+        ("w", p.w.clone()),
+    ];
+    crate::io::vtp::write_points(path, &p.x, &p.z, &fields)
+        .map_err(|e| Error::Io(format!("{}: {e}", path.display())))
+}
+
+struct Progress {
+    start: Instant,
+    last: Instant,
+    enabled: bool,
+}
+
+impl Progress {
+    fn update(&mut self, t: f64, t_end: f64, steps: u64) {
+        if !self.enabled || self.last.elapsed().as_secs_f64() < 0.5 {
+            return;
+        }
+        self.last = Instant::now();
+        let frac = (t / t_end).clamp(0.0, 1.0);
+        let el = self.start.elapsed().as_secs_f64();
+        let eta = if frac > 0.0 {
+            el * (1.0 - frac) / frac
+        } else {
+            0.0
+        };
+        let w = 30;
+        let fill = (frac * w as f64) as usize;
+        eprint!(
+            "\r[{}{}] {:5.1}%  t = {:.3}/{:.3} s  steps {}  elapsed {:.0}s  ETA {:.0}s   ",
+            "#".repeat(fill),
+            " ".repeat(w - fill),
+            100.0 * frac,
+            t,
+            t_end,
+            steps,
+            el,
+            eta
+        );
+        let _ = std::io::stderr().flush();
+    }
+    fn finish(&self) {
+        if self.enabled {
+            eprintln!();
+        }
+    }
+}
+
+/// Runs a scene to its end time and writes the outputs.
+pub fn run(scene: Scene, opts: &RunOptions) -> Result<(Summary, Vec<Diagnostics>)> {
+    let t_end = scene.t_end();
+    let t_scale = scene.t_scale();
+    let out_every = scene
+        .time
+        .output_interval
+        .unwrap_or(t_end / 200.0)
+        .min(t_end);
+    let snap_every = scene.time.snapshot_interval.unwrap_or(0.0);
+    let mut sim = Simulation::new(scene.clone())?;
+    if let Some(n) = opts.threads {
+        sim.set_threads(n)?;
+    }
+    if let Some(dir) = &opts.out {
+        std::fs::create_dir_all(dir).map_err(|e| Error::Io(format!("{}: {e}", dir.display())))?;
+    }
+    let mut series = Vec::new();
+    let d0 = sim.diagnostics();
+    series.push(d0.clone());
+    let mut csv = String::new();
+    csv.push_str(&csv_header(&scene));
+    csv.push('\n');
+    csv.push_str(&csv_row(&d0, t_scale, 0.0));
+    csv.push('\n');
+    let mut snap_k = 0;
+    if opts.snapshots {
+        if let Some(dir) = &opts.out {
+            write_snapshot(&sim, &dir.join(format!("{}_{snap_k:04}.vtp", scene.name)))?;
+            snap_k += 1;
+        }
+    }
+    let mut next_out = out_every;
+    let mut next_snap = if snap_every > 0.0 {
+        snap_every
+    } else {
+        f64::INFINITY
+    };
+    let mut prog = Progress {
+        start: Instant::now(),
+        last: Instant::now(),
+        enabled: opts.progress,
+    };
+    let start = Instant::now();
+    let mut max_dev = d0.max_density_variation;
+    let mut error = None;
+    let mut steps_since = 0u64;
+    while sim.time() < t_end * (1.0 - 1e-12) {
+        let target = next_out.min(t_end);
+        match sim.step_until(target) {
+            Ok(_) => steps_since += 1,
+            Err(e) => {
+                error = Some(e.to_string());
+                break;
+            }
+        }
+        prog.update(sim.time(), t_end, sim.steps());
+        if sim.time() >= target {
+            let d = sim.diagnostics();
+            max_dev = max_dev.max(d.max_density_variation);
+            let mean_dt = if steps_since > 0 {
+                out_every / steps_since as f64
+            } else {
+                0.0
+            };
+            steps_since = 0;
+            csv.push_str(&csv_row(&d, t_scale, mean_dt));
+            csv.push('\n');
+            series.push(d);
+            next_out = (next_out + out_every).min(t_end);
+            if sim.time() >= next_snap * (1.0 - 1e-9) {
+                if let (true, Some(dir)) = (opts.snapshots, &opts.out) {
+                    write_snapshot(&sim, &dir.join(format!("{}_{snap_k:04}.vtp", scene.name)))?;
+                    snap_k += 1;
+                }
+                next_snap += snap_every;
+            }
+        }
+    }
+    let wall_s = start.elapsed().as_secs_f64();
+    prog.finish();
+    let dl = sim.diagnostics();
+    if series.last().map(|d| d.t) != Some(dl.t) {
+        series.push(dl.clone());
+    }
+    if let Some(dir) = &opts.out {
+        if opts.snapshots {
+            write_snapshot(&sim, &dir.join(format!("{}_{snap_k:04}.vtp", scene.name)))?;
+        }
+        std::fs::write(dir.join("series.csv"), &csv)?;
+    }
+    let n_all = sim.particles().len();
+    let steps = sim.steps().max(1);
+    let fluid = sim.particles().count(Kind::Fluid);
+    let summary = Summary {
+        scene: scene.name.clone(),
+        h_over_dx: scene.resolution.reference_depth / sim.dx(),
+        dx: sim.dx(),
+        hydrostatic_correction: scene.scheme.hydrostatic_correction,
+        density_diffusion: scene.scheme.density_diffusion,
+        t_end,
+        t_star_end: t_end / t_scale,
+        e_pot_drift: (dl.e_pot - d0.e_pot) / d0.e_pot,
+        max_density_variation: max_dev.max(dl.max_density_variation),
+        max_speed_end: dl.max_speed,
+        steps: sim.steps(),
+        wall_s,
+        fluid_particles: fluid,
+        wall_particles: n_all - fluid,
+        particles: n_all,
+        particle_steps_per_s: n_all as f64 * steps as f64 / wall_s,
+        fluid_particle_steps_per_s: fluid as f64 * steps as f64 / wall_s,
+        pair_interactions_per_s: sim.total_pairs() as f64 / wall_s,
+        dt: sim.time() / steps as f64,
+        dt_last: sim.last_step().dt,
+        c0: sim.c0(),
+        cfl: scene.scheme.cfl,
+        threads: sim.threads(),
+        error,
+        t_reached: sim.time(),
+    };
+    if let Some(dir) = &opts.out {
+        let json = serde_json::to_string_pretty(&summary).map_err(|e| Error::Io(e.to_string()))?;
+        std::fs::write(dir.join("summary.json"), json)?;
+    }
+    Ok((summary, series))
+}

@@ -1,0 +1,530 @@
+//! Scene files (TOML): geometry, resolution, physics, scheme switches, probes.
+//!
+//! Every field has a documented default; unknown fields and invalid values
+//! are rejected with an [`Error::Scene`] naming the field and the reason.
+//! The built-in scenes are embedded in the binary (see [`Scene::builtin`]).
+
+use crate::error::{scene_err, Error, Result};
+use serde::{Deserialize, Serialize};
+
+/// A complete scene description.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Short name (used in output file names).
+    pub name: String,
+    /// Free text.
+    #[serde(default)]
+    pub description: String,
+    /// Particle spacing.
+    pub resolution: Resolution,
+    /// Physical constants.
+    #[serde(default)]
+    pub physics: Physics,
+    /// Numerical scheme switches.
+    #[serde(default)]
+    pub scheme: Scheme,
+    /// End time and output cadence.
+    pub time: Time,
+    /// Bounding box of the computation (particles leaving it stop the run).
+    #[serde(default)]
+    pub domain: Option<Domain>,
+    /// Rectangles initially filled with water at rest-state hydrostatic pressure.
+    #[serde(default)]
+    pub fluid: Vec<FluidBlock>,
+    /// Solid rectangles, discretised as dummy-particle layers near their faces.
+    #[serde(default)]
+    pub wall: Vec<WallBlock>,
+    /// Pressure probes.
+    #[serde(default)]
+    pub probe: Vec<Probe>,
+}
+
+/// Resolution: either `dx` directly, or `h_over_dx` relative to `reference_depth`.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Resolution {
+    /// Reference depth H (m): sets Δx = H / h_over_dx, the velocity scale
+    /// sqrt(2 g H) for c0, and t* = t sqrt(g/H).
+    pub reference_depth: f64,
+    /// H/Δx (the paper's resolution measure).
+    #[serde(default)]
+    pub h_over_dx: Option<f64>,
+    /// Particle spacing Δx (m); overrides `h_over_dx`.
+    #[serde(default)]
+    pub dx: Option<f64>,
+}
+
+/// Physical constants.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Physics {
+    /// Gravity (m/s²), acting in −z.
+    pub g: f64,
+    /// Reference density ρ0 (kg/m³).
+    pub rho0: f64,
+    /// Tait exponent γ.
+    pub gamma: f64,
+    /// Sound speed c0 (m/s). If absent: `c0_factor · u_ref`.
+    pub c0: Option<f64>,
+    /// c0 in multiples of the expected maximum speed (default 10, i.e. ≤ 1 % density variation).
+    pub c0_factor: f64,
+    /// Expected maximum speed (m/s); default sqrt(2 g H_ref).
+    pub u_ref: Option<f64>,
+}
+
+impl Default for Physics {
+    fn default() -> Self {
+        Physics {
+            g: 9.81,
+            rho0: 1000.0,
+            gamma: 7.0,
+            c0: None,
+            c0_factor: 10.0,
+            u_ref: None,
+        }
+    }
+}
+
+/// Scheme switches and numerical parameters.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Scheme {
+    /// The paper's hydrostatic correction Π_ij in the density diffusion (9).
+    pub hydrostatic_correction: bool,
+    /// Ferrari density diffusion (second sum of (7)).
+    pub density_diffusion: bool,
+    /// Kernel support factor κ.
+    pub kappa: f64,
+    /// CFL number on d/(c0 + max|u|).
+    pub cfl: f64,
+    /// Force condition factor: dt ≤ factor · sqrt(d / max|a|).
+    pub force_factor: f64,
+    /// Number of dummy-particle layers in walls (≥ 4 per the paper).
+    pub wall_layers: usize,
+    /// Offset of the dummy lattice from the wall face, in Δx, into the solid.
+    /// Default ½: fluid and dummy particles then form one uniform lattice and
+    /// the first layer lies on the interface of the particle lattice (the
+    /// fluid cells end at the face, the dummy cells begin there). 0 puts the
+    /// first layer on the geometric face (measured worse: the tank at
+    /// H/Δx = 20 gains +0.5 % E_pot in 4 s against −0.05 % with ½).
+    pub wall_offset: f64,
+    /// Soft repulsion of the first wall layer.
+    pub wall_repulsion: bool,
+    /// Repulsion range in Δx.
+    pub repulsion_radius: f64,
+    /// Repulsion strength: peak acceleration = strength · c0² / range.
+    pub repulsion_strength: f64,
+    /// Stop the run if |ρ − ρ0|/ρ0 exceeds this anywhere in the fluid.
+    pub max_density_deviation: f64,
+}
+
+impl Default for Scheme {
+    fn default() -> Self {
+        Scheme {
+            hydrostatic_correction: true,
+            density_diffusion: true,
+            kappa: 3.0,
+            cfl: 0.8,
+            force_factor: 0.25,
+            wall_layers: 4,
+            wall_offset: 0.5,
+            wall_repulsion: true,
+            repulsion_radius: 0.5,
+            repulsion_strength: 0.05,
+            max_density_deviation: 0.1,
+        }
+    }
+}
+
+/// Time control.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Time {
+    /// End time (s). Either this or `t_star_end`.
+    #[serde(default)]
+    pub t_end: Option<f64>,
+    /// End time in t* = t sqrt(g / H_ref).
+    #[serde(default)]
+    pub t_star_end: Option<f64>,
+    /// Interval (s) between rows of `series.csv`; default t_end/200.
+    #[serde(default)]
+    pub output_interval: Option<f64>,
+    /// Interval (s) between VTK snapshots; default: start and end only (0).
+    #[serde(default)]
+    pub snapshot_interval: Option<f64>,
+}
+
+/// Axis-aligned box.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Domain {
+    /// [x_min, x_max] (m).
+    pub x: [f64; 2],
+    /// [z_min, z_max] (m).
+    pub z: [f64; 2],
+}
+
+/// A rectangle of water.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct FluidBlock {
+    /// [x0, x1] (m).
+    pub x: [f64; 2],
+    /// [z0, z1] (m).
+    pub z: [f64; 2],
+    /// Initial velocity (m/s).
+    #[serde(default)]
+    pub velocity: [f64; 2],
+    /// Free-surface level for the initial hydrostatic pressure; default z1.
+    #[serde(default)]
+    pub surface: Option<f64>,
+}
+
+/// A solid rectangle. Dummy particles sit on a lattice of spacing Δx anchored
+/// at `anchor`, and fill only the `wall_layers` nearest the solid's faces.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct WallBlock {
+    /// [x0, x1] (m).
+    pub x: [f64; 2],
+    /// [z0, z1] (m).
+    pub z: [f64; 2],
+    /// Lattice anchor (m): a point on the fluid-facing corner; default (0, 0).
+    #[serde(default)]
+    pub anchor: Option<[f64; 2]>,
+}
+
+/// A pressure probe.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Probe {
+    /// Name (column in `series.csv`).
+    pub name: String,
+    /// x (m).
+    pub x: f64,
+    /// z (m).
+    pub z: f64,
+}
+
+const TANK: &str = include_str!("../examples/scenes/tank.toml");
+
+/// Names of the embedded scenes.
+pub const BUILTIN: &[&str] = &["tank"];
+
+impl Scene {
+    /// Parses and validates a scene from TOML text.
+    pub fn from_toml_str(text: &str) -> Result<Scene> {
+        let scene: Scene = toml::from_str(text).map_err(|e| {
+            let msg = e.message().to_string();
+            let field = toml_error_field(&msg, text, e.span());
+            scene_err(&field, msg)
+        })?;
+        scene.validate()?;
+        Ok(scene)
+    }
+
+    /// Reads a scene from a file.
+    pub fn from_file(path: &std::path::Path) -> Result<Scene> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| Error::Io(format!("{}: {e}", path.display())))?;
+        Scene::from_toml_str(&text)
+    }
+
+    /// One of the embedded scenes by name (see [`BUILTIN`]).
+    pub fn builtin(name: &str) -> Result<Scene> {
+        let text = match name {
+            "tank" => TANK,
+            _ => {
+                return Err(Error::Input(format!(
+                    "no built-in scene `{name}` (built-in: {})",
+                    BUILTIN.join(", ")
+                )))
+            }
+        };
+        Scene::from_toml_str(text)
+    }
+
+    /// A built-in name or a path to a TOML file.
+    pub fn load(name_or_path: &str) -> Result<Scene> {
+        if BUILTIN.contains(&name_or_path) {
+            Scene::builtin(name_or_path)
+        } else {
+            Scene::from_file(std::path::Path::new(name_or_path))
+        }
+    }
+
+    /// Serialises back to TOML.
+    pub fn to_toml_string(&self) -> String {
+        toml::to_string(self).unwrap_or_default()
+    }
+
+    /// Particle spacing Δx (m).
+    pub fn dx(&self) -> f64 {
+        match (self.resolution.dx, self.resolution.h_over_dx) {
+            (Some(dx), _) => dx,
+            (None, Some(n)) => self.resolution.reference_depth / n,
+            (None, None) => self.resolution.reference_depth / 40.0,
+        }
+    }
+
+    /// Expected maximum speed u_ref (m/s).
+    pub fn u_ref(&self) -> f64 {
+        self.physics
+            .u_ref
+            .unwrap_or_else(|| (2.0 * self.physics.g * self.resolution.reference_depth).sqrt())
+    }
+
+    /// Reference sound speed c0 (m/s).
+    pub fn c0(&self) -> f64 {
+        self.physics
+            .c0
+            .unwrap_or(self.physics.c0_factor * self.u_ref())
+    }
+
+    /// End time (s).
+    pub fn t_end(&self) -> f64 {
+        match (self.time.t_end, self.time.t_star_end) {
+            (Some(t), _) => t,
+            (None, Some(ts)) => ts * self.t_scale(),
+            (None, None) => 1.0,
+        }
+    }
+
+    /// The time scale sqrt(H/g) (s) of t* = t / scale.
+    pub fn t_scale(&self) -> f64 {
+        (self.resolution.reference_depth / self.physics.g).sqrt()
+    }
+
+    /// Sets the resolution to H/Δx = `n` (clears an explicit `dx`).
+    pub fn set_h_over_dx(&mut self, n: f64) -> Result<()> {
+        self.resolution.h_over_dx = Some(n);
+        self.resolution.dx = None;
+        self.validate()
+    }
+
+    /// Sets the end time (s).
+    pub fn set_t_end(&mut self, t: f64) -> Result<()> {
+        self.time.t_end = Some(t);
+        self.time.t_star_end = None;
+        self.validate()
+    }
+
+    /// Checks every value; the error names the first bad field.
+    pub fn validate(&self) -> Result<()> {
+        fn pos(v: f64, field: &str) -> Result<()> {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(scene_err(
+                    field,
+                    format!("must be a positive finite number, got {v}"),
+                ))
+            }
+        }
+        fn span(v: [f64; 2], field: &str) -> Result<()> {
+            if v[0].is_finite() && v[1].is_finite() && v[1] > v[0] {
+                Ok(())
+            } else {
+                Err(scene_err(
+                    field,
+                    format!("must be [low, high] with low < high, got {v:?}"),
+                ))
+            }
+        }
+        if self.name.trim().is_empty() {
+            return Err(scene_err("name", "must not be empty"));
+        }
+        let r = &self.resolution;
+        pos(r.reference_depth, "resolution.reference_depth")?;
+        if let Some(n) = r.h_over_dx {
+            pos(n, "resolution.h_over_dx")?;
+            if n < 2.0 || n > 2000.0 {
+                return Err(scene_err(
+                    "resolution.h_over_dx",
+                    format!("must be within 2..2000, got {n}"),
+                ));
+            }
+        }
+        if let Some(dx) = r.dx {
+            pos(dx, "resolution.dx")?;
+        }
+        let p = &self.physics;
+        pos(p.g, "physics.g")?;
+        pos(p.rho0, "physics.rho0")?;
+        if !(p.gamma.is_finite() && p.gamma >= 1.0) {
+            return Err(scene_err(
+                "physics.gamma",
+                format!("must be ≥ 1, got {}", p.gamma),
+            ));
+        }
+        if let Some(c0) = p.c0 {
+            pos(c0, "physics.c0")?;
+        }
+        pos(p.c0_factor, "physics.c0_factor")?;
+        if let Some(u) = p.u_ref {
+            pos(u, "physics.u_ref")?;
+        }
+        let s = &self.scheme;
+        pos(s.kappa, "scheme.kappa")?;
+        if !(1.5..=5.0).contains(&s.kappa) {
+            return Err(scene_err(
+                "scheme.kappa",
+                format!("must be within 1.5..5, got {}", s.kappa),
+            ));
+        }
+        pos(s.cfl, "scheme.cfl")?;
+        if s.cfl > 5.0 {
+            return Err(scene_err(
+                "scheme.cfl",
+                format!("must be ≤ 5, got {}", s.cfl),
+            ));
+        }
+        pos(s.force_factor, "scheme.force_factor")?;
+        if s.wall_layers == 0 || s.wall_layers > 10 {
+            return Err(scene_err(
+                "scheme.wall_layers",
+                format!("must be within 1..10, got {}", s.wall_layers),
+            ));
+        }
+        if !(s.wall_offset.is_finite() && (0.0..=1.0).contains(&s.wall_offset)) {
+            return Err(scene_err(
+                "scheme.wall_offset",
+                format!("must be within 0..1 (in Δx), got {}", s.wall_offset),
+            ));
+        }
+        pos(s.repulsion_radius, "scheme.repulsion_radius")?;
+        if !(s.repulsion_strength.is_finite() && s.repulsion_strength >= 0.0) {
+            return Err(scene_err("scheme.repulsion_strength", "must be ≥ 0"));
+        }
+        pos(s.max_density_deviation, "scheme.max_density_deviation")?;
+        let t = &self.time;
+        match (t.t_end, t.t_star_end) {
+            (Some(v), _) => pos(v, "time.t_end")?,
+            (None, Some(v)) => pos(v, "time.t_star_end")?,
+            (None, None) => return Err(scene_err("time", "needs `t_end` (s) or `t_star_end`")),
+        }
+        if let Some(v) = t.output_interval {
+            pos(v, "time.output_interval")?;
+        }
+        if let Some(v) = t.snapshot_interval {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(scene_err(
+                    "time.snapshot_interval",
+                    "must be ≥ 0 (0: first and last only)",
+                ));
+            }
+        }
+        if let Some(d) = &self.domain {
+            span(d.x, "domain.x")?;
+            span(d.z, "domain.z")?;
+        }
+        if self.fluid.is_empty() {
+            return Err(scene_err("fluid", "at least one [[fluid]] block is needed"));
+        }
+        for (i, f) in self.fluid.iter().enumerate() {
+            span(f.x, &format!("fluid[{i}].x"))?;
+            span(f.z, &format!("fluid[{i}].z"))?;
+            if !(f.velocity[0].is_finite() && f.velocity[1].is_finite()) {
+                return Err(scene_err(&format!("fluid[{i}].velocity"), "must be finite"));
+            }
+            if let Some(sf) = f.surface {
+                if !sf.is_finite() {
+                    return Err(scene_err(&format!("fluid[{i}].surface"), "must be finite"));
+                }
+            }
+        }
+        for (i, w) in self.wall.iter().enumerate() {
+            span(w.x, &format!("wall[{i}].x"))?;
+            span(w.z, &format!("wall[{i}].z"))?;
+            if let Some(a) = w.anchor {
+                if !(a[0].is_finite() && a[1].is_finite()) {
+                    return Err(scene_err(&format!("wall[{i}].anchor"), "must be finite"));
+                }
+            }
+        }
+        for (i, p) in self.probe.iter().enumerate() {
+            if p.name.is_empty() || p.name.contains(',') {
+                return Err(scene_err(
+                    &format!("probe[{i}].name"),
+                    "must be non-empty without commas",
+                ));
+            }
+            if !(p.x.is_finite() && p.z.is_finite()) {
+                return Err(scene_err(&format!("probe[{i}]"), "x and z must be finite"));
+            }
+        }
+        let dx = self.dx();
+        let extent = self
+            .fluid
+            .iter()
+            .map(|f| ((f.x[1] - f.x[0]) / dx) * ((f.z[1] - f.z[0]) / dx))
+            .sum::<f64>();
+        if extent > 5.0e7 {
+            return Err(scene_err(
+                "resolution",
+                format!("would make about {extent:.0} fluid particles (limit 5e7)"),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Names the field of a TOML parse error: from the message (serde names
+/// unknown/missing fields) or from the key on the line of the error span.
+fn toml_error_field(msg: &str, text: &str, span: Option<std::ops::Range<usize>>) -> String {
+    for pat in ["unknown field `", "missing field `"] {
+        if let Some(i) = msg.find(pat) {
+            let rest = &msg[i + pat.len()..];
+            if let Some(j) = rest.find('`') {
+                return rest[..j].to_string();
+            }
+        }
+    }
+    if let Some(sp) = span {
+        let start = sp.start.min(text.len());
+        let line_start = text[..start].rfind('\n').map(|i| i + 1).unwrap_or(0);
+        let line = text[line_start..].lines().next().unwrap_or("");
+        if let Some(eq) = line.find('=') {
+            return line[..eq].trim().to_string();
+        }
+        return line.trim().to_string();
+    }
+    "(scene)".to_string()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn builtin_tank_parses() {
+        let s = Scene::builtin("tank").unwrap();
+        assert_eq!(s.name, "tank");
+        assert!((s.dx() - 0.5 / 40.0).abs() < 1e-15);
+        assert!((s.t_end() - 100.0 * (0.5f64 / 9.81).sqrt()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn bad_scenes_are_rejected_with_the_field() {
+        let good = Scene::builtin("tank").unwrap().to_toml_string();
+        let unknown = good.replacen("[scheme]", "[scheme]\nbogus_switch = true", 1);
+        match Scene::from_toml_str(&unknown) {
+            Err(Error::Scene { field, .. }) => assert_eq!(field, "bogus_switch"),
+            other => panic!("{other:?}"),
+        }
+        let neg = good.replacen("h_over_dx = 40.0", "h_over_dx = -3.0", 1);
+        match Scene::from_toml_str(&neg) {
+            Err(Error::Scene { field, .. }) => assert_eq!(field, "resolution.h_over_dx"),
+            other => panic!("{other:?}"),
+        }
+        let wrong_type = good.replacen("cfl = 0.8", "cfl = \"fast\"", 1);
+        match Scene::from_toml_str(&wrong_type) {
+            Err(Error::Scene { field, reason }) => {
+                assert!(field.contains("cfl"), "{field}: {reason}")
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(matches!(Scene::builtin("nope"), Err(Error::Input(_))));
+    }
+}

@@ -1,0 +1,690 @@
+//! The safe simulation API that the CLI, the C API and the FMI shell sit on.
+//!
+//! One [`Simulation`] owns its particles, scratch buffers and its own rayon
+//! thread pool: there is no global state, and two instances in two threads do
+//! not interfere. All parallel loops are per-particle gathers writing only
+//! their own output slot, so results are bit-identical for any thread count.
+
+use crate::colagrossi2003_kernel::Kernel;
+use crate::error::{Error, Result};
+use crate::mahdavi2015_walls as walls;
+use crate::monaghan1994_eos::Eos;
+use crate::neighbours::CellGrid;
+use crate::operators::{self, Params, Rates, View};
+use crate::particles::{Kind, Particles};
+use crate::scene::Scene;
+use rayon::prelude::*;
+
+/// Chunk of particles per rayon task.
+const CHUNK: usize = 512;
+
+/// Time-step limits of the last step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepInfo {
+    /// The step taken (s).
+    pub dt: f64,
+    /// CFL limit cfl·d/(c0 + max|u|) (s).
+    pub dt_cfl: f64,
+    /// Force limit force_factor·sqrt(d/max|a|) (s).
+    pub dt_force: f64,
+    /// Max |u| over the fluid at the start of the step (m/s).
+    pub max_speed: f64,
+    /// Ordered neighbour pairs evaluated in the step (all four stages).
+    pub pairs: u64,
+}
+
+/// A snapshot of integral quantities and probes.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Diagnostics {
+    /// Simulated time (s).
+    pub t: f64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Potential energy g Σ m z of the fluid (J/m), bed as datum.
+    pub e_pot: f64,
+    /// Kinetic energy ½ Σ m |u|² of the fluid (J/m).
+    pub e_kin: f64,
+    /// max |ρ − ρ0| / ρ0 over the fluid.
+    pub max_density_variation: f64,
+    /// Max |u| over the fluid (m/s).
+    pub max_speed: f64,
+    /// Fluid particles.
+    pub fluid_particles: usize,
+    /// Wall particles.
+    pub wall_particles: usize,
+    /// Highest fluid particle (m).
+    pub max_z: f64,
+    /// Probe pressures (Pa), in scene order; 0 where no fluid is near.
+    pub probes: Vec<f64>,
+}
+
+/// A running simulation.
+pub struct Simulation {
+    scene: Scene,
+    dx: f64,
+    eos: Eos,
+    prm: Params,
+    p: Particles,
+    grid: CellGrid,
+    domain: [[f64; 2]; 2],
+    // Derived per-particle fields at the current stage.
+    pres: Vec<f64>,
+    vol: Vec<f64>,
+    snd: Vec<f64>,
+    roc2: Vec<f64>,
+    wall_p: Vec<f64>,
+    rates: Vec<Rates>,
+    // RK4 start-of-step state and accumulators.
+    y0: [Vec<f64>; 5],
+    acc: [Vec<f64>; 5],
+    order: Vec<usize>,
+    scratch: Vec<f64>,
+    time: f64,
+    steps: u64,
+    last: StepInfo,
+    total_pairs: u64,
+    threads: usize,
+    pool: rayon::ThreadPool,
+}
+
+fn build_pool(threads: usize) -> Result<rayon::ThreadPool> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| Error::Input(format!("cannot start {threads} threads: {e}")))
+}
+
+impl Simulation {
+    /// Builds the particles of a scene (already validated by the parser; validated again here).
+    pub fn new(scene: Scene) -> Result<Simulation> {
+        scene.validate()?;
+        let dx = scene.dx();
+        let s = &scene.scheme;
+        let ph = &scene.physics;
+        let c0 = scene.c0();
+        let eos = Eos::new(ph.rho0, c0, ph.gamma);
+        let kernel = Kernel::new(dx, s.kappa);
+        let r0 = s.repulsion_radius * dx;
+        let prm = Params {
+            kernel,
+            g: ph.g,
+            hydrostatic_correction: s.hydrostatic_correction,
+            density_diffusion: s.density_diffusion,
+            repulsion: s.wall_repulsion,
+            repulsion_r0: r0,
+            repulsion_a: s.repulsion_strength * c0 * c0 / r0,
+        };
+        let support = kernel.support();
+        let domain = match &scene.domain {
+            Some(d) => [d.x, d.z],
+            None => {
+                let m = (s.wall_layers as f64 + s.kappa) * dx;
+                let x0 = scene.fluid.iter().map(|f| f.x[0]).fold(f64::MAX, f64::min);
+                let x1 = scene.fluid.iter().map(|f| f.x[1]).fold(f64::MIN, f64::max);
+                let z0 = scene.fluid.iter().map(|f| f.z[0]).fold(f64::MAX, f64::min);
+                let z1 = scene.fluid.iter().map(|f| f.z[1]).fold(f64::MIN, f64::max);
+                [
+                    [x0 - m, x1 + m],
+                    [z0 - m, z1 + scene.resolution.reference_depth],
+                ]
+            }
+        };
+        let mut p = Particles::default();
+        let mass = ph.rho0 * dx * dx;
+        let mut id = 0u64;
+        // Wall nodes farther than the support from the domain never meet fluid.
+        let reach = support + dx;
+        for n in walls::generate(&scene.wall, dx, s.wall_layers, s.wall_offset) {
+            if n.x < domain[0][0] - reach
+                || n.x > domain[0][1] + reach
+                || n.z < domain[1][0] - reach
+                || n.z > domain[1][1] + reach
+            {
+                continue;
+            }
+            let kind = if n.first { Kind::WallFirst } else { Kind::Wall };
+            p.push(n.x, n.z, 0.0, 0.0, ph.rho0, n.weight * mass, kind, id);
+            id += 1;
+        }
+        for f in &scene.fluid {
+            let surface = f.surface.unwrap_or(f.z[1]);
+            let nx = ((f.x[1] - f.x[0]) / dx + 1e-9).floor() as i64;
+            let nz = ((f.z[1] - f.z[0]) / dx + 1e-9).floor() as i64;
+            for j in 0..nz {
+                let z = f.z[0] + (j as f64 + 0.5) * dx;
+                for i in 0..nx {
+                    let x = f.x[0] + (i as f64 + 0.5) * dx;
+                    if walls::inside_any(&scene.wall, x, z, 0.25 * dx) {
+                        continue;
+                    }
+                    let rho = eos.density(ph.rho0 * ph.g * (surface - z).max(0.0));
+                    p.push(
+                        x,
+                        z,
+                        f.velocity[0],
+                        f.velocity[1],
+                        rho,
+                        mass,
+                        Kind::Fluid,
+                        id,
+                    );
+                    id += 1;
+                }
+            }
+        }
+        if p.count(Kind::Fluid) == 0 {
+            return Err(crate::error::scene_err(
+                "fluid",
+                "no fluid particle fits outside the walls",
+            ));
+        }
+        for i in 0..p.len() {
+            if p.kind[i] == Kind::Fluid
+                && !(p.x[i] >= domain[0][0]
+                    && p.x[i] <= domain[0][1]
+                    && p.z[i] >= domain[1][0]
+                    && p.z[i] <= domain[1][1])
+            {
+                return Err(crate::error::scene_err(
+                    "domain",
+                    format!(
+                        "fluid at ({:.4}, {:.4}) lies outside the domain",
+                        p.x[i], p.z[i]
+                    ),
+                ));
+            }
+        }
+        let skin = 0.25 * dx;
+        let cell = support + skin;
+        let grid = CellGrid::new(
+            [domain[0][0] - cell, domain[0][1] + cell],
+            [domain[1][0] - cell, domain[1][1] + cell],
+            cell,
+        );
+        let threads = std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1);
+        let n = p.len();
+        let mut sim = Simulation {
+            scene,
+            dx,
+            eos,
+            prm,
+            p,
+            grid,
+            domain,
+            pres: vec![0.0; n],
+            vol: vec![0.0; n],
+            snd: vec![0.0; n],
+            roc2: vec![0.0; n],
+            wall_p: vec![0.0; n],
+            rates: vec![Rates::default(); n],
+            y0: Default::default(),
+            acc: Default::default(),
+            order: Vec::new(),
+            scratch: Vec::new(),
+            time: 0.0,
+            steps: 0,
+            last: StepInfo::default(),
+            total_pairs: 0,
+            threads,
+            pool: build_pool(threads)?,
+        };
+        sim.sort();
+        sim.derive();
+        Ok(sim)
+    }
+
+    /// Sets the number of worker threads (≥ 1). Results do not depend on it.
+    pub fn set_threads(&mut self, threads: usize) -> Result<()> {
+        if threads == 0 || threads > 1024 {
+            return Err(Error::Input(format!(
+                "thread count must be within 1..1024, got {threads}"
+            )));
+        }
+        self.pool = build_pool(threads)?;
+        self.threads = threads;
+        Ok(())
+    }
+
+    /// Worker threads in use.
+    pub fn threads(&self) -> usize {
+        self.threads
+    }
+
+    /// The scene this simulation was built from.
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    /// Simulated time (s).
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Steps taken so far.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Particle spacing Δx (m).
+    pub fn dx(&self) -> f64 {
+        self.dx
+    }
+
+    /// Reference sound speed c0 (m/s).
+    pub fn c0(&self) -> f64 {
+        self.eos.c0
+    }
+
+    /// Limits of the last step.
+    pub fn last_step(&self) -> StepInfo {
+        self.last
+    }
+
+    /// Ordered neighbour pairs evaluated since the start.
+    pub fn total_pairs(&self) -> u64 {
+        self.total_pairs
+    }
+
+    /// The particles (cell-sorted; use `id` to follow one).
+    pub fn particles(&self) -> &Particles {
+        &self.p
+    }
+
+    /// Pressure of every particle at the last evaluated stage (Pa).
+    pub fn pressures(&self) -> &[f64] {
+        &self.pres
+    }
+
+    /// The computational box [[x0, x1], [z0, z1]] (m).
+    pub fn domain(&self) -> [[f64; 2]; 2] {
+        self.domain
+    }
+
+    fn sort(&mut self) {
+        let mut order = std::mem::take(&mut self.order);
+        self.grid.sort(&self.p.x, &self.p.z, &mut order);
+        self.p.permute(&order, &mut self.scratch);
+        self.order = order;
+    }
+
+    fn view(&self) -> View<'_> {
+        View {
+            grid: &self.grid,
+            x: &self.p.x,
+            z: &self.p.z,
+            u: &self.p.u,
+            w: &self.p.w,
+            rho: &self.p.rho,
+            mass: &self.p.mass,
+            kind: &self.p.kind,
+            p: &self.pres,
+            vol: &self.vol,
+            c: &self.snd,
+            roc2: &self.roc2,
+        }
+    }
+
+    /// Derived fields: fluid p, V, c, ρ/c² from ρ; then wall pressure by
+    /// extrapolation and wall density from the inverse EOS.
+    fn derive(&mut self) {
+        let eos = self.eos;
+        let n = self.p.len();
+        let rho = &self.p.rho;
+        let mass = &self.p.mass;
+        let kind = &self.p.kind;
+        let fill = |i: usize, pres: &mut f64, vol: &mut f64, snd: &mut f64, roc2: &mut f64| {
+            if kind[i] == Kind::Fluid {
+                let r = rho[i];
+                let c = eos.sound_speed(r);
+                *pres = eos.pressure(r);
+                *vol = mass[i] / r;
+                *snd = c;
+                *roc2 = r / (c * c);
+            }
+        };
+        for i in 0..n {
+            fill(
+                i,
+                &mut self.pres[i],
+                &mut self.vol[i],
+                &mut self.snd[i],
+                &mut self.roc2[i],
+            );
+        }
+        let mut wall_p = std::mem::take(&mut self.wall_p);
+        {
+            let v = self.view();
+            let prm = self.prm;
+            self.pool.install(|| {
+                wall_p
+                    .par_chunks_mut(CHUNK)
+                    .enumerate()
+                    .for_each(|(c, chunk)| {
+                        for (k, out) in chunk.iter_mut().enumerate() {
+                            let i = c * CHUNK + k;
+                            if v.kind[i].is_wall() {
+                                *out = operators::wall_pressure(&v, &prm, i);
+                            }
+                        }
+                    })
+            });
+        }
+        for i in 0..n {
+            if self.p.kind[i].is_wall() {
+                let pw = wall_p[i];
+                let r = eos.density(pw);
+                let c = eos.sound_speed(r);
+                self.p.rho[i] = r;
+                self.pres[i] = pw;
+                self.vol[i] = self.p.mass[i] / r;
+                self.snd[i] = c;
+                self.roc2[i] = r / (c * c);
+            }
+        }
+        self.wall_p = wall_p;
+    }
+
+    /// Evaluates the rates of every fluid particle; returns the pair count.
+    fn evaluate(&mut self) -> u64 {
+        self.derive();
+        let mut rates = std::mem::take(&mut self.rates);
+        {
+            let v = self.view();
+            let prm = self.prm;
+            self.pool.install(|| {
+                rates
+                    .par_chunks_mut(CHUNK)
+                    .enumerate()
+                    .for_each(|(c, chunk)| {
+                        for (k, out) in chunk.iter_mut().enumerate() {
+                            let i = c * CHUNK + k;
+                            *out = if v.kind[i] == Kind::Fluid {
+                                operators::fluid_rates(&v, &prm, i)
+                            } else {
+                                Rates::default()
+                            };
+                        }
+                    })
+            });
+        }
+        let pairs = rates.iter().map(|r| r.pairs as u64).sum();
+        self.rates = rates;
+        pairs
+    }
+
+    /// Advances one classic RK4 step, not beyond `t_limit`. Returns the step info.
+    pub fn step_until(&mut self, t_limit: f64) -> Result<StepInfo> {
+        if !(t_limit > self.time) {
+            return Err(Error::Input(format!(
+                "step target {t_limit} is not after t = {}",
+                self.time
+            )));
+        }
+        let n = self.p.len();
+        self.sort();
+        self.ensure_buffers(n);
+        let mut pairs = self.evaluate();
+        // Time step from the stage-1 state and rates.
+        let mut umax2: f64 = 0.0;
+        let mut amax2: f64 = 0.0;
+        for i in 0..n {
+            if self.p.kind[i] == Kind::Fluid {
+                umax2 = umax2.max(self.p.u[i] * self.p.u[i] + self.p.w[i] * self.p.w[i]);
+                let r = &self.rates[i];
+                amax2 = amax2.max(r.du * r.du + r.dw * r.dw);
+            }
+        }
+        let umax = umax2.sqrt();
+        let amax = amax2.sqrt();
+        let s = &self.scene.scheme;
+        let dt_cfl = s.cfl * self.dx / (self.eos.c0 + umax);
+        let dt_force = if amax > 0.0 {
+            s.force_factor * (self.dx / amax).sqrt()
+        } else {
+            f64::INFINITY
+        };
+        // The cell skin (0.25 Δx) must cover the motion within the step.
+        let dt_skin = if umax > 0.0 {
+            0.05 * self.dx / umax
+        } else {
+            f64::INFINITY
+        };
+        let mut dt = dt_cfl.min(dt_force).min(dt_skin);
+        let remaining = t_limit - self.time;
+        if remaining < dt * (1.0 + 1e-9) {
+            dt = remaining;
+        } else if remaining < 2.0 * dt {
+            dt = 0.5 * remaining; // avoid a tiny last step
+        }
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(Error::Unstable {
+                t: self.time,
+                cause: format!("time step is {dt}"),
+            });
+        }
+        // y0 ← state; acc ← 0.
+        for (dst, src) in
+            self.y0
+                .iter_mut()
+                .zip([&self.p.x, &self.p.z, &self.p.u, &self.p.w, &self.p.rho])
+        {
+            dst.copy_from_slice(src);
+        }
+        for a in self.acc.iter_mut() {
+            a.iter_mut().for_each(|v| *v = 0.0);
+        }
+        const WEIGHT: [f64; 4] = [1.0, 2.0, 2.0, 1.0];
+        const ADV: [f64; 3] = [0.5, 0.5, 1.0];
+        for stage in 0..4 {
+            if stage > 0 {
+                pairs += self.evaluate();
+            }
+            let wgt = WEIGHT[stage];
+            let adv = if stage < 3 { ADV[stage] * dt } else { 0.0 };
+            let p = &mut self.p;
+            let [ax, az, au, aw, ar] = &mut self.acc;
+            let [x0, z0, u0, w0, r0] = &self.y0;
+            for i in 0..n {
+                if p.kind[i] != Kind::Fluid {
+                    continue;
+                }
+                let r = &self.rates[i];
+                ax[i] += wgt * p.u[i];
+                az[i] += wgt * p.w[i];
+                au[i] += wgt * r.du;
+                aw[i] += wgt * r.dw;
+                ar[i] += wgt * r.drho;
+                if stage < 3 {
+                    p.x[i] = x0[i] + adv * p.u[i];
+                    p.z[i] = z0[i] + adv * p.w[i];
+                    p.u[i] = u0[i] + adv * r.du;
+                    p.w[i] = w0[i] + adv * r.dw;
+                    p.rho[i] = r0[i] + adv * r.drho;
+                }
+            }
+        }
+        let h6 = dt / 6.0;
+        {
+            let p = &mut self.p;
+            let [ax, az, au, aw, ar] = &self.acc;
+            let [x0, z0, u0, w0, r0] = &self.y0;
+            for i in 0..n {
+                if p.kind[i] == Kind::Fluid {
+                    p.x[i] = x0[i] + h6 * ax[i];
+                    p.z[i] = z0[i] + h6 * az[i];
+                    p.u[i] = u0[i] + h6 * au[i];
+                    p.w[i] = w0[i] + h6 * aw[i];
+                    p.rho[i] = r0[i] + h6 * ar[i];
+                }
+            }
+        }
+        self.time = if dt == remaining {
+            t_limit
+        } else {
+            self.time + dt
+        };
+        self.steps += 1;
+        self.total_pairs += pairs;
+        self.last = StepInfo {
+            dt,
+            dt_cfl,
+            dt_force,
+            max_speed: umax,
+            pairs,
+        };
+        self.check()?;
+        Ok(self.last)
+    }
+
+    fn ensure_buffers(&mut self, n: usize) {
+        for v in self.y0.iter_mut().chain(self.acc.iter_mut()) {
+            v.resize(n, 0.0);
+        }
+        for v in [
+            &mut self.pres,
+            &mut self.vol,
+            &mut self.snd,
+            &mut self.roc2,
+            &mut self.wall_p,
+        ] {
+            v.resize(n, 0.0);
+        }
+        self.rates.resize(n, Rates::default());
+    }
+
+    /// Failure detection after a step: non-finite state, density beyond the
+    /// bound, a particle out of the domain or through a wall.
+    fn check(&self) -> Result<()> {
+        let p = &self.p;
+        let rho0 = self.eos.rho0;
+        let bound = self.scene.scheme.max_density_deviation;
+        let d = &self.domain;
+        let deep = 0.5 * self.dx + self.scene.scheme.wall_offset * self.dx;
+        for i in 0..p.len() {
+            if p.kind[i] != Kind::Fluid {
+                continue;
+            }
+            let (x, z) = (p.x[i], p.z[i]);
+            if !(x.is_finite()
+                && z.is_finite()
+                && p.u[i].is_finite()
+                && p.w[i].is_finite()
+                && p.rho[i].is_finite())
+            {
+                return Err(Error::Unstable {
+                    t: self.time,
+                    cause: format!("non-finite state of particle {}", p.id[i]),
+                });
+            }
+            let dev = (p.rho[i] - rho0).abs() / rho0;
+            if dev > bound {
+                return Err(Error::Unstable {
+                    t: self.time,
+                    cause: format!(
+                        "density deviation {:.1} % at ({x:.4}, {z:.4}) exceeds the bound {:.1} %",
+                        100.0 * dev,
+                        100.0 * bound
+                    ),
+                });
+            }
+            if !(x >= d[0][0] && x <= d[0][1] && z >= d[1][0] && z <= d[1][1]) {
+                return Err(Error::Unstable {
+                    t: self.time,
+                    cause: format!("a fluid particle left the domain at ({x:.4}, {z:.4})"),
+                });
+            }
+            if walls::strictly_inside_any(&self.scene.wall, x, z, deep) {
+                return Err(Error::Unstable {
+                    t: self.time,
+                    cause: format!("a fluid particle penetrated a wall at ({x:.4}, {z:.4})"),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Steps until `t` is reached exactly (the last step is shortened).
+    pub fn advance_to(&mut self, t: f64) -> Result<()> {
+        if !t.is_finite() || t < self.time {
+            return Err(Error::Input(format!(
+                "cannot advance to t = {t} from t = {}",
+                self.time
+            )));
+        }
+        while self.time < t {
+            self.step_until(t)?;
+        }
+        Ok(())
+    }
+
+    /// Integral quantities and probes at the current state.
+    pub fn diagnostics(&mut self) -> Diagnostics {
+        self.derive();
+        let g = self.prm.g;
+        let rho0 = self.eos.rho0;
+        let p = &self.p;
+        let mut d = Diagnostics {
+            t: self.time,
+            steps: self.steps,
+            max_z: f64::MIN,
+            ..Default::default()
+        };
+        for i in 0..p.len() {
+            match p.kind[i] {
+                Kind::Fluid => {
+                    d.fluid_particles += 1;
+                    d.e_pot += g * p.mass[i] * p.z[i];
+                    let v2 = p.u[i] * p.u[i] + p.w[i] * p.w[i];
+                    d.e_kin += 0.5 * p.mass[i] * v2;
+                    d.max_speed = d.max_speed.max(v2.sqrt());
+                    d.max_density_variation =
+                        d.max_density_variation.max((p.rho[i] - rho0).abs() / rho0);
+                    d.max_z = d.max_z.max(p.z[i]);
+                }
+                _ => d.wall_particles += 1,
+            }
+        }
+        let v = self.view();
+        d.probes = self
+            .scene
+            .probe
+            .iter()
+            .map(|pr| operators::interpolate_pressure(&v, &self.prm, pr.x, pr.z).unwrap_or(0.0))
+            .collect();
+        d
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn coarse_tank() -> Scene {
+        let mut s = Scene::builtin("tank").unwrap();
+        s.set_h_over_dx(10.0).unwrap();
+        s.set_t_end(0.2).unwrap();
+        s
+    }
+
+    #[test]
+    fn particle_counts_match_the_paper_lattice() {
+        let mut s = Scene::builtin("tank").unwrap();
+        s.set_h_over_dx(20.0).unwrap();
+        let sim = Simulation::new(s).unwrap();
+        assert_eq!(sim.particles().count(Kind::Fluid), 800);
+    }
+
+    #[test]
+    fn serial_and_parallel_runs_are_bit_identical() {
+        let mut a = Simulation::new(coarse_tank()).unwrap();
+        let mut b = Simulation::new(coarse_tank()).unwrap();
+        a.set_threads(1).unwrap();
+        b.set_threads(2).unwrap();
+        a.advance_to(0.05).unwrap();
+        b.advance_to(0.05).unwrap();
+        assert_eq!(a.particles(), b.particles());
+        assert_eq!(a.steps(), b.steps());
+    }
+}
