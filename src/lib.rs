@@ -27,6 +27,7 @@ pub mod particles;
 pub mod runner;
 pub mod scene;
 pub mod simulation;
+pub mod state;
 
 pub use error::{Error, Result};
 pub use scene::Scene;

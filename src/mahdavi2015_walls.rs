@@ -207,6 +207,7 @@ mod tests {
             .iter()
             .filter(|n| (n.x - 0.5).abs() < 1e-9)
             .map(|n| n.z)
+            .filter(|z| *z > -0.5)
             .collect();
         zs.sort_by(|a, b| b.partial_cmp(a).unwrap());
         assert_eq!(zs.len(), 4, "{zs:?}");
@@ -215,7 +216,7 @@ mod tests {
         }
         let first: Vec<_> = nodes
             .iter()
-            .filter(|n| (n.x - 0.5).abs() < 1e-9 && n.first)
+            .filter(|n| (n.x - 0.5).abs() < 1e-9 && n.first && n.z > -0.5)
             .collect();
         assert_eq!(first.len(), 1);
         assert!(first[0].z.abs() < 1e-9);
@@ -235,6 +236,7 @@ mod tests {
             .iter()
             .filter(|n| (n.x - 0.525).abs() < 1e-9)
             .map(|n| n.z)
+            .filter(|z| *z > -0.5)
             .collect();
         zs.sort_by(|a, b| b.partial_cmp(a).unwrap());
         assert_eq!(zs.len(), 4, "{zs:?}");

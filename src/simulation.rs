@@ -13,6 +13,7 @@ use crate::neighbours::CellGrid;
 use crate::operators::{self, Params, Rates, View};
 use crate::particles::{Kind, Particles};
 use crate::scene::Scene;
+use crate::state;
 use rayon::prelude::*;
 
 /// Chunk of particles per rayon task.
@@ -619,6 +620,63 @@ impl Simulation {
         Ok(())
     }
 
+    /// The full state as bytes (see [`crate::state`]).
+    pub fn save_state(&self) -> Vec<u8> {
+        let mut w = state::Writer::default();
+        state::write_header(&mut w, &self.scene.to_toml_string());
+        w.f64(self.time);
+        w.u64(self.steps);
+        w.u64(self.total_pairs);
+        state::write_particles(&mut w, &self.p);
+        w.0
+    }
+
+    /// A new simulation from bytes written by [`Simulation::save_state`]
+    /// (possibly in another process).
+    pub fn from_state(bytes: &[u8]) -> Result<Simulation> {
+        let mut r = state::Reader::new(bytes);
+        let scene = Scene::from_toml_str(state::read_header(&mut r)?)
+            .map_err(|e| Error::State(format!("scene in state: {e}")))?;
+        let mut sim = Simulation::new(scene)?;
+        sim.restore_body(&mut r)?;
+        Ok(sim)
+    }
+
+    /// Restores bytes written by [`Simulation::save_state`] of the same scene.
+    pub fn restore_state(&mut self, bytes: &[u8]) -> Result<()> {
+        let mut r = state::Reader::new(bytes);
+        let text = state::read_header(&mut r)?;
+        let scene =
+            Scene::from_toml_str(text).map_err(|e| Error::State(format!("scene in state: {e}")))?;
+        if scene != self.scene {
+            return Err(Error::State(
+                "the state belongs to a different scene".into(),
+            ));
+        }
+        self.restore_body(&mut r)
+    }
+
+    fn restore_body(&mut self, r: &mut state::Reader) -> Result<()> {
+        let time = r.f64()?;
+        let steps = r.u64()?;
+        let pairs = r.u64()?;
+        let p = state::read_particles(r)?;
+        if !r.done() {
+            return Err(Error::State("trailing bytes after the state".into()));
+        }
+        if !time.is_finite() || time < 0.0 {
+            return Err(Error::State(format!("bad time {time} in state")));
+        }
+        self.time = time;
+        self.steps = steps;
+        self.total_pairs = pairs;
+        self.p = p;
+        self.ensure_buffers(self.p.len());
+        self.sort();
+        self.derive();
+        Ok(())
+    }
+
     /// Integral quantities and probes at the current state.
     pub fn diagnostics(&mut self) -> Diagnostics {
         self.derive();
@@ -686,5 +744,18 @@ mod tests {
         b.advance_to(0.05).unwrap();
         assert_eq!(a.particles(), b.particles());
         assert_eq!(a.steps(), b.steps());
+    }
+
+    #[test]
+    fn state_round_trip_continues_bit_exactly() {
+        let mut a = Simulation::new(coarse_tank()).unwrap();
+        a.advance_to(0.02).unwrap();
+        let bytes = a.save_state();
+        let mut b = Simulation::from_state(&bytes).unwrap();
+        a.advance_to(0.04).unwrap();
+        b.advance_to(0.04).unwrap();
+        assert_eq!(a.particles(), b.particles());
+        assert!(Simulation::from_state(&bytes[..bytes.len() - 3]).is_err());
+        assert!(b.restore_state(b"junk").is_err());
     }
 }
