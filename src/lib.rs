@@ -31,4 +31,4 @@ pub mod state;
 
 pub use error::{Error, Result};
 pub use scene::Scene;
-pub use simulation::{Diagnostics, Simulation, StepInfo};
+pub use simulation::{Diagnostics, Outputs, Simulation, StepInfo};

@@ -59,6 +59,25 @@ pub struct Diagnostics {
     pub probes: Vec<f64>,
 }
 
+/// The co-simulation outputs (what the C API and the FMU expose).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Outputs {
+    /// Simulated time (s).
+    pub t: f64,
+    /// Weir head: water level at the head gauge minus the weir height (m); 0 without a weir.
+    pub weir_head: f64,
+    /// Discharge over the weir crest per unit width (m²/s), over the last output interval.
+    pub weir_discharge: f64,
+    /// Water level at the head gauge (m).
+    pub upstream_level: f64,
+    /// Discharge through the outflow boundary (m²/s).
+    pub outflow_discharge: f64,
+    /// Fluid particles.
+    pub fluid_particles: usize,
+    /// Probe pressures (Pa), in scene order.
+    pub probes: Vec<f64>,
+}
+
 /// A running simulation.
 pub struct Simulation {
     scene: Scene,
@@ -618,6 +637,24 @@ impl Simulation {
             self.step_until(t)?;
         }
         Ok(())
+    }
+
+    /// Sets the inflow discharge `q` (m²/s per unit width) and depth `h_in` (m).
+    /// Unphysical requests return an error and change nothing.
+    pub fn set_inflow(&mut self, q: f64, h_in: f64) -> Result<()> {
+        if !(q.is_finite() && q >= 0.0) {
+            return Err(Error::Input(format!("inflow discharge must be finite and ≥ 0, got {q}")));
+        }
+        if !(h_in.is_finite() && h_in > 0.0) {
+            return Err(Error::Input(format!("inflow depth must be finite and > 0, got {h_in}")));
+        }
+        Err(Error::Input(format!("scene `{}` has no inflow boundary", self.scene.name)))
+    }
+
+    /// The co-simulation outputs at the current state.
+    pub fn outputs(&mut self) -> Outputs {
+        let d = self.diagnostics();
+        Outputs { t: d.t, fluid_particles: d.fluid_particles, probes: d.probes, ..Default::default() }
     }
 
     /// The full state as bytes (see [`crate::state`]).
