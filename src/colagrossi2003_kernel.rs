@@ -5,6 +5,44 @@
 //! `φ = 1 / (π d² (1 - (1 + κ²) exp(-κ²)))` so that `∫ W dA = 1` in 2-D.
 //! The gradient needs no square root: `∇_i W_ij = -(2φ/d²) exp(-r²/d²) x_ij`.
 
+/// exp(x) for x ≤ 0, to about 1e-11 relative error: x = −(k + f)/64 with
+/// 0 ≤ f < 1, exp(−k/64) from a table of exp(−k/64) and exp(−f/64) from a
+/// degree-4 polynomial evaluated in Estrin form (short dependency chain).
+/// Deterministic and several times cheaper than libm's `exp` in the pair loop.
+#[inline(always)]
+pub fn exp_neg(x: f64) -> f64 {
+    let t = (-x * 64.0).max(0.0);
+    if t >= (EXP_TABLE_LEN - 1) as f64 {
+        return if t.is_nan() { f64::NAN } else { (x).exp() };
+    }
+    let k = t as usize;
+    let y = -(t - k as f64) * (1.0 / 64.0);
+    let y2 = y * y;
+    let p = (1.0 + y) + y2 * ((0.5 + y * (1.0 / 6.0)) + y2 * (1.0 / 24.0));
+    EXP_TABLE.get()[k] * p
+}
+
+/// Entries of the exp(−k/64) table: covers x ≥ −16.
+const EXP_TABLE_LEN: usize = 1025;
+
+/// The table exp(−k/64), k = 0 … 1024, computed once (immutable afterwards).
+struct ExpTable(std::sync::OnceLock<Box<[f64; EXP_TABLE_LEN]>>);
+
+impl ExpTable {
+    #[inline(always)]
+    fn get(&self) -> &[f64; EXP_TABLE_LEN] {
+        self.0.get_or_init(|| {
+            let mut t = Box::new([0.0; EXP_TABLE_LEN]);
+            for (k, v) in t.iter_mut().enumerate() {
+                *v = (-(k as f64) / 64.0).exp();
+            }
+            t
+        })
+    }
+}
+
+static EXP_TABLE: ExpTable = ExpTable(std::sync::OnceLock::new());
+
 /// The kernel for one smoothing length `d` and support factor `κ`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Kernel {
@@ -49,20 +87,20 @@ impl Kernel {
         if r2 >= self.support2 {
             0.0
         } else {
-            self.phi * ((-r2 * self.inv_d2).exp() - self.tail)
+            self.phi * (exp_neg(-r2 * self.inv_d2) - self.tail)
         }
     }
 
     /// The factor `F` with `∇_i W_ij = F x_ij` (F ≤ 0), for `r2` inside the support.
     #[inline(always)]
     pub fn grad_factor(&self, r2: f64) -> f64 {
-        -2.0 * self.phi * self.inv_d2 * (-r2 * self.inv_d2).exp()
+        -2.0 * self.phi * self.inv_d2 * exp_neg(-r2 * self.inv_d2)
     }
 
     /// Both W and the gradient factor from one exponential (inside the support).
     #[inline(always)]
     pub fn w_and_grad_factor(&self, r2: f64) -> (f64, f64) {
-        let e = (-r2 * self.inv_d2).exp();
+        let e = exp_neg(-r2 * self.inv_d2);
         (
             self.phi * (e - self.tail),
             -2.0 * self.phi * self.inv_d2 * e,
@@ -73,6 +111,18 @@ impl Kernel {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn fast_exp_matches_libm() {
+        let mut worst: f64 = 0.0;
+        for i in 0..=100_000 {
+            let x = -12.0 * i as f64 / 100_000.0;
+            worst = worst.max((exp_neg(x) - x.exp()).abs() / x.exp());
+        }
+        assert!(worst < 2e-11, "{worst}");
+        assert_eq!(exp_neg(0.0), 1.0);
+        assert!(exp_neg(-1e6) >= 0.0 && exp_neg(-1e6) < 1e-300);
+    }
 
     #[test]
     fn phi_matches_paper_value() {

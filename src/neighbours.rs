@@ -158,3 +158,83 @@ mod tests {
         }
     }
 }
+
+/// Maximum neighbours kept per particle (a uniform lattice has about 33
+/// within κΔx + skin; more than this means particles have clustered, which
+/// the solver reports as a failure).
+pub const MAX_NEIGHBOURS: usize = 96;
+
+/// Per-particle neighbour lists with a fixed stride, built once per step from
+/// the cell grid with radius `support + skin` and reused by all RK stages.
+#[derive(Clone, Debug, Default)]
+pub struct NeighbourList {
+    /// `idx[i * MAX_NEIGHBOURS .. + count[i]]` are the neighbours of i (excluding i),
+    /// in increasing index order.
+    pub idx: Vec<u32>,
+    /// Neighbour count of each particle.
+    pub count: Vec<u32>,
+}
+
+impl NeighbourList {
+    /// Rebuilds the lists for the particles with `need(i)`, over a grid
+    /// already sorted to the order of `x`, `z`. Returns the index of a particle
+    /// whose list overflowed, if any (its list is truncated).
+    pub fn build<F: Fn(usize) -> bool + Sync>(
+        &mut self,
+        pool: &rayon::ThreadPool,
+        grid: &CellGrid,
+        x: &[f64],
+        z: &[f64],
+        radius: f64,
+        need: F,
+    ) -> Option<usize> {
+        use rayon::prelude::*;
+        const CH: usize = 256;
+        let n = x.len();
+        self.idx.resize(n * MAX_NEIGHBOURS, 0);
+        self.count.resize(n, 0);
+        let r2max = radius * radius;
+        let overflow = pool.install(|| {
+            self.idx
+                .par_chunks_mut(CH * MAX_NEIGHBOURS)
+                .zip(self.count.par_chunks_mut(CH))
+                .enumerate()
+                .map(|(c, (idx, cnt))| {
+                    let mut over = None;
+                    for (k, count) in cnt.iter_mut().enumerate() {
+                        let i = c * CH + k;
+                        *count = 0;
+                        if !need(i) {
+                            continue;
+                        }
+                        let list = &mut idx[k * MAX_NEIGHBOURS..(k + 1) * MAX_NEIGHBOURS];
+                        let mut m = 0;
+                        for (a, b) in grid.block_ranges(x[i], z[i]) {
+                            for j in a..b {
+                                let d2 = (x[i] - x[j]).powi(2) + (z[i] - z[j]).powi(2);
+                                if d2 < r2max && j != i {
+                                    if m < MAX_NEIGHBOURS {
+                                        list[m] = j as u32;
+                                        m += 1;
+                                    } else if over.is_none() {
+                                        over = Some(i);
+                                    }
+                                }
+                            }
+                        }
+                        *count = m as u32;
+                    }
+                    over
+                })
+                .reduce(|| None, |a, b| a.or(b))
+        });
+        overflow
+    }
+
+    /// The neighbours of particle i.
+    #[inline(always)]
+    pub fn of(&self, i: usize) -> &[u32] {
+        let s = i * MAX_NEIGHBOURS;
+        &self.idx[s..s + self.count[i] as usize]
+    }
+}

@@ -7,7 +7,7 @@ use crate::colagrossi2003_kernel::Kernel;
 use crate::ferrari2009_diffusion as ferrari;
 use crate::hu_adams2006_pressure as hu_adams;
 use crate::mahdavi2015_walls::repulsion;
-use crate::neighbours::CellGrid;
+use crate::neighbours::{CellGrid, NeighbourList};
 use crate::particles::Kind;
 
 /// Constants every operator needs.
@@ -35,6 +35,8 @@ pub struct Params {
 pub struct View<'a> {
     /// Cell grid (particles sorted by cell).
     pub grid: &'a CellGrid,
+    /// Neighbour lists of this step (radius support + skin).
+    pub nbrs: &'a NeighbourList,
     /// Horizontal position.
     pub x: &'a [f64],
     /// Vertical position.
@@ -88,12 +90,13 @@ pub fn fluid_rates(v: &View, prm: &Params, i: usize) -> Rates {
     let mut rx = 0.0;
     let mut rz = 0.0;
     let mut pairs = 0u32;
-    for (a, b) in v.grid.block_ranges(xi, zi) {
-        for j in a..b {
+    for &j in v.nbrs.of(i) {
+        let j = j as usize;
+        {
             let dx = xi - v.x[j];
             let dz = zi - v.z[j];
             let r2 = dx * dx + dz * dz;
-            if r2 >= k.support2 || j == i {
+            if r2 >= k.support2 {
                 continue;
             }
             pairs += 1;
@@ -137,8 +140,9 @@ pub fn wall_pressure(v: &View, prm: &Params, i: usize) -> f64 {
     let (xi, zi) = (v.x[i], v.z[i]);
     let mut num = 0.0;
     let mut den = 0.0;
-    for (a, b) in v.grid.block_ranges(xi, zi) {
-        for j in a..b {
+    for &j in v.nbrs.of(i) {
+        let j = j as usize;
+        {
             if v.kind[j] != Kind::Fluid {
                 continue;
             }

@@ -9,7 +9,7 @@ use crate::colagrossi2003_kernel::Kernel;
 use crate::error::{Error, Result};
 use crate::mahdavi2015_walls as walls;
 use crate::monaghan1994_eos::Eos;
-use crate::neighbours::CellGrid;
+use crate::neighbours::{CellGrid, NeighbourList};
 use crate::operators::{self, Params, Rates, View};
 use crate::particles::{Kind, Particles};
 use crate::scene::Scene;
@@ -86,6 +86,8 @@ pub struct Simulation {
     prm: Params,
     p: Particles,
     grid: CellGrid,
+    nbrs: NeighbourList,
+    skin: f64,
     domain: [[f64; 2]; 2],
     // Derived per-particle fields at the current stage.
     pres: Vec<f64>,
@@ -232,6 +234,8 @@ impl Simulation {
             prm,
             p,
             grid,
+            nbrs: NeighbourList::default(),
+            skin,
             domain,
             pres: vec![0.0; n],
             vol: vec![0.0; n],
@@ -250,7 +254,7 @@ impl Simulation {
             threads,
             pool: build_pool(threads)?,
         };
-        sim.sort();
+        sim.sort()?;
         sim.derive();
         Ok(sim)
     }
@@ -322,16 +326,36 @@ impl Simulation {
         self.domain
     }
 
-    fn sort(&mut self) {
+    /// Sorts the particles by cell and rebuilds the neighbour lists.
+    fn sort(&mut self) -> Result<()> {
         let mut order = std::mem::take(&mut self.order);
         self.grid.sort(&self.p.x, &self.p.z, &mut order);
         self.p.permute(&order, &mut self.scratch);
         self.order = order;
+        let radius = self.prm.kernel.support() + self.skin;
+        let over = self
+            .nbrs
+            .build(&self.pool, &self.grid, &self.p.x, &self.p.z, radius, |_| {
+                true
+            });
+        if let Some(i) = over {
+            return Err(Error::Unstable {
+                t: self.time,
+                cause: format!(
+                    "particles clustered at ({:.4}, {:.4}): more than {} neighbours",
+                    self.p.x[i],
+                    self.p.z[i],
+                    crate::neighbours::MAX_NEIGHBOURS
+                ),
+            });
+        }
+        Ok(())
     }
 
     fn view(&self) -> View<'_> {
         View {
             grid: &self.grid,
+            nbrs: &self.nbrs,
             x: &self.p.x,
             z: &self.p.z,
             u: &self.p.u,
@@ -443,7 +467,7 @@ impl Simulation {
             )));
         }
         let n = self.p.len();
-        self.sort();
+        self.sort()?;
         self.ensure_buffers(n);
         let mut pairs = self.evaluate();
         // Time step from the stage-1 state and rates.
@@ -643,18 +667,30 @@ impl Simulation {
     /// Unphysical requests return an error and change nothing.
     pub fn set_inflow(&mut self, q: f64, h_in: f64) -> Result<()> {
         if !(q.is_finite() && q >= 0.0) {
-            return Err(Error::Input(format!("inflow discharge must be finite and ≥ 0, got {q}")));
+            return Err(Error::Input(format!(
+                "inflow discharge must be finite and ≥ 0, got {q}"
+            )));
         }
         if !(h_in.is_finite() && h_in > 0.0) {
-            return Err(Error::Input(format!("inflow depth must be finite and > 0, got {h_in}")));
+            return Err(Error::Input(format!(
+                "inflow depth must be finite and > 0, got {h_in}"
+            )));
         }
-        Err(Error::Input(format!("scene `{}` has no inflow boundary", self.scene.name)))
+        Err(Error::Input(format!(
+            "scene `{}` has no inflow boundary",
+            self.scene.name
+        )))
     }
 
     /// The co-simulation outputs at the current state.
     pub fn outputs(&mut self) -> Outputs {
         let d = self.diagnostics();
-        Outputs { t: d.t, fluid_particles: d.fluid_particles, probes: d.probes, ..Default::default() }
+        Outputs {
+            t: d.t,
+            fluid_particles: d.fluid_particles,
+            probes: d.probes,
+            ..Default::default()
+        }
     }
 
     /// The full state as bytes (see [`crate::state`]).
@@ -709,7 +745,7 @@ impl Simulation {
         self.total_pairs = pairs;
         self.p = p;
         self.ensure_buffers(self.p.len());
-        self.sort();
+        self.sort()?;
         self.derive();
         Ok(())
     }
