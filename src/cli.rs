@@ -107,6 +107,33 @@ pub fn main(args: &[String]) -> Result<()> {
                 None => Ok(()),
             }
         }
+        "validate" => {
+            let case = f.positional.first().map(String::as_str).unwrap_or("tank");
+            let out = f
+                .out
+                .clone()
+                .unwrap_or_else(|| PathBuf::from("out").join(format!("validate-{case}")));
+            let opts = crate::validate::ValidateOptions {
+                out: out.clone(),
+                h_over_dx: f.h_over_dx.map(|n| vec![n]),
+                threads: f.threads,
+                t_end: f.t_end,
+                progress: !f.quiet,
+            };
+            match case {
+                "tank" => {
+                    let rows = crate::validate::tank(&opts)?;
+                    crate::validate::tank_final_states(rows[0].h_over_dx, f.t_end, &out)?;
+                }
+                other => {
+                    return Err(Error::Input(format!(
+                        "unknown validation case `{other}` (cases: tank)"
+                    )))
+                }
+            }
+            eprintln!("validation outputs in {}", out.display());
+            Ok(())
+        }
         "help" | "--help" | "-h" => {
             println!("{USAGE}");
             Ok(())

@@ -24,10 +24,12 @@ pub mod monaghan1994_eos;
 pub mod neighbours;
 pub mod operators;
 pub mod particles;
+pub mod reference;
 pub mod runner;
 pub mod scene;
 pub mod simulation;
 pub mod state;
+pub mod validate;
 
 pub use error::{Error, Result};
 pub use scene::Scene;

@@ -164,6 +164,58 @@ impl Progress {
     }
 }
 
+/// The charts of a run: E_pot drift against t* (the paper's Fig. 3) and the
+/// final particles coloured by p/(ρ0 g H).
+fn write_run_charts(
+    scene: &Scene,
+    sim: &Simulation,
+    series: &[Diagnostics],
+    dir: &Path,
+) -> Result<()> {
+    use crate::io::plot::{Chart, Series, Style, PALETTE};
+    let e0 = series.first().map(|d| d.e_pot).unwrap_or(1.0);
+    let (x, y): (Vec<f64>, Vec<f64>) = series
+        .iter()
+        .map(|d| (d.t / scene.t_scale(), (d.e_pot - e0) / e0))
+        .unzip();
+    let mut c = Chart::new(
+        &format!("{}: potential-energy drift", scene.name),
+        "t* = t sqrt(g/H)",
+        "[E_pot(t) - E_pot(0)] / E_pot(0)",
+    );
+    c.add(Series::new(
+        "E_pot drift",
+        x,
+        y,
+        PALETTE[0],
+        Style::Line { width: 2 },
+    ));
+    let path = dir.join("e_pot_drift.png");
+    c.save_png(&path)
+        .map_err(|e| Error::Io(format!("{}: {e}", path.display())))?;
+    let p = sim.particles();
+    let rho_g_h = scene.physics.rho0 * scene.physics.g * scene.resolution.reference_depth;
+    let (mut xs, mut zs, mut vs) = (Vec::new(), Vec::new(), Vec::new());
+    for i in 0..p.len() {
+        xs.push(p.x[i]);
+        zs.push(p.z[i]);
+        vs.push(if p.kind[i] == Kind::Fluid {
+            sim.pressures()[i] / rho_g_h
+        } else {
+            f64::NAN
+        });
+    }
+    let title = format!("{} at t = {:.3} s, p/(rho0 g H)", scene.name, sim.time());
+    crate::validate::particle_png(
+        &xs,
+        &zs,
+        &vs,
+        &title,
+        Some((0.0, 1.0)),
+        &dir.join("particles_final.png"),
+    )
+}
+
 /// Runs a scene to its end time and writes the outputs.
 pub fn run(scene: Scene, opts: &RunOptions) -> Result<(Summary, Vec<Diagnostics>)> {
     let t_end = scene.t_end();
@@ -245,6 +297,7 @@ pub fn run(scene: Scene, opts: &RunOptions) -> Result<(Summary, Vec<Diagnostics>
     }
     let wall_s = start.elapsed().as_secs_f64();
     prog.finish();
+    let mut sim = sim;
     let dl = sim.diagnostics();
     if series.last().map(|d| d.t) != Some(dl.t) {
         series.push(dl.clone());
@@ -286,6 +339,7 @@ pub fn run(scene: Scene, opts: &RunOptions) -> Result<(Summary, Vec<Diagnostics>
         t_reached: sim.time(),
     };
     if let Some(dir) = &opts.out {
+        write_run_charts(&scene, &sim, &series, dir)?;
         let json = serde_json::to_string_pretty(&summary).map_err(|e| Error::Io(e.to_string()))?;
         std::fs::write(dir.join("summary.json"), json)?;
     }
