@@ -189,3 +189,63 @@ pub fn interpolate_pressure(v: &View, prm: &Params, x: f64, z: f64) -> Option<f6
     }
     (den > 0.0).then(|| num / den)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The Hu–Adams sum reproduces ∇p/ρ of a linear pressure field at an
+    /// (tolerance 0.5 %: the lattice first moment of the truncated kernel, see
+    /// the kernel tests)
+    /// interior lattice particle, and the continuity sum the divergence of a
+    /// linear velocity field.
+    #[test]
+    fn linear_fields_are_differentiated_exactly_enough() {
+        let dx = 0.01;
+        let n = 15;
+        let (mut x, mut z) = (Vec::new(), Vec::new());
+        for j in 0..n {
+            for i in 0..n {
+                x.push(i as f64 * dx);
+                z.push(j as f64 * dx);
+            }
+        }
+        let m = x.len();
+        let rho0 = 1000.0;
+        let (b, c) = (300.0, -9810.0); // ∂p/∂x, ∂p/∂z
+        let (ux, wz) = (0.7, -0.2); // u = ux·x, w = wz·z: div = ux + wz
+        let p: Vec<f64> = (0..m).map(|k| 5000.0 + b * x[k] + c * z[k]).collect();
+        let u: Vec<f64> = x.iter().map(|&v| ux * v).collect();
+        let w: Vec<f64> = z.iter().map(|&v| wz * v).collect();
+        let rho = vec![rho0; m];
+        let mass = vec![rho0 * dx * dx; m];
+        let vol = vec![dx * dx; m];
+        let c_s = vec![30.0; m];
+        let roc2 = vec![rho0 / 900.0; m];
+        let kind = vec![Kind::Fluid; m];
+        let kernel = Kernel::new(dx, 3.0);
+        let mut grid = CellGrid::new([-0.05, 0.2], [-0.05, 0.2], kernel.support() + 0.25 * dx);
+        let mut order = Vec::new();
+        grid.sort(&x, &z, &mut order);
+        let perm = |v: &Vec<f64>| order.iter().map(|&k| v[k]).collect::<Vec<f64>>();
+        let (x, z, p, u, w) = (perm(&x), perm(&z), perm(&p), perm(&u), perm(&w));
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+        let mut nbrs = NeighbourList::default();
+        assert!(nbrs.build(&pool, &grid, &x, &z, kernel.support() + 0.25 * dx, |_| true).is_none());
+        let v = View { grid: &grid, nbrs: &nbrs, x: &x, z: &z, u: &u, w: &w, rho: &rho, mass: &mass, kind: &kind, p: &p, vol: &vol, c: &c_s, roc2: &roc2 };
+        let prm = Params { kernel, g: 0.0, hydrostatic_correction: false, density_diffusion: false, repulsion: false, repulsion_r0: 0.5 * dx, repulsion_a: 0.0 };
+        let centre = (0..m).find(|&k| (x[k] - 0.07).abs() < 1e-9 && (z[k] - 0.07).abs() < 1e-9).unwrap();
+        let r = fluid_rates(&v, &prm, centre);
+        assert!((r.du + b / rho0).abs() < 5e-3 * (b / rho0).abs(), "du {} vs {}", r.du, -b / rho0);
+        assert!((r.dw + c / rho0).abs() < 5e-3 * (c / rho0).abs(), "dw {} vs {}", r.dw, -c / rho0);
+        let div = -r.drho / rho0;
+        assert!((div - (ux + wz)).abs() < 5e-3 * (ux + wz).abs(), "div {div}");
+        assert!(r.pairs >= 24 && r.pairs <= 32, "{}", r.pairs);
+        // A constant field gives no force at all (exact lattice symmetry).
+        let pc = vec![5000.0; m];
+        let vc = View { p: &pc, ..v };
+        let rc = fluid_rates(&vc, &prm, centre);
+        let scale = 5000.0 / (rho0 * dx);
+        assert!(rc.du.abs() < 1e-10 * scale && rc.dw.abs() < 1e-10 * scale, "{} {}", rc.du, rc.dw);
+    }
+}
