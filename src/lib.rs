@@ -30,6 +30,8 @@ pub mod scene;
 pub mod simulation;
 pub mod state;
 pub mod validate;
+pub mod ffi;
+pub mod fmu_package;
 
 pub use error::{Error, Result};
 pub use scene::Scene;

@@ -1,6 +1,6 @@
 //! FMI 2.0 platform types, as in the standard headers `fmi2TypesPlatform.h`
 //! and `fmi2FunctionTypes.h` (default platform).
-#![allow(non_camel_case_types, non_snake_case)]
+#![allow(non_camel_case_types, non_snake_case, non_upper_case_globals)]
 
 use std::ffi::{c_char, c_int, c_uint, c_void};
 
@@ -66,14 +66,7 @@ pub const fmi2Terminated: c_int = 3;
 /// `fmi2CallbackLogger`: `(env, instanceName, status, category, message, ...)`,
 /// `message` a printf format. Called here with `"%s"` and the text.
 pub type fmi2CallbackLogger = Option<
-    unsafe extern "C" fn(
-        fmi2ComponentEnvironment,
-        fmi2String,
-        c_int,
-        fmi2String,
-        fmi2String,
-        ...
-    ),
+    unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, c_int, fmi2String, fmi2String, ...),
 >;
 /// `fmi2CallbackAllocateMemory` (`calloc`-like; not used by this FMU).
 pub type fmi2CallbackAllocateMemory = Option<unsafe extern "C" fn(usize, usize) -> *mut c_void>;

@@ -17,6 +17,10 @@ pub mod c_api;
 /// cbindgen:ignore
 pub mod fmi2;
 /// cbindgen:ignore
+mod fmi2_instance;
+/// cbindgen:ignore
+pub mod fmi2_state;
+/// cbindgen:ignore
 pub mod fmi2_types;
 pub mod model;
 pub mod model_description;
@@ -71,7 +75,10 @@ pub(crate) fn guard<T>(f: impl FnOnce() -> T, on_panic: impl FnOnce(String) -> T
 ///
 /// # Safety
 /// `p` must be NULL or point to a NUL-terminated string that outlives `'a`.
-pub(crate) unsafe fn c_str<'a>(p: *const c_char, what: &str) -> std::result::Result<&'a str, String> {
+pub(crate) unsafe fn c_str<'a>(
+    p: *const c_char,
+    what: &str,
+) -> std::result::Result<&'a str, String> {
     if p.is_null() {
         return Err(format!("{what} is NULL"));
     }
@@ -113,10 +120,13 @@ mod tests {
 
     #[test]
     fn guard_catches_panics() {
-        let r = guard(|| -> i32 { panic!("boom") }, |m| {
-            assert!(m.contains("boom"));
-            -1
-        });
+        let r = guard(
+            || -> i32 { panic!("boom") },
+            |m| {
+                assert!(m.contains("boom"));
+                -1
+            },
+        );
         assert_eq!(r, -1);
         assert_eq!(guard(|| 3, |_| 0), 3);
     }

@@ -15,18 +15,18 @@
 //! inflow boundary ignores them (one warning).
 
 use super::variables::{
-    index_of_role, Causality, Role, Value, Var, VarType, Variability, PROBE_SLOTS, VARIABLES,
+    index_of_role, Causality, Role, Value, Var, Variability, PROBE_SLOTS, VARIABLES,
 };
 use crate::error::{Error, Result};
 use crate::scene::{Probe, Scene};
 use crate::simulation::Simulation;
-use crate::state::{Reader, Writer};
 use std::path::{Path, PathBuf};
+
+#[path = "model_state.rs"]
+mod state;
 
 /// Name of the default scene file inside the FMU's resources folder.
 pub const RESOURCE_SCENE: &str = "scene.toml";
-
-const STATE_MAGIC: u64 = u64::from_le_bytes(*b"WSPHFMU1");
 
 /// Whether the scene reacts to `q_in` / `h_in`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -137,8 +137,10 @@ impl Model {
     /// computed first (building the simulation) if they are not current.
     pub fn get(&mut self, idx: usize) -> Result<&Value> {
         let var = &VARIABLES[idx];
-        if matches!(var.causality, Causality::Output | Causality::CalculatedParameter)
-            && !self.is_built()
+        if matches!(
+            var.causality,
+            Causality::Output | Causality::CalculatedParameter
+        ) && !self.is_built()
         {
             self.ensure_built()?;
             self.refresh_outputs()?;
@@ -165,7 +167,11 @@ impl Model {
                 var.name,
                 var.causality.as_str(),
                 var.variability.as_str(),
-                if initialized { "after initialization" } else { "by the importer" }
+                if initialized {
+                    "after initialization"
+                } else {
+                    "by the importer"
+                }
             )));
         }
         check_range(var, &value)?;
@@ -188,7 +194,9 @@ impl Model {
     /// Sets the start time (s) of the experiment.
     pub fn setup(&mut self, start_time: f64) -> Result<()> {
         if !start_time.is_finite() {
-            return Err(input_err(format!("start time must be finite, got {start_time}")));
+            return Err(input_err(format!(
+                "start time must be finite, got {start_time}"
+            )));
         }
         self.start_time = start_time;
         if self.sim.as_ref().map_or(true, |s| s.time() == 0.0) {
@@ -364,13 +372,15 @@ impl Model {
             // HOOK(lead): use a `Simulation::has_inflow()` query once it exists.
             Err(Error::Input(m)) if self.inflow == Inflow::Unknown && m.contains("no inflow") => {
                 self.inflow = Inflow::Absent;
-                self.warnings.push(format!(
-                    "{m}: the inputs q_in and h_in are ignored"
-                ));
+                self.warnings
+                    .push(format!("{m}: the inputs q_in and h_in are ignored"));
             }
             Err(e) => return Err(e),
         }
-        self.put(Role::HasInflow, Value::Boolean(self.inflow == Inflow::Present));
+        self.put(
+            Role::HasInflow,
+            Value::Boolean(self.inflow == Inflow::Present),
+        );
         Ok(())
     }
 
@@ -379,7 +389,9 @@ impl Model {
     /// unusable until [`Model::restore`] (the outputs keep their last values).
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<()> {
         if !(h.is_finite() && h > 0.0) {
-            return Err(input_err(format!("communication step size must be > 0, got {h}")));
+            return Err(input_err(format!(
+                "communication step size must be > 0, got {h}"
+            )));
         }
         let tol = 1e-9 * self.time.abs().max(1.0);
         if !(t.is_finite() && (t - self.time).abs() <= tol) {
@@ -420,7 +432,10 @@ impl Model {
             (Role::FluidVolume, o.fluid_particles as f64 * dx * dx),
         ];
         for k in 0..PROBE_SLOTS {
-            new.push((Role::ProbePressure(k), o.probes.get(k).copied().unwrap_or(0.0)));
+            new.push((
+                Role::ProbePressure(k),
+                o.probes.get(k).copied().unwrap_or(0.0),
+            ));
         }
         if let Some((r, v)) = new.iter().find(|(_, v)| !v.is_finite()) {
             return Err(Error::Unstable {
@@ -435,127 +450,10 @@ impl Model {
         self.put(Role::FluidParticles, Value::Integer(n));
         Ok(())
     }
-
-    /// The complete model state: every value, the time, and the simulation
-    /// bytes ([`Simulation::save_state`]); `tag` identifies the model
-    /// (the FMU's GUID) and is checked by [`Model::restore`].
-    pub fn save(&self, tag: &str) -> Vec<u8> {
-        let mut w = Writer::default();
-        w.u64(STATE_MAGIC);
-        w.bytes(tag.as_bytes());
-        w.u64(self.values.len() as u64);
-        for (v, set) in self.values.iter().zip(&self.user_set) {
-            match v {
-                Value::Real(x) => w.f64(*x),
-                Value::Integer(i) => w.u64(*i as i64 as u64),
-                Value::Boolean(b) => w.u64(*b as u64),
-                Value::String(s) => w.bytes(s.as_bytes()),
-            }
-            w.u64(*set as u64);
-        }
-        w.f64(self.start_time);
-        w.f64(self.time);
-        w.u64(self.inflow as u64);
-        let (q, h) = self.applied.unwrap_or((f64::NAN, f64::NAN));
-        w.u64(self.applied.is_some() as u64);
-        w.f64(q);
-        w.f64(h);
-        match self.sim.as_ref().filter(|_| !self.dirty) {
-            Some(sim) => w.bytes(&sim.save_state()),
-            None => w.bytes(&[]),
-        }
-        w.0
-    }
-
-    /// Checks the header of bytes from [`Model::save`] (cheap).
-    pub fn check_state(bytes: &[u8], tag: &str) -> Result<()> {
-        let mut r = Reader::new(bytes);
-        if r.u64()? != STATE_MAGIC {
-            return Err(Error::State("not a weirsph FMU state".into()));
-        }
-        if r.bytes()? != tag.as_bytes() {
-            return Err(Error::State(
-                "the state belongs to another FMU (GUID differs)".into(),
-            ));
-        }
-        Ok(())
-    }
-
-    /// Restores bytes from [`Model::save`] (possibly of another process).
-    /// On error nothing changes.
-    pub fn restore(&mut self, bytes: &[u8], tag: &str) -> Result<()> {
-        Model::check_state(bytes, tag)?;
-        let mut r = Reader::new(bytes);
-        r.u64()?;
-        r.bytes()?;
-        let bad = |m: &str| Error::State(m.to_string());
-        if r.u64()? != VARIABLES.len() as u64 {
-            return Err(bad("variable count differs"));
-        }
-        let mut values = Vec::with_capacity(VARIABLES.len());
-        let mut user_set = Vec::with_capacity(VARIABLES.len());
-        for var in VARIABLES {
-            values.push(match var.ty {
-                VarType::Real => Value::Real(r.f64()?),
-                VarType::Integer => Value::Integer(r.u64()? as i64 as i32),
-                VarType::Boolean => Value::Boolean(r.u64()? != 0),
-                VarType::String => Value::String(
-                    String::from_utf8(r.bytes()?.to_vec()).map_err(|_| bad("string not UTF-8"))?,
-                ),
-            });
-            user_set.push(r.u64()? != 0);
-        }
-        let start_time = r.f64()?;
-        let time = r.f64()?;
-        let inflow = match r.u64()? {
-            0 => Inflow::Unknown,
-            1 => Inflow::Absent,
-            2 => Inflow::Present,
-            _ => return Err(bad("bad inflow flag")),
-        };
-        let has_applied = r.u64()? != 0;
-        let (q, h) = (r.f64()?, r.f64()?);
-        let sim_bytes = r.bytes()?;
-        if !r.done() {
-            return Err(bad("trailing bytes after the FMU state"));
-        }
-        let threads = match values[index_of_role(Role::Threads)] {
-            Value::Integer(n) => thread_count(n),
-            _ => return Err(bad("bad thread count")),
-        };
-        if sim_bytes.is_empty() {
-            self.sim = None;
-        } else {
-            // Restore in place when the scene is the same (cheaper); else rebuild.
-            // Either fails before changing anything.
-            let in_place = self
-                .sim
-                .as_mut()
-                .is_some_and(|s| s.restore_state(sim_bytes).is_ok());
-            if !in_place {
-                self.sim = Some(Simulation::from_state(sim_bytes)?);
-            }
-        }
-        self.dirty = self.sim.is_none();
-        if let Some(s) = self.sim.as_mut().filter(|s| s.threads() != threads) {
-            s.set_threads(threads)?;
-        }
-        self.values = values;
-        self.user_set = user_set;
-        self.start_time = start_time;
-        self.time = time;
-        self.inflow = inflow;
-        // Hand the inputs to the simulation again before the next step: the
-        // simulation's own state need not carry them (set_inflow with the
-        // values in force is a no-op otherwise).
-        let _ = (has_applied, q, h);
-        self.applied = None;
-        Ok(())
-    }
 }
 
 /// 0 → all cores.
-fn thread_count(n: i32) -> usize {
+pub(crate) fn thread_count(n: i32) -> usize {
     if n > 0 {
         n as usize
     } else {
@@ -589,7 +487,9 @@ fn check_range(var: &Var, value: &Value) -> Result<()> {
         return Err(input_err(format!("`h_in` must be > 0, got {x}")));
     }
     if var.role == Role::HOverDx && x > 0.0 && x < 2.0 {
-        return Err(input_err(format!("`h_over_dx` must be 0 or within 2..2000, got {x}")));
+        return Err(input_err(format!(
+            "`h_over_dx` must be 0 or within 2..2000, got {x}"
+        )));
     }
     Ok(())
 }
@@ -606,7 +506,8 @@ mod tests {
     #[test]
     fn steps_saves_and_restores_bit_exactly() {
         let mut m = Model::new(None).unwrap();
-        m.set(idx("scene"), Value::String("tank".into()), false).unwrap();
+        m.set(idx("scene"), Value::String("tank".into()), false)
+            .unwrap();
         m.setup(0.0).unwrap();
         m.initialize().unwrap();
         assert!(m.take_warnings().iter().any(|w| w.contains("ignored")));

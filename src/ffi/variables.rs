@@ -329,9 +329,7 @@ impl Var {
             R::HIn => Value::Real(DEFAULT_H_IN),
             R::Scene => Value::String(default_name.to_string()),
             R::HOverDx => Value::Real(DEFAULT_H_OVER_DX),
-            R::HydrostaticCorrection => {
-                Value::Boolean(default_scene.scheme.hydrostatic_correction)
-            }
+            R::HydrostaticCorrection => Value::Boolean(default_scene.scheme.hydrostatic_correction),
             R::Threads => Value::Integer(1),
             R::WeirHeight | R::WeirX | R::FlumeLength => Value::Real(0.0),
             R::ProbeX(k) => Value::Real(probe(k).map_or(0.0, |p| p.x)),
@@ -368,14 +366,21 @@ mod tests {
     fn table_is_consistent() {
         for (i, a) in VARIABLES.iter().enumerate() {
             for b in &VARIABLES[i + 1..] {
-                assert_ne!(a.vr, b.vr, "{} and {} share a value reference", a.name, b.name);
+                assert_ne!(
+                    a.vr, b.vr,
+                    "{} and {} share a value reference",
+                    a.name, b.name
+                );
                 assert_ne!(a.name, b.name);
                 assert_ne!(a.role, b.role);
             }
             if let Some(u) = a.unit {
                 assert!(UNITS.iter().any(|(n, _)| *n == u), "unit {u}");
             }
-            let calc = matches!(a.causality, Causality::Output | Causality::CalculatedParameter);
+            let calc = matches!(
+                a.causality,
+                Causality::Output | Causality::CalculatedParameter
+            );
             let s = Scene::builtin("tank").unwrap();
             assert_eq!(a.start(&s, "tank").is_none(), calc, "{}", a.name);
             if let Some(v) = a.start(&s, "tank") {

@@ -1,0 +1,455 @@
+//! The 34 FMI 2.0 functions (Co-Simulation plus the common ones) with
+//! their standard unprefixed names, exported from the cdylib.
+//!
+//! A thin shell: each function checks its pointers, catches panics and
+//! calls [`Instance`] / [`Model`](super::model::Model). This file has the
+//! life cycle, get/set and fmi2DoStep; [`super::fmi2_state`] has the FMU
+//! state functions, the status queries and the functions not supported
+//! for this Co-Simulation FMU (they return `fmi2Error` and log why).
+//!
+//! # Safety
+//! Every function follows the FMI 2.0 calling convention: `c` is NULL or
+//! a component returned by [`fmi2Instantiate`] and not yet freed; array
+//! arguments point to at least the given number of elements (they may be
+//! NULL when the count is 0); strings are NUL-terminated UTF-8; an
+//! instance is used from one thread at a time. NULL components and
+//! arrays are detected and rejected.
+#![allow(non_snake_case, clippy::missing_safety_doc)]
+
+use super::fmi2_instance::*;
+use super::fmi2_types::*;
+use super::model::Model;
+use super::model_description::{guid, LOG_CATEGORIES};
+use super::variables::Value;
+use super::{c_str, c_string, guard};
+use std::ffi::{c_char, c_int, CString};
+use std::ptr;
+
+/// `&[T]` from a C array; `None` if NULL with `n > 0`.
+pub(super) unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
+    match (n, p.is_null()) {
+        (0, _) => Some(&[]),
+        (_, true) => None,
+        // SAFETY: non-NULL and `n` elements long per the calling convention.
+        _ => Some(unsafe { std::slice::from_raw_parts(p, n) }),
+    }
+}
+
+/// `&mut [T]` from a C array; `None` if NULL with `n > 0`.
+pub(super) unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
+    match (n, p.is_null()) {
+        (0, _) => Some(&mut []),
+        (_, true) => None,
+        // SAFETY: non-NULL and `n` elements long per the calling convention.
+        _ => Some(unsafe { std::slice::from_raw_parts_mut(p, n) }),
+    }
+}
+
+/// Runs `f` on the instance behind `c`, catching panics (a panic puts the
+/// instance in the error phase).
+pub(super) unsafe fn with_instance(
+    c: fmi2Component,
+    f: impl FnOnce(&mut Instance) -> fmi2Status,
+) -> fmi2Status {
+    let p = c.cast::<Instance>();
+    // SAFETY: `c` is NULL or a live instance per the calling convention;
+    // the magic tag catches some stale or foreign pointers.
+    if p.is_null() || unsafe { (*p).magic } != INSTANCE_MAGIC {
+        return fmi2Status::fmi2Error;
+    }
+    guard(
+        // SAFETY: as above; the instance is used from one thread at a time.
+        || f(unsafe { &mut *p }),
+        |msg| {
+            // SAFETY: the borrow inside the closure ended with the unwind.
+            let inst = unsafe { &mut *p };
+            inst.phase = Phase::Error;
+            inst.error(&msg)
+        },
+    )
+}
+
+/// Returns `"default"`.
+#[no_mangle]
+pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
+    c"default".as_ptr()
+}
+
+/// Returns `"2.0"`.
+#[no_mangle]
+pub extern "C" fn fmi2GetVersion() -> *const c_char {
+    c"2.0".as_ptr()
+}
+
+/// Enables or disables log categories (all of them if `nCategories` is 0).
+/// Errors are always logged.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetDebugLogging(
+    c: fmi2Component,
+    loggingOn: fmi2Boolean,
+    nCategories: usize,
+    categories: *const fmi2String,
+) -> fmi2Status {
+    unsafe {
+        with_instance(c, |inst| {
+            let Some(cats) = slice(categories, nCategories) else {
+                return inst.error("fmi2SetDebugLogging: categories is NULL");
+            };
+            if cats.is_empty() {
+                inst.log.enabled = [true, loggingOn != 0, loggingOn != 0];
+            }
+            for &cat in cats {
+                let name = match c_str(cat, "category") {
+                    Ok(n) => n,
+                    Err(m) => return inst.error(&format!("fmi2SetDebugLogging: {m}")),
+                };
+                match LOG_CATEGORIES.iter().position(|(n, _)| *n == name) {
+                    Some(i) => inst.log.enabled[i] = loggingOn != 0,
+                    None => {
+                        return inst
+                            .error(&format!("fmi2SetDebugLogging: unknown category `{name}`"))
+                    }
+                }
+            }
+            fmi2Status::fmi2OK
+        })
+    }
+}
+
+unsafe fn instantiate(
+    log: &mut Log,
+    instanceName: fmi2String,
+    fmuType: c_int,
+    fmuGUID: fmi2String,
+    fmuResourceLocation: fmi2String,
+) -> Result<Box<Instance>, String> {
+    let name = unsafe { c_str(instanceName, "instanceName") }?;
+    log.name = c_string(name);
+    if fmuType != fmi2CoSimulation {
+        return Err(format!(
+            "fmuType {fmuType} is not supported: this FMU is Co-Simulation only"
+        ));
+    }
+    let expected = guid().map_err(|e| e.to_string())?;
+    let given = unsafe { c_str(fmuGUID, "fmuGUID") }?;
+    if given != expected {
+        return Err(format!(
+            "GUID {given} does not match this FMU's {expected} (stale modelDescription.xml?)"
+        ));
+    }
+    let resources = if fmuResourceLocation.is_null() {
+        None
+    } else {
+        let uri = unsafe { c_str(fmuResourceLocation, "fmuResourceLocation") }?;
+        match resource_path(uri) {
+            Ok(p) => Some(p),
+            Err(m) => {
+                log.send(
+                    fmi2Status::fmi2Warning,
+                    CAT_WARNING,
+                    &format!("{m}; using the built-in default scene"),
+                );
+                None
+            }
+        }
+    };
+    let model = Model::new(resources.clone()).map_err(|e| e.to_string())?;
+    Ok(Box::new(Instance {
+        magic: INSTANCE_MAGIC,
+        log: log.clone(),
+        phase: Phase::Instantiated,
+        model,
+        resources,
+        guid: expected,
+        strings: Vec::new(),
+    }))
+}
+
+/// Creates an instance; NULL on failure (with the reason logged). Checks
+/// `fmuType` (Co-Simulation) and the GUID; `functions` and its logger may
+/// be NULL; `fmuResourceLocation` may be NULL (built-in default scene).
+#[no_mangle]
+pub unsafe extern "C" fn fmi2Instantiate(
+    instanceName: fmi2String,
+    fmuType: c_int,
+    fmuGUID: fmi2String,
+    fmuResourceLocation: fmi2String,
+    functions: *const fmi2CallbackFunctions,
+    _visible: fmi2Boolean,
+    loggingOn: fmi2Boolean,
+) -> fmi2Component {
+    // SAFETY: `functions` is NULL or points to the importer's callbacks.
+    let callbacks = (!functions.is_null()).then(|| unsafe { *functions });
+    let mut log = Log {
+        callbacks,
+        name: CString::from(c"weirsph"),
+        enabled: [true, true, loggingOn != 0],
+    };
+    let fallback = log.clone();
+    guard(
+        || match unsafe {
+            instantiate(
+                &mut log,
+                instanceName,
+                fmuType,
+                fmuGUID,
+                fmuResourceLocation,
+            )
+        } {
+            Ok(inst) => {
+                inst.info("instantiated");
+                Box::into_raw(inst).cast()
+            }
+            Err(m) => {
+                log.send(
+                    fmi2Status::fmi2Error,
+                    CAT_ERROR,
+                    &format!("fmi2Instantiate: {m}"),
+                );
+                ptr::null_mut()
+            }
+        },
+        |m| {
+            fallback.send(fmi2Status::fmi2Error, CAT_ERROR, &m);
+            ptr::null_mut()
+        },
+    )
+}
+
+/// Frees an instance (NULL is ignored).
+#[no_mangle]
+pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
+    let p = c.cast::<Instance>();
+    // SAFETY: NULL or a live instance, not used again by the importer.
+    if p.is_null() || unsafe { (*p).magic } != INSTANCE_MAGIC {
+        return;
+    }
+    guard(
+        || {
+            let mut inst = unsafe { Box::from_raw(p) };
+            inst.magic = 0;
+            drop(inst);
+        },
+        |_| (),
+    )
+}
+
+/// Sets the start time (tolerance and stop time are accepted and unused).
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetupExperiment(
+    c: fmi2Component,
+    _toleranceDefined: fmi2Boolean,
+    _tolerance: fmi2Real,
+    startTime: fmi2Real,
+    stopTimeDefined: fmi2Boolean,
+    stopTime: fmi2Real,
+) -> fmi2Status {
+    unsafe {
+        with_instance(c, |inst| {
+            if let Err(s) = inst.require("fmi2SetupExperiment", &[Phase::Instantiated]) {
+                return s;
+            }
+            if stopTimeDefined != 0 && !(stopTime >= startTime) {
+                return inst.error(&format!(
+                    "fmi2SetupExperiment: stop time {stopTime} is before start time {startTime}"
+                ));
+            }
+            let r = inst.model.setup(startTime);
+            inst.finish("fmi2SetupExperiment", r)
+        })
+    }
+}
+
+/// Enters Initialization Mode.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
+    unsafe {
+        with_instance(c, |inst| {
+            if let Err(s) = inst.require("fmi2EnterInitializationMode", &[Phase::Instantiated]) {
+                return s;
+            }
+            inst.phase = Phase::Initialization;
+            fmi2Status::fmi2OK
+        })
+    }
+}
+
+/// Builds the simulation from the parameters, applies the inputs,
+/// computes the outputs and enters Step Mode.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
+    unsafe {
+        with_instance(c, |inst| {
+            if let Err(s) = inst.require("fmi2ExitInitializationMode", &[Phase::Initialization]) {
+                return s;
+            }
+            let r = inst.model.initialize();
+            let s = inst.finish("fmi2ExitInitializationMode", r);
+            if inst.phase == Phase::Initialization {
+                inst.phase = Phase::StepComplete;
+                if let Some(sim) = inst.model.simulation() {
+                    let msg = format!(
+                        "initialized: scene `{}`, dx = {} m, {} threads",
+                        sim.scene().name,
+                        sim.dx(),
+                        sim.threads()
+                    );
+                    inst.info(&msg);
+                }
+            }
+            s
+        })
+    }
+}
+
+/// Ends the simulation (values stay readable).
+#[no_mangle]
+pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
+    unsafe {
+        with_instance(c, |inst| {
+            if let Err(s) = inst.require("fmi2Terminate", &[Phase::StepComplete]) {
+                return s;
+            }
+            inst.phase = Phase::Terminated;
+            fmi2Status::fmi2OK
+        })
+    }
+}
+
+/// Back to the state after fmi2Instantiate (all values at their start values).
+#[no_mangle]
+pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
+    unsafe {
+        with_instance(c, |inst| match Model::new(inst.resources.clone()) {
+            Ok(m) => {
+                inst.model = m;
+                inst.phase = Phase::Instantiated;
+                fmi2Status::fmi2OK
+            }
+            Err(e) => {
+                inst.phase = Phase::Error;
+                inst.error(&format!("fmi2Reset: {e}"))
+            }
+        })
+    }
+}
+
+macro_rules! getter {
+    ($(#[$doc:meta])* $fname:ident, $t:ty, $ty:literal, $conv:expr) => {
+        $(#[$doc])*
+        #[no_mangle]
+        pub unsafe extern "C" fn $fname(
+            c: fmi2Component,
+            vr: *const fmi2ValueReference,
+            nvr: usize,
+            value: *mut $t,
+        ) -> fmi2Status {
+            unsafe {
+                with_instance(c, |inst| {
+                    let (Some(vrs), Some(out)) = (slice(vr, nvr), slice_mut(value, nvr)) else {
+                        return inst.error(concat!(stringify!($fname), ": NULL array"));
+                    };
+                    inst.get(stringify!($fname), $ty, vrs, out, $conv)
+                })
+            }
+        }
+    };
+}
+
+getter!(
+    /// Reads Real variables (outputs are never NaN).
+    fmi2GetReal, fmi2Real, "Real", |v| match v { Value::Real(x) => *x, _ => 0.0 });
+getter!(
+    /// Reads Integer variables.
+    fmi2GetInteger, fmi2Integer, "Integer", |v| match v { Value::Integer(x) => *x, _ => 0 });
+getter!(
+    /// Reads Boolean variables.
+    fmi2GetBoolean, fmi2Boolean, "Boolean", |v| match v { Value::Boolean(b) => *b as fmi2Boolean, _ => 0 });
+
+/// Reads String variables; the strings stay valid until the next call on this instance.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetString(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2String,
+) -> fmi2Status {
+    unsafe {
+        with_instance(c, |inst| {
+            let (Some(vrs), Some(out)) = (slice(vr, nvr), slice_mut(value, nvr)) else {
+                return inst.error("fmi2GetString: NULL array");
+            };
+            let mut texts = vec![String::new(); vrs.len()];
+            let s = inst.get("fmi2GetString", "String", vrs, &mut texts, |v| match v {
+                Value::String(s) => s.clone(),
+                _ => String::new(),
+            });
+            inst.strings = texts.iter().map(|t| c_string(t)).collect();
+            for (o, cs) in out.iter_mut().zip(&inst.strings) {
+                *o = cs.as_ptr();
+            }
+            s
+        })
+    }
+}
+
+macro_rules! setter {
+    ($(#[$doc:meta])* $fname:ident, $t:ty, $ty:literal, $conv:expr) => {
+        $(#[$doc])*
+        #[no_mangle]
+        pub unsafe extern "C" fn $fname(
+            c: fmi2Component,
+            vr: *const fmi2ValueReference,
+            nvr: usize,
+            value: *const $t,
+        ) -> fmi2Status {
+            unsafe {
+                with_instance(c, |inst| {
+                    let (Some(vrs), Some(vals)) = (slice(vr, nvr), slice(value, nvr)) else {
+                        return inst.error(concat!(stringify!($fname), ": NULL array"));
+                    };
+                    inst.set(stringify!($fname), $ty, vrs, vals.iter().map($conv))
+                })
+            }
+        }
+    };
+}
+
+setter!(
+    /// Sets Real parameters and inputs; NaN and out-of-range values are
+    /// rejected with fmi2Error (nothing changes).
+    fmi2SetReal, fmi2Real, "Real", |x: &f64| Ok(Value::Real(*x)));
+setter!(
+    /// Sets Integer parameters.
+    fmi2SetInteger, fmi2Integer, "Integer", |x: &c_int| Ok(Value::Integer(*x)));
+setter!(
+    /// Sets Boolean parameters.
+    fmi2SetBoolean, fmi2Boolean, "Boolean", |x: &c_int| Ok(Value::Boolean(*x != 0)));
+setter!(
+    /// Sets String parameters.
+    fmi2SetString, fmi2String, "String",
+    |s: &fmi2String| c_str(*s, "value").map(|s| Value::String(s.to_string())));
+
+/// Advances from `currentCommunicationPoint` (must equal the FMU's time)
+/// by `communicationStepSize` (> 0, variable). A rejected call (bad step,
+/// rejected input) returns fmi2Error and changes nothing; a solver failure
+/// returns fmi2Error and moves to the error phase.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2DoStep(
+    c: fmi2Component,
+    currentCommunicationPoint: fmi2Real,
+    communicationStepSize: fmi2Real,
+    _noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
+) -> fmi2Status {
+    unsafe {
+        with_instance(c, |inst| {
+            if let Err(s) = inst.require("fmi2DoStep", &[Phase::StepComplete]) {
+                return s;
+            }
+            let r = inst
+                .model
+                .do_step(currentCommunicationPoint, communicationStepSize);
+            inst.finish("fmi2DoStep", r)
+        })
+    }
+}

@@ -1,0 +1,224 @@
+//! `modelDescription.xml` and the documentation's variables table, both
+//! generated from [`VARIABLES`] (the same table the FMU's value references
+//! come from), and the GUID: a hash of the XML, so any change of the
+//! interface changes it and `fmi2Instantiate` rejects a stale description.
+
+use super::variables::{Causality, VarType, UNITS, VARIABLES};
+use super::{default_scene, default_scene_name, MODEL_IDENTIFIER};
+use crate::error::Result;
+
+/// Default experiment of the FMU: start (s), stop (s), step (s).
+pub const DEFAULT_EXPERIMENT: (f64, f64, f64) = (0.0, 1.0, 0.01);
+
+/// Log categories: (name, description). Errors are always logged.
+pub const LOG_CATEGORIES: &[(&str, &str)] = &[
+    (
+        "logStatusError",
+        "Errors: rejected calls, invalid values, solver failures",
+    ),
+    (
+        "logStatusWarning",
+        "Warnings, e.g. inputs ignored by a scene without inflow",
+    ),
+    ("logInfo", "Progress: initialization, state save/restore"),
+];
+
+const GUID_PLACEHOLDER: &str = "@GUID@";
+
+/// Escapes text for an XML attribute or element.
+pub fn xml_escape(s: &str) -> String {
+    let mut o = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => o.push_str("&amp;"),
+            '<' => o.push_str("&lt;"),
+            '>' => o.push_str("&gt;"),
+            '"' => o.push_str("&quot;"),
+            '\'' => o.push_str("&apos;"),
+            '\n' => o.push_str("&#10;"),
+            c => o.push(c),
+        }
+    }
+    o
+}
+
+fn fnv1a(seed: u64, data: &[u8]) -> u64 {
+    let mut h = seed;
+    for &b in data {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+fn description_with(guid: &str) -> Result<String> {
+    let scene = default_scene()?;
+    let name = default_scene_name();
+    let mut x = String::new();
+    let (t0, t1, dt) = DEFAULT_EXPERIMENT;
+    x.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+    x.push_str(&format!(
+        "<fmiModelDescription fmiVersion=\"2.0\" modelName=\"{MODEL_IDENTIFIER}\" guid=\"{guid}\"\n  \
+         description=\"{}\"\n  version=\"{}\" generationTool=\"weirsph {}\"\n  \
+         variableNamingConvention=\"flat\" numberOfEventIndicators=\"0\">\n",
+        xml_escape(&format!(
+            "2-D SPH flow over a sharp-crested weir (default scene: {name})"
+        )),
+        env!("CARGO_PKG_VERSION"),
+        env!("CARGO_PKG_VERSION"),
+    ));
+    x.push_str(&format!(
+        "  <CoSimulation modelIdentifier=\"{MODEL_IDENTIFIER}\" needsExecutionTool=\"false\"\n    \
+         canHandleVariableCommunicationStepSize=\"true\" canInterpolateInputs=\"false\"\n    \
+         maxOutputDerivativeOrder=\"0\" canRunAsynchronuously=\"false\"\n    \
+         canBeInstantiatedOnlyOncePerProcess=\"false\" canNotUseMemoryManagementFunctions=\"true\"\n    \
+         canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\"\n    \
+         providesDirectionalDerivative=\"false\"/>\n"
+    ));
+    x.push_str("  <UnitDefinitions>\n");
+    for (n, [kg, m, s]) in UNITS {
+        let mut b = String::new();
+        for (k, e) in [("kg", kg), ("m", m), ("s", s)] {
+            if *e != 0 {
+                b.push_str(&format!(" {k}=\"{e}\""));
+            }
+        }
+        x.push_str(&format!(
+            "    <Unit name=\"{}\">\n      <BaseUnit{b}/>\n    </Unit>\n",
+            xml_escape(n)
+        ));
+    }
+    x.push_str("  </UnitDefinitions>\n  <LogCategories>\n");
+    for (n, d) in LOG_CATEGORIES {
+        x.push_str(&format!(
+            "    <Category name=\"{n}\" description=\"{}\"/>\n",
+            xml_escape(d)
+        ));
+    }
+    x.push_str("  </LogCategories>\n");
+    x.push_str(&format!(
+        "  <DefaultExperiment startTime=\"{t0:?}\" stopTime=\"{t1:?}\" stepSize=\"{dt:?}\"/>\n"
+    ));
+    x.push_str("  <ModelVariables>\n");
+    for (i, v) in VARIABLES.iter().enumerate() {
+        x.push_str(&format!(
+            "    <!-- index {} -->\n    <ScalarVariable name=\"{}\" valueReference=\"{}\" causality=\"{}\" variability=\"{}\"\n      description=\"{}\">\n",
+            i + 1,
+            v.name,
+            v.vr,
+            v.causality.as_str(),
+            v.variability.as_str(),
+            xml_escape(v.description)
+        ));
+        let mut attrs = String::new();
+        if let Some(u) = v.unit {
+            attrs.push_str(&format!(" unit=\"{}\"", xml_escape(u)));
+        }
+        let num = |f: f64| {
+            if v.ty == VarType::Integer {
+                format!("{}", f as i64)
+            } else {
+                format!("{f:?}")
+            }
+        };
+        if let Some(m) = v.min {
+            attrs.push_str(&format!(" min=\"{}\"", num(m)));
+        }
+        if let Some(m) = v.max {
+            attrs.push_str(&format!(" max=\"{}\"", num(m)));
+        }
+        if let Some(s) = v.start(&scene, name) {
+            attrs.push_str(&format!(" start=\"{}\"", xml_escape(&s.to_xml())));
+        }
+        x.push_str(&format!(
+            "      <{}{attrs}/>\n    </ScalarVariable>\n",
+            v.ty.as_str()
+        ));
+    }
+    x.push_str("  </ModelVariables>\n  <ModelStructure>\n    <Outputs>\n");
+    let index = |pred: &dyn Fn(Causality) -> bool| -> Vec<usize> {
+        VARIABLES
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| pred(v.causality))
+            .map(|(i, _)| i + 1)
+            .collect()
+    };
+    for i in index(&|c| c == Causality::Output) {
+        x.push_str(&format!("      <Unknown index=\"{i}\"/>\n"));
+    }
+    x.push_str("    </Outputs>\n    <InitialUnknowns>\n");
+    for i in index(&|c| matches!(c, Causality::Output | Causality::CalculatedParameter)) {
+        x.push_str(&format!("      <Unknown index=\"{i}\"/>\n"));
+    }
+    x.push_str("    </InitialUnknowns>\n  </ModelStructure>\n</fmiModelDescription>\n");
+    Ok(x)
+}
+
+/// The GUID: a 128-bit hash of the model description (without the GUID).
+pub fn guid() -> Result<String> {
+    let x = description_with(GUID_PLACEHOLDER)?;
+    let a = fnv1a(0xcbf2_9ce4_8422_2325, x.as_bytes());
+    let b = fnv1a(0x6c62_272e_07bb_0142, x.as_bytes());
+    Ok(format!(
+        "{{{:08x}-{:04x}-{:04x}-{:04x}-{:012x}}}",
+        a >> 32,
+        (a >> 16) & 0xffff,
+        a & 0xffff,
+        b >> 48,
+        b & 0xffff_ffff_ffff
+    ))
+}
+
+/// The complete `modelDescription.xml`.
+pub fn model_description_xml() -> Result<String> {
+    Ok(description_with(GUID_PLACEHOLDER)?.replacen(GUID_PLACEHOLDER, &guid()?, 1))
+}
+
+/// HTML `<table>` of the variables (name, value reference, causality,
+/// variability, type, unit, start, description), for the documentation.
+pub fn variables_html_table() -> Result<String> {
+    let scene = default_scene()?;
+    let name = default_scene_name();
+    let mut h = String::from(
+        "<table>\n<tr><th>Name</th><th>VR</th><th>Causality</th><th>Variability</th>\
+         <th>Type</th><th>Unit</th><th>Start</th><th>Description</th></tr>\n",
+    );
+    for v in VARIABLES {
+        let start = v
+            .start(&scene, name)
+            .map_or("(calculated)".to_string(), |s| s.to_xml());
+        h.push_str(&format!(
+            "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+            v.name,
+            v.vr,
+            v.causality.as_str(),
+            v.variability.as_str(),
+            v.ty.as_str(),
+            v.unit.unwrap_or(""),
+            xml_escape(&start),
+            xml_escape(v.description)
+        ));
+    }
+    h.push_str("</table>\n");
+    Ok(h)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn description_is_well_formed_and_stable() {
+        let x = model_description_xml().unwrap();
+        let g = guid().unwrap();
+        assert!(x.contains(&format!("guid=\"{g}\"")));
+        assert_eq!(x, model_description_xml().unwrap());
+        assert_eq!(g.len(), 38);
+        for v in VARIABLES {
+            assert!(x.contains(&format!("name=\"{}\"", v.name)));
+        }
+        assert_eq!(x.matches("<ScalarVariable").count(), VARIABLES.len());
+        assert_eq!(x.matches("</ScalarVariable>").count(), VARIABLES.len());
+    }
+}
