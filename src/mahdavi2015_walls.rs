@@ -22,17 +22,27 @@ const TOL: f64 = 1e-9;
 /// Whether (x, z) lies inside (or on the boundary of) any rectangle.
 pub fn inside_any(walls: &[WallBlock], x: f64, z: f64, grow: f64) -> bool {
     walls.iter().any(|w| {
+        let top = if w.bevel {
+            w.z[1] - (x - w.x[0]).max(0.0)
+        } else {
+            w.z[1]
+        };
         x >= w.x[0] - grow - TOL
             && x <= w.x[1] + grow + TOL
             && z >= w.z[0] - grow - TOL
-            && z <= w.z[1] + grow + TOL
+            && z <= top + grow + TOL
     })
 }
 
 /// Whether (x, z) lies strictly inside any rectangle, by more than `margin`.
 pub fn strictly_inside_any(walls: &[WallBlock], x: f64, z: f64, margin: f64) -> bool {
     walls.iter().any(|w| {
-        x > w.x[0] + margin && x < w.x[1] - margin && z > w.z[0] + margin && z < w.z[1] - margin
+        let top = if w.bevel {
+            w.z[1] - (x - w.x[0]).max(0.0)
+        } else {
+            w.z[1]
+        };
+        x > w.x[0] + margin && x < w.x[1] - margin && z > w.z[0] + margin && z < top - margin
     })
 }
 
@@ -190,7 +200,12 @@ mod tests {
     use super::*;
 
     fn tank_walls() -> Vec<WallBlock> {
-        let b = |x: [f64; 2], z: [f64; 2]| WallBlock { x, z, anchor: None };
+        let b = |x: [f64; 2], z: [f64; 2]| WallBlock {
+            x,
+            z,
+            anchor: None,
+            bevel: false,
+        };
         vec![
             b([-1.0, 2.0], [-1.0, 0.0]),
             b([-1.0, 0.0], [-1.0, 0.75]),

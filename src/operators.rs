@@ -131,37 +131,32 @@ pub fn fluid_rates(v: &View, prm: &Params, i: usize) -> Rates {
     }
 }
 
-/// Dummy-wall pressure for wall particle `i`: the hydrostatic extrapolation
-/// `Σ_f (p_f + ρ_f g (z_f − z_i)) W V_f / Σ_f W V_f` over fluid neighbours f
-/// (the same form as the inflow rule (11)); 0 without fluid neighbours.
+/// Pressure extrapolation for a wall or inflow-buffer particle `i`, the
+/// hydrostatic form (11): returns `(Σ_f (p_f + ρ_f g (z_f − z_i)) W V_f, Σ_f W V_f)`
+/// over fluid neighbours f; the caller divides (and decides what an empty
+/// or weak support means).
 #[inline]
-pub fn wall_pressure(v: &View, prm: &Params, i: usize) -> f64 {
+pub fn extrapolated_pressure(v: &View, prm: &Params, i: usize) -> (f64, f64) {
     let k = &prm.kernel;
     let (xi, zi) = (v.x[i], v.z[i]);
     let mut num = 0.0;
     let mut den = 0.0;
     for &j in v.nbrs.of(i) {
         let j = j as usize;
-        {
-            if v.kind[j] != Kind::Fluid {
-                continue;
-            }
-            let dx = xi - v.x[j];
-            let dz = zi - v.z[j];
-            let r2 = dx * dx + dz * dz;
-            if r2 >= k.support2 {
-                continue;
-            }
-            let wv = k.w(r2) * v.vol[j];
-            num += (v.p[j] + v.rho[j] * prm.g * (v.z[j] - zi)) * wv;
-            den += wv;
+        if v.kind[j] != Kind::Fluid {
+            continue;
         }
+        let dx = xi - v.x[j];
+        let dz = zi - v.z[j];
+        let r2 = dx * dx + dz * dz;
+        if r2 >= k.support2 {
+            continue;
+        }
+        let wv = k.w(r2) * v.vol[j];
+        num += (v.p[j] + v.rho[j] * prm.g * (v.z[j] - zi)) * wv;
+        den += wv;
     }
-    if den > 0.0 {
-        num / den
-    } else {
-        0.0
-    }
+    (num, den)
 }
 
 /// SPH interpolation of the fluid pressure at a point (Shepard-normalised);
@@ -229,23 +224,70 @@ mod tests {
         grid.sort(&x, &z, &mut order);
         let perm = |v: &Vec<f64>| order.iter().map(|&k| v[k]).collect::<Vec<f64>>();
         let (x, z, p, u, w) = (perm(&x), perm(&z), perm(&p), perm(&u), perm(&w));
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
         let mut nbrs = NeighbourList::default();
-        assert!(nbrs.build(&pool, &grid, &x, &z, kernel.support() + 0.25 * dx, |_| true).is_none());
-        let v = View { grid: &grid, nbrs: &nbrs, x: &x, z: &z, u: &u, w: &w, rho: &rho, mass: &mass, kind: &kind, p: &p, vol: &vol, c: &c_s, roc2: &roc2 };
-        let prm = Params { kernel, g: 0.0, hydrostatic_correction: false, density_diffusion: false, repulsion: false, repulsion_r0: 0.5 * dx, repulsion_a: 0.0 };
-        let centre = (0..m).find(|&k| (x[k] - 0.07).abs() < 1e-9 && (z[k] - 0.07).abs() < 1e-9).unwrap();
+        assert!(nbrs
+            .build(&pool, &grid, &x, &z, kernel.support() + 0.25 * dx, |_| true)
+            .is_none());
+        let v = View {
+            grid: &grid,
+            nbrs: &nbrs,
+            x: &x,
+            z: &z,
+            u: &u,
+            w: &w,
+            rho: &rho,
+            mass: &mass,
+            kind: &kind,
+            p: &p,
+            vol: &vol,
+            c: &c_s,
+            roc2: &roc2,
+        };
+        let prm = Params {
+            kernel,
+            g: 0.0,
+            hydrostatic_correction: false,
+            density_diffusion: false,
+            repulsion: false,
+            repulsion_r0: 0.5 * dx,
+            repulsion_a: 0.0,
+        };
+        let centre = (0..m)
+            .find(|&k| (x[k] - 0.07).abs() < 1e-9 && (z[k] - 0.07).abs() < 1e-9)
+            .unwrap();
         let r = fluid_rates(&v, &prm, centre);
-        assert!((r.du + b / rho0).abs() < 5e-3 * (b / rho0).abs(), "du {} vs {}", r.du, -b / rho0);
-        assert!((r.dw + c / rho0).abs() < 5e-3 * (c / rho0).abs(), "dw {} vs {}", r.dw, -c / rho0);
+        assert!(
+            (r.du + b / rho0).abs() < 5e-3 * (b / rho0).abs(),
+            "du {} vs {}",
+            r.du,
+            -b / rho0
+        );
+        assert!(
+            (r.dw + c / rho0).abs() < 5e-3 * (c / rho0).abs(),
+            "dw {} vs {}",
+            r.dw,
+            -c / rho0
+        );
         let div = -r.drho / rho0;
-        assert!((div - (ux + wz)).abs() < 5e-3 * (ux + wz).abs(), "div {div}");
+        assert!(
+            (div - (ux + wz)).abs() < 5e-3 * (ux + wz).abs(),
+            "div {div}"
+        );
         assert!(r.pairs >= 24 && r.pairs <= 32, "{}", r.pairs);
         // A constant field gives no force at all (exact lattice symmetry).
         let pc = vec![5000.0; m];
         let vc = View { p: &pc, ..v };
         let rc = fluid_rates(&vc, &prm, centre);
         let scale = 5000.0 / (rho0 * dx);
-        assert!(rc.du.abs() < 1e-10 * scale && rc.dw.abs() < 1e-10 * scale, "{} {}", rc.du, rc.dw);
+        assert!(
+            rc.du.abs() < 1e-10 * scale && rc.dw.abs() < 1e-10 * scale,
+            "{} {}",
+            rc.du,
+            rc.dw
+        );
     }
 }

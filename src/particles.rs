@@ -10,6 +10,10 @@ pub enum Kind {
     Wall = 1,
     /// A dummy wall particle of the first layer (exerts the soft repulsion).
     WallFirst = 2,
+    /// An inflow buffer particle: prescribed velocity, pressure by (11).
+    Inflow = 3,
+    /// An outflow buffer particle: field variables frozen, position advected.
+    Outflow = 4,
 }
 
 impl Kind {
@@ -19,12 +23,26 @@ impl Kind {
         matches!(self, Kind::Wall | Kind::WallFirst)
     }
 
+    /// Whether its pressure is extrapolated from the fluid (walls, inflow buffer).
+    #[inline(always)]
+    pub fn is_extrapolated(self) -> bool {
+        matches!(self, Kind::Wall | Kind::WallFirst | Kind::Inflow)
+    }
+
+    /// Whether it moves (fluid and both buffers).
+    #[inline(always)]
+    pub fn moves(self) -> bool {
+        matches!(self, Kind::Fluid | Kind::Inflow | Kind::Outflow)
+    }
+
     /// Decodes the `u8` tag used in saved states.
     pub fn from_u8(v: u8) -> Option<Kind> {
         match v {
             0 => Some(Kind::Fluid),
             1 => Some(Kind::Wall),
             2 => Some(Kind::WallFirst),
+            3 => Some(Kind::Inflow),
+            4 => Some(Kind::Outflow),
             _ => None,
         }
     }
@@ -108,7 +126,26 @@ impl Particles {
         apply(&mut self.id, order, &mut ti);
     }
 
-    /// Number of fluid particles.
+    /// Keeps the particles for which `keep(i)` holds (order preserved).
+    pub fn retain(&mut self, keep: &[bool]) {
+        fn apply<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
+            let mut k = 0;
+            v.retain(|_| {
+                k += 1;
+                keep[k - 1]
+            });
+        }
+        apply(&mut self.x, keep);
+        apply(&mut self.z, keep);
+        apply(&mut self.u, keep);
+        apply(&mut self.w, keep);
+        apply(&mut self.rho, keep);
+        apply(&mut self.mass, keep);
+        apply(&mut self.kind, keep);
+        apply(&mut self.id, keep);
+    }
+
+    /// Number of particles of one kind.
     pub fn count(&self, kind: Kind) -> usize {
         self.kind.iter().filter(|&&k| k == kind).count()
     }

@@ -4,7 +4,7 @@
 use crate::error::{Error, Result};
 use crate::particles::Kind;
 use crate::scene::Scene;
-use crate::simulation::{Diagnostics, Simulation};
+use crate::simulation::{Diagnostics, Ledger, Outputs, Simulation};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -77,8 +77,40 @@ pub struct Summary {
     pub t_reached: f64,
 }
 
-fn csv_header(scene: &Scene) -> String {
-    let mut h = String::from("t,t_star,e_pot,e_kin,max_density_variation,max_speed,max_z,fluid_particles,wall_particles,dt,steps");
+/// One row of `series.csv`.
+#[derive(Clone, Debug, Default)]
+pub struct Sample {
+    /// Integral quantities and probes.
+    pub d: Diagnostics,
+    /// Co-simulation outputs (head, discharges).
+    pub o: Outputs,
+    /// Particle ledger.
+    pub ledger: Ledger,
+    /// Stored fluid volume (m²).
+    pub fluid_volume: f64,
+}
+
+/// Takes a sample of the current state.
+pub fn sample(sim: &mut Simulation) -> Sample {
+    let o = sim.outputs();
+    let d = sim.diagnostics();
+    Sample {
+        d,
+        o,
+        ledger: sim.ledger(),
+        fluid_volume: sim.fluid_volume(),
+    }
+}
+
+fn csv_header(scene: &Scene, lines: &[String]) -> String {
+    let mut h = String::from(
+        "t,t_star,e_pot,e_kin,max_density_variation,max_speed,max_z,fluid_particles,wall_particles,dt,steps,\
+         weir_head,upstream_level,weir_discharge,inflow_discharge,outflow_discharge,fluid_volume,created,removed,stored",
+    );
+    for l in lines.iter().filter(|l| l.as_str() != "weir") {
+        h.push(',');
+        h.push_str(l);
+    }
     for p in &scene.probe {
         h.push(',');
         h.push_str(&p.name);
@@ -86,9 +118,11 @@ fn csv_header(scene: &Scene) -> String {
     h
 }
 
-fn csv_row(d: &Diagnostics, t_scale: f64, dt: f64) -> String {
+fn csv_row(s: &Sample, t_scale: f64, dt: f64, has_weir: bool) -> String {
+    let d = &s.d;
+    let o = &s.o;
     let mut r = format!(
-        "{:.6},{:.5},{:.9e},{:.6e},{:.6e},{:.6e},{:.6},{},{},{:.6e},{}",
+        "{:.6},{:.5},{:.9e},{:.6e},{:.6e},{:.6e},{:.6},{},{},{:.6e},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6e},{},{},{}",
         d.t,
         d.t / t_scale,
         d.e_pot,
@@ -99,8 +133,21 @@ fn csv_row(d: &Diagnostics, t_scale: f64, dt: f64) -> String {
         d.fluid_particles,
         d.wall_particles,
         dt,
-        d.steps
+        d.steps,
+        o.weir_head,
+        o.upstream_level,
+        o.weir_discharge,
+        o.inflow_discharge,
+        o.outflow_discharge,
+        s.fluid_volume,
+        s.ledger.created,
+        s.ledger.removed,
+        s.ledger.stored
     );
+    let skip = usize::from(has_weir);
+    for v in o.line_discharges.iter().skip(skip) {
+        r.push_str(&format!(",{v:.6}"));
+    }
     for v in &d.probes {
         r.push_str(&format!(",{v:.6}"));
     }
@@ -166,17 +213,12 @@ impl Progress {
 
 /// The charts of a run: E_pot drift against t* (the paper's Fig. 3) and the
 /// final particles coloured by p/(ρ0 g H).
-fn write_run_charts(
-    scene: &Scene,
-    sim: &Simulation,
-    series: &[Diagnostics],
-    dir: &Path,
-) -> Result<()> {
+fn write_run_charts(scene: &Scene, sim: &Simulation, series: &[Sample], dir: &Path) -> Result<()> {
     use crate::io::plot::{Chart, Series, Style, PALETTE};
-    let e0 = series.first().map(|d| d.e_pot).unwrap_or(1.0);
+    let e0 = series.first().map(|d| d.d.e_pot).unwrap_or(1.0);
     let (x, y): (Vec<f64>, Vec<f64>) = series
         .iter()
-        .map(|d| (d.t / scene.t_scale(), (d.e_pot - e0) / e0))
+        .map(|d| (d.d.t / scene.t_scale(), (d.d.e_pot - e0) / e0))
         .unzip();
     let mut c = Chart::new(
         &format!("{}: potential-energy drift", scene.name),
@@ -217,7 +259,7 @@ fn write_run_charts(
 }
 
 /// Runs a scene to its end time and writes the outputs.
-pub fn run(scene: Scene, opts: &RunOptions) -> Result<(Summary, Vec<Diagnostics>)> {
+pub fn run(scene: Scene, opts: &RunOptions) -> Result<(Summary, Vec<Sample>)> {
     let t_end = scene.t_end();
     let t_scale = scene.t_scale();
     let out_every = scene
@@ -234,12 +276,13 @@ pub fn run(scene: Scene, opts: &RunOptions) -> Result<(Summary, Vec<Diagnostics>
         std::fs::create_dir_all(dir).map_err(|e| Error::Io(format!("{}: {e}", dir.display())))?;
     }
     let mut series = Vec::new();
-    let d0 = sim.diagnostics();
+    let d0 = sample(&mut sim);
+    let has_weir = scene.weir.is_some();
     series.push(d0.clone());
     let mut csv = String::new();
-    csv.push_str(&csv_header(&scene));
+    csv.push_str(&csv_header(&scene, &sim.line_names()));
     csv.push('\n');
-    csv.push_str(&csv_row(&d0, t_scale, 0.0));
+    csv.push_str(&csv_row(&d0, t_scale, 0.0, has_weir));
     csv.push('\n');
     let mut snap_k = 0;
     if opts.snapshots {
@@ -260,7 +303,7 @@ pub fn run(scene: Scene, opts: &RunOptions) -> Result<(Summary, Vec<Diagnostics>
         enabled: opts.progress,
     };
     let start = Instant::now();
-    let mut max_dev = d0.max_density_variation;
+    let mut max_dev = d0.d.max_density_variation;
     let mut error = None;
     let mut steps_since = 0u64;
     while sim.time() < t_end * (1.0 - 1e-12) {
@@ -274,15 +317,15 @@ pub fn run(scene: Scene, opts: &RunOptions) -> Result<(Summary, Vec<Diagnostics>
         }
         prog.update(sim.time(), t_end, sim.steps());
         if sim.time() >= target {
-            let d = sim.diagnostics();
-            max_dev = max_dev.max(d.max_density_variation);
+            let d = sample(&mut sim);
+            max_dev = max_dev.max(d.d.max_density_variation);
             let mean_dt = if steps_since > 0 {
                 out_every / steps_since as f64
             } else {
                 0.0
             };
             steps_since = 0;
-            csv.push_str(&csv_row(&d, t_scale, mean_dt));
+            csv.push_str(&csv_row(&d, t_scale, mean_dt, has_weir));
             csv.push('\n');
             series.push(d);
             next_out = (next_out + out_every).min(t_end);
@@ -298,8 +341,8 @@ pub fn run(scene: Scene, opts: &RunOptions) -> Result<(Summary, Vec<Diagnostics>
     let wall_s = start.elapsed().as_secs_f64();
     prog.finish();
     let mut sim = sim;
-    let dl = sim.diagnostics();
-    if series.last().map(|d| d.t) != Some(dl.t) {
+    let dl = sample(&mut sim);
+    if series.last().map(|d| d.d.t) != Some(dl.d.t) {
         series.push(dl.clone());
     }
     if let Some(dir) = &opts.out {
@@ -319,9 +362,9 @@ pub fn run(scene: Scene, opts: &RunOptions) -> Result<(Summary, Vec<Diagnostics>
         density_diffusion: scene.scheme.density_diffusion,
         t_end,
         t_star_end: t_end / t_scale,
-        e_pot_drift: (dl.e_pot - d0.e_pot) / d0.e_pot,
-        max_density_variation: max_dev.max(dl.max_density_variation),
-        max_speed_end: dl.max_speed,
+        e_pot_drift: (dl.d.e_pot - d0.d.e_pot) / d0.d.e_pot,
+        max_density_variation: max_dev.max(dl.d.max_density_variation),
+        max_speed_end: dl.d.max_speed,
         steps: sim.steps(),
         wall_s,
         fluid_particles: fluid,

@@ -38,6 +38,111 @@ pub struct Scene {
     /// Pressure probes.
     #[serde(default)]
     pub probe: Vec<Probe>,
+    /// The weir: gauges for head and discharge, and the discharge-law start.
+    #[serde(default)]
+    pub weir: Option<Weir>,
+    /// Inflow buffer at the upstream end.
+    #[serde(default)]
+    pub inflow: Option<Inflow>,
+    /// Outflow buffer at the downstream end.
+    #[serde(default)]
+    pub outflow: Option<Outflow>,
+    /// Regions where fluid particles are removed (water that simply leaves).
+    #[serde(default)]
+    pub sink: Vec<Sink>,
+    /// Extra discharge lines (e.g. the gate of the weir-gate case).
+    #[serde(default)]
+    pub discharge_line: Vec<DischargeLine>,
+}
+
+/// The weir and its gauges.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Weir {
+    /// x of the weir plate's upstream face, the vertical line over the crest
+    /// where the discharge is counted (m).
+    pub crest_x: f64,
+    /// Weir height w̄ above the bed (m).
+    pub height: f64,
+    /// Design head h̄0 (m), for the discharge law (12) and the default gauge.
+    pub design_head: f64,
+    /// x of the head gauge (m); default crest_x − 4 h̄0.
+    #[serde(default)]
+    pub head_gauge_x: Option<f64>,
+    /// Bed level (m).
+    #[serde(default)]
+    pub bed_z: f64,
+    /// Averaging window of the discharge outputs (s).
+    #[serde(default = "default_window")]
+    pub discharge_window: f64,
+    /// Start: "discharge_law" (the paper's: upstream fluid moves at q/depth
+    /// from (12)) or "still".
+    #[serde(default = "default_start")]
+    pub start: String,
+}
+
+fn default_window() -> f64 {
+    0.25
+}
+
+fn default_start() -> String {
+    "discharge_law".to_string()
+}
+
+/// The inflow buffer (Federico et al. 2012, modified): columns of buffer
+/// particles upstream of `x`, moving at U = q / (rows Δx).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Inflow {
+    /// Inflow threshold (m): buffer particles crossing it become fluid.
+    pub x: f64,
+    /// Bed level at the inflow (m).
+    #[serde(default)]
+    pub bed_z: f64,
+    /// Discharge per unit width q (m²/s).
+    pub q: f64,
+    /// Depth h_in (m).
+    pub depth: f64,
+    /// Buffer width in Δx (≥ κ).
+    #[serde(default = "default_columns")]
+    pub columns: usize,
+}
+
+/// The outflow buffer (Aristodemo et al. 2015).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Outflow {
+    /// Outflow threshold (m): fluid crossing it is frozen; removed past x + width.
+    pub x: f64,
+    /// Buffer width in Δx (≥ κ).
+    #[serde(default = "default_columns")]
+    pub columns: usize,
+}
+
+fn default_columns() -> usize {
+    4
+}
+
+/// A rectangle that removes fluid particles entering it.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Sink {
+    /// [x0, x1] (m).
+    pub x: [f64; 2],
+    /// [z0, z1] (m).
+    pub z: [f64; 2],
+}
+
+/// A vertical line segment through which the discharge is counted.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct DischargeLine {
+    /// Name (column in `series.csv`).
+    pub name: String,
+    /// x (m).
+    pub x: f64,
+    /// [z0, z1] (m).
+    pub z: [f64; 2],
 }
 
 /// Resolution: either `dx` directly, or `h_over_dx` relative to `reference_depth`.
@@ -193,6 +298,10 @@ pub struct WallBlock {
     /// Lattice anchor (m): a point on the fluid-facing corner; default (0, 0).
     #[serde(default)]
     pub anchor: Option<[f64; 2]>,
+    /// A sharp crest: the top face falls at 45° in +x from (x0, z1), as the
+    /// downstream bevel of a sharp-crested weir plate.
+    #[serde(default)]
+    pub bevel: bool,
 }
 
 /// A pressure probe.
@@ -208,9 +317,38 @@ pub struct Probe {
 }
 
 const TANK: &str = include_str!("../examples/scenes/tank.toml");
+const DRAIN: &str = include_str!("../examples/scenes/drain.toml");
+const WEIR_GATE: &str = include_str!("../examples/scenes/weir-gate.toml");
+const WEIR: &str = include_str!("../examples/scenes/weir.toml");
 
 /// Names of the embedded scenes.
-pub const BUILTIN: &[&str] = &["tank"];
+pub const BUILTIN: &[&str] = &["weir", "tank", "drain", "weir-gate"];
+
+/// The default scene of the main job.
+pub const DEFAULT_SCENE: &str = "weir";
+
+/// The discharge law (12): q per unit width (m²/s) of a full-width
+/// sharp-crested weir of height `w` under head `h0`.
+pub fn rehbock_discharge(g: f64, w: f64, h0: f64) -> f64 {
+    if h0 <= 0.0 {
+        return 0.0;
+    }
+    2.0 * (2.0 * g).sqrt() / 3.0 * (0.611 + 0.075 * h0 / w) * h0.powf(1.5)
+}
+
+/// The head h0 that (12) gives for discharge `q` (bisection).
+pub fn rehbock_head(g: f64, w: f64, q: f64) -> f64 {
+    let (mut lo, mut hi) = (0.0, 10.0 * w.max(1.0));
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if rehbock_discharge(g, w, mid) < q {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
 
 impl Scene {
     /// Parses and validates a scene from TOML text.
@@ -235,6 +373,9 @@ impl Scene {
     pub fn builtin(name: &str) -> Result<Scene> {
         let text = match name {
             "tank" => TANK,
+            "drain" => DRAIN,
+            "weir-gate" => WEIR_GATE,
+            "weir" => WEIR,
             _ => {
                 return Err(Error::Input(format!(
                     "no built-in scene `{name}` (built-in: {})",
@@ -452,6 +593,68 @@ impl Scene {
             }
             if !(p.x.is_finite() && p.z.is_finite()) {
                 return Err(scene_err(&format!("probe[{i}]"), "x and z must be finite"));
+            }
+        }
+        if let Some(w) = &self.weir {
+            pos(w.height, "weir.height")?;
+            pos(w.design_head, "weir.design_head")?;
+            pos(w.discharge_window, "weir.discharge_window")?;
+            if !w.crest_x.is_finite()
+                || !w.bed_z.is_finite()
+                || w.head_gauge_x.is_some_and(|x| !x.is_finite())
+            {
+                return Err(scene_err(
+                    "weir",
+                    "crest_x, bed_z and head_gauge_x must be finite",
+                ));
+            }
+            if w.start != "discharge_law" && w.start != "still" {
+                return Err(scene_err(
+                    "weir.start",
+                    format!("must be \"discharge_law\" or \"still\", got {:?}", w.start),
+                ));
+            }
+        }
+        if let Some(f) = &self.inflow {
+            if !(f.q.is_finite() && f.q >= 0.0) {
+                return Err(scene_err(
+                    "inflow.q",
+                    format!("must be finite and ≥ 0, got {}", f.q),
+                ));
+            }
+            pos(f.depth, "inflow.depth")?;
+            if !f.x.is_finite() || !f.bed_z.is_finite() {
+                return Err(scene_err("inflow.x", "must be finite"));
+            }
+            if (f.columns as f64) < self.scheme.kappa {
+                return Err(scene_err(
+                    "inflow.columns",
+                    format!("must be ≥ κ = {}", self.scheme.kappa),
+                ));
+            }
+        }
+        if let Some(o) = &self.outflow {
+            if !o.x.is_finite() {
+                return Err(scene_err("outflow.x", "must be finite"));
+            }
+            if (o.columns as f64) < self.scheme.kappa {
+                return Err(scene_err(
+                    "outflow.columns",
+                    format!("must be ≥ κ = {}", self.scheme.kappa),
+                ));
+            }
+        }
+        for (i, k) in self.sink.iter().enumerate() {
+            span(k.x, &format!("sink[{i}].x"))?;
+            span(k.z, &format!("sink[{i}].z"))?;
+        }
+        for (i, l) in self.discharge_line.iter().enumerate() {
+            span(l.z, &format!("discharge_line[{i}].z"))?;
+            if !l.x.is_finite() || l.name.is_empty() || l.name.contains(',') {
+                return Err(scene_err(
+                    &format!("discharge_line[{i}]"),
+                    "needs a finite x and a name without commas",
+                ));
             }
         }
         let dx = self.dx();

@@ -7,9 +7,11 @@
 
 use crate::colagrossi2003_kernel::Kernel;
 use crate::error::{Error, Result};
+use crate::gauges::{self, Line};
 use crate::mahdavi2015_walls as walls;
 use crate::monaghan1994_eos::Eos;
 use crate::neighbours::{CellGrid, NeighbourList};
+use crate::open_boundaries::{self as ob, InflowState};
 use crate::operators::{self, Params, Rates, View};
 use crate::particles::{Kind, Particles};
 use crate::scene::Scene;
@@ -76,6 +78,10 @@ pub struct Outputs {
     pub fluid_particles: usize,
     /// Probe pressures (Pa), in scene order.
     pub probes: Vec<f64>,
+    /// Discharge entering from the inflow buffer (m²/s), over the window.
+    pub inflow_discharge: f64,
+    /// Discharge through each line of [`Simulation::line_names`] (m²/s).
+    pub line_discharges: Vec<f64>,
 }
 
 /// A running simulation.
@@ -107,6 +113,42 @@ pub struct Simulation {
     total_pairs: u64,
     threads: usize,
     pool: rayon::ThreadPool,
+    open: Open,
+    /// Particles were added or removed since the last sort.
+    stale: bool,
+}
+
+/// Open-boundary state, counters and gauges.
+#[derive(Clone, Debug, Default)]
+struct Open {
+    inflow: Option<InflowState>,
+    next_id: u64,
+    /// Particles ever created (initial fluid + injected buffer particles).
+    created: u64,
+    /// Particles removed (outflow, sinks, inflow rows taken away).
+    removed: u64,
+    /// Volume (m²) entered from the inflow buffer into the fluid.
+    vol_in: f64,
+    /// Volume (m²) entered into the outflow buffer.
+    vol_out: f64,
+    /// Lines: [weir crest (if any), scene discharge lines…].
+    lines: Vec<Line>,
+    /// Cumulative volume through each line (m²).
+    line_vol: Vec<f64>,
+    /// (t, vol_in, vol_out, line_vol…) samples within the averaging window.
+    history: std::collections::VecDeque<Vec<f64>>,
+    window: f64,
+}
+
+/// The particle-count ledger: `created − removed − stored = 0` exactly.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Ledger {
+    /// Initial fluid and buffer particles plus every injected one.
+    pub created: u64,
+    /// Removed by the outflow, sinks, or inflow rows taken away.
+    pub removed: u64,
+    /// Fluid + buffer particles present now.
+    pub stored: u64,
 }
 
 fn build_pool(threads: usize) -> Result<rayon::ThreadPool> {
@@ -168,8 +210,20 @@ impl Simulation {
             p.push(n.x, n.z, 0.0, 0.0, ph.rho0, n.weight * mass, kind, id);
             id += 1;
         }
+        let q_law = scene
+            .weir
+            .as_ref()
+            .filter(|w| w.start == "discharge_law")
+            .map(|w| crate::scene::rehbock_discharge(ph.g, w.height, w.design_head));
         for f in &scene.fluid {
             let surface = f.surface.unwrap_or(f.z[1]);
+            // Discharge-law start (§4): upstream blocks move at q/depth.
+            let mut vel = f.velocity;
+            if let (Some(q), Some(w)) = (q_law, &scene.weir) {
+                if f.x[1] <= w.crest_x + 1e-9 {
+                    vel = [q / (surface - w.bed_z), 0.0];
+                }
+            }
             let nx = ((f.x[1] - f.x[0]) / dx + 1e-9).floor() as i64;
             let nz = ((f.z[1] - f.z[0]) / dx + 1e-9).floor() as i64;
             for j in 0..nz {
@@ -180,16 +234,7 @@ impl Simulation {
                         continue;
                     }
                     let rho = eos.density(ph.rho0 * ph.g * (surface - z).max(0.0));
-                    p.push(
-                        x,
-                        z,
-                        f.velocity[0],
-                        f.velocity[1],
-                        rho,
-                        mass,
-                        Kind::Fluid,
-                        id,
-                    );
+                    p.push(x, z, vel[0], vel[1], rho, mass, Kind::Fluid, id);
                     id += 1;
                 }
             }
@@ -200,6 +245,43 @@ impl Simulation {
                 "no fluid particle fits outside the walls",
             ));
         }
+        let mut open = Open {
+            next_id: id,
+            ..Default::default()
+        };
+        if let Some(cfg) = &scene.inflow {
+            let st = InflowState::new(cfg, dx);
+            let surface = cfg.bed_z + st.rows as f64 * dx;
+            st.fill(&mut p, &mut open.next_id, mass, |z| {
+                eos.density(ph.rho0 * ph.g * (surface - z))
+            });
+            if cfg.bed_z + cfg.depth > domain[1][1] {
+                return Err(crate::error::scene_err(
+                    "inflow.depth",
+                    "reaches above the domain",
+                ));
+            }
+            open.inflow = Some(st);
+        }
+        open.created = p.kind.iter().filter(|k| k.moves()).count() as u64;
+        if let Some(w) = &scene.weir {
+            open.lines.push(Line {
+                name: "weir".into(),
+                x: w.crest_x,
+                z: [w.bed_z + w.height, f64::INFINITY],
+            });
+            open.window = w.discharge_window;
+        } else {
+            open.window = 0.25;
+        }
+        for l in &scene.discharge_line {
+            open.lines.push(Line {
+                name: l.name.clone(),
+                x: l.x,
+                z: l.z,
+            });
+        }
+        open.line_vol = vec![0.0; open.lines.len()];
         for i in 0..p.len() {
             if p.kind[i] == Kind::Fluid
                 && !(p.x[i] >= domain[0][0]
@@ -253,7 +335,10 @@ impl Simulation {
             total_pairs: 0,
             threads,
             pool: build_pool(threads)?,
+            open,
+            stale: false,
         };
+        sim.record_history();
         sim.sort()?;
         sim.derive();
         Ok(sim)
@@ -328,6 +413,8 @@ impl Simulation {
 
     /// Sorts the particles by cell and rebuilds the neighbour lists.
     fn sort(&mut self) -> Result<()> {
+        self.stale = false;
+        self.ensure_buffers(self.p.len());
         let mut order = std::mem::take(&mut self.order);
         self.grid.sort(&self.p.x, &self.p.z, &mut order);
         self.p.permute(&order, &mut self.scratch);
@@ -379,7 +466,7 @@ impl Simulation {
         let mass = &self.p.mass;
         let kind = &self.p.kind;
         let fill = |i: usize, pres: &mut f64, vol: &mut f64, snd: &mut f64, roc2: &mut f64| {
-            if kind[i] == Kind::Fluid {
+            if matches!(kind[i], Kind::Fluid | Kind::Outflow) {
                 let r = rho[i];
                 let c = eos.sound_speed(r);
                 *pres = eos.pressure(r);
@@ -408,16 +495,38 @@ impl Simulation {
                     .for_each(|(c, chunk)| {
                         for (k, out) in chunk.iter_mut().enumerate() {
                             let i = c * CHUNK + k;
-                            if v.kind[i].is_wall() {
-                                *out = operators::wall_pressure(&v, &prm, i);
+                            if v.kind[i].is_extrapolated() {
+                                let (num, den) = operators::extrapolated_pressure(&v, &prm, i);
+                                *out = if v.kind[i] == Kind::Inflow {
+                                    // Buffer particles beyond the fluid's reach keep
+                                    // the hydrostatic pressure of the inflow depth.
+                                    if den > 0.05 {
+                                        num / den
+                                    } else {
+                                        f64::NAN
+                                    }
+                                } else if den > 0.0 {
+                                    num / den
+                                } else {
+                                    0.0
+                                };
                             }
                         }
                     })
             });
         }
+        let inflow_top = self
+            .open
+            .inflow
+            .as_ref()
+            .map(|f| f.bed + f.rows as f64 * self.dx)
+            .unwrap_or(0.0);
         for i in 0..n {
-            if self.p.kind[i].is_wall() {
-                let pw = wall_p[i];
+            if self.p.kind[i].is_extrapolated() {
+                let mut pw = wall_p[i];
+                if pw.is_nan() {
+                    pw = self.eos.rho0 * self.prm.g * (inflow_top - self.p.z[i]);
+                }
                 let r = eos.density(pw);
                 let c = eos.sound_speed(r);
                 self.p.rho[i] = r;
@@ -531,7 +640,7 @@ impl Simulation {
             let [ax, az, au, aw, ar] = &mut self.acc;
             let [x0, z0, u0, w0, r0] = &self.y0;
             for i in 0..n {
-                if p.kind[i] != Kind::Fluid {
+                if !p.kind[i].moves() {
                     continue;
                 }
                 let r = &self.rates[i];
@@ -555,7 +664,7 @@ impl Simulation {
             let [ax, az, au, aw, ar] = &self.acc;
             let [x0, z0, u0, w0, r0] = &self.y0;
             for i in 0..n {
-                if p.kind[i] == Kind::Fluid {
+                if p.kind[i].moves() {
                     p.x[i] = x0[i] + h6 * ax[i];
                     p.z[i] = z0[i] + h6 * az[i];
                     p.u[i] = u0[i] + h6 * au[i];
@@ -579,7 +688,160 @@ impl Simulation {
             pairs,
         };
         self.check()?;
+        self.open_boundaries(dt);
         Ok(self.last)
+    }
+
+    /// Between steps: discharge counting, inflow conversion and injection,
+    /// outflow freezing and removal, sinks.
+    fn open_boundaries(&mut self, dt: f64) {
+        let rho0 = self.eos.rho0;
+        let mut dvol = vec![0.0; self.open.lines.len()];
+        let flowing = [Kind::Fluid, Kind::Outflow];
+        gauges::crossings(
+            &self.p,
+            &self.y0[0],
+            rho0,
+            self.dx,
+            &self.open.lines,
+            &flowing,
+            &mut dvol,
+        );
+        for (c, d) in self.open.line_vol.iter_mut().zip(dvol) {
+            *c += d;
+        }
+        // Inflow and outflow discharges through their thresholds, the same way.
+        let mut io = [0.0; 2];
+        let open_lines = [
+            Line {
+                name: "inflow".into(),
+                x: self.open.inflow.as_ref().map_or(f64::NAN, |f| f.x),
+                z: [f64::MIN, f64::MAX],
+            },
+            Line {
+                name: "outflow".into(),
+                x: self.scene.outflow.as_ref().map_or(f64::NAN, |o| o.x),
+                z: [f64::MIN, f64::MAX],
+            },
+        ];
+        gauges::crossings(
+            &self.p,
+            &self.y0[0],
+            rho0,
+            self.dx,
+            &open_lines[..1],
+            &[Kind::Inflow, Kind::Fluid],
+            &mut io[..1],
+        );
+        gauges::crossings(
+            &self.p,
+            &self.y0[0],
+            rho0,
+            self.dx,
+            &open_lines[1..],
+            &flowing,
+            &mut io[1..],
+        );
+        if self.open.inflow.is_some() {
+            self.open.vol_in += io[0];
+        }
+        if self.scene.outflow.is_some() {
+            self.open.vol_out += io[1];
+        }
+        let mass = rho0 * self.dx * self.dx;
+        let (eos, g) = (self.eos, self.prm.g);
+        if let Some(inf) = &mut self.open.inflow {
+            let before = self.p.len();
+            let surface = inf.bed + inf.rows as f64 * self.dx;
+            inf.after_step(&mut self.p, dt, &mut self.open.next_id, mass, |z| {
+                eos.density(rho0 * g * (surface - z))
+            });
+            self.open.created += (self.p.len() - before) as u64;
+        }
+        let mut keep = vec![true; self.p.len()];
+        let mut removed = 0;
+        if let Some(o) = &self.scene.outflow {
+            let (_, rem) =
+                ob::outflow_after_step(&mut self.p, o.x, o.columns as f64 * self.dx, &mut keep);
+            removed += rem;
+        }
+        removed += ob::sinks_after_step(&self.p, &self.scene.sink, &mut keep);
+        if removed > 0 {
+            self.p.retain(&keep);
+            self.open.removed += removed as u64;
+        }
+        self.stale = self.stale || removed > 0 || self.p.len() != self.rates.len();
+        self.record_history();
+    }
+
+    fn record_history(&mut self) {
+        let mut row = vec![self.time, self.open.vol_in, self.open.vol_out];
+        row.extend_from_slice(&self.open.line_vol);
+        self.open.history.push_back(row);
+        while self.open.history.len() > 2 && self.open.history[1][0] <= self.time - self.open.window
+        {
+            self.open.history.pop_front();
+        }
+    }
+
+    /// Mean discharges over the averaging window: (inflow, outflow, lines…).
+    fn window_discharges(&self) -> Vec<f64> {
+        let (Some(a), Some(b)) = (self.open.history.front(), self.open.history.back()) else {
+            return Vec::new();
+        };
+        let span = b[0] - a[0];
+        (1..a.len())
+            .map(|k| {
+                if span > 0.0 {
+                    (b[k] - a[k]) / span
+                } else {
+                    0.0
+                }
+            })
+            .collect()
+    }
+
+    /// The particle ledger.
+    pub fn ledger(&self) -> Ledger {
+        Ledger {
+            created: self.open.created,
+            removed: self.open.removed,
+            stored: self.p.kind.iter().filter(|k| k.moves()).count() as u64,
+        }
+    }
+
+    /// Cumulative volumes (m²): (inflow, outflow, each discharge line), since t = 0.
+    pub fn cumulative_volumes(&self) -> (f64, f64, Vec<f64>) {
+        (
+            self.open.vol_in,
+            self.open.vol_out,
+            self.open.line_vol.clone(),
+        )
+    }
+
+    /// Names of the discharge lines (`weir` first when the scene has a weir).
+    pub fn line_names(&self) -> Vec<String> {
+        self.open.lines.iter().map(|l| l.name.clone()).collect()
+    }
+
+    /// Stored fluid volume (m²): fluid particles × their cell volume m/ρ0.
+    pub fn fluid_volume(&self) -> f64 {
+        let rho0 = self.eos.rho0;
+        (0..self.p.len())
+            .filter(|&i| self.p.kind[i] == Kind::Fluid)
+            .map(|i| self.p.mass[i] / rho0)
+            .sum()
+    }
+
+    /// Water level (m) at x.
+    pub fn water_level(&self, x: f64) -> f64 {
+        let bed = self.scene.weir.as_ref().map(|w| w.bed_z).unwrap_or(0.0);
+        gauges::water_level(&self.p, x, self.dx, bed)
+    }
+
+    /// Current inflow (q, h_in), if the scene has one.
+    pub fn inflow(&self) -> Option<(f64, f64)> {
+        self.open.inflow.as_ref().map(|f| (f.q, f.depth))
     }
 
     fn ensure_buffers(&mut self, n: usize) {
@@ -608,6 +870,12 @@ impl Simulation {
         let deep = 0.5 * self.dx + self.scene.scheme.wall_offset * self.dx;
         for i in 0..p.len() {
             if p.kind[i] != Kind::Fluid {
+                if p.kind[i] == Kind::Outflow && !(p.x[i].is_finite() && p.z[i].is_finite()) {
+                    return Err(Error::Unstable {
+                        t: self.time,
+                        cause: "non-finite outflow particle".into(),
+                    });
+                }
                 continue;
             }
             let (x, z) = (p.x[i], p.z[i]);
@@ -666,31 +934,64 @@ impl Simulation {
     /// Sets the inflow discharge `q` (m²/s per unit width) and depth `h_in` (m).
     /// Unphysical requests return an error and change nothing.
     pub fn set_inflow(&mut self, q: f64, h_in: f64) -> Result<()> {
-        if !(q.is_finite() && q >= 0.0) {
+        let Some(inf) = &mut self.open.inflow else {
+            if !(q.is_finite() && q >= 0.0 && h_in.is_finite() && h_in > 0.0) {
+                return Err(Error::Input(format!(
+                    "inflow must be finite with q ≥ 0 and h_in > 0, got q = {q}, h_in = {h_in}"
+                )));
+            }
             return Err(Error::Input(format!(
-                "inflow discharge must be finite and ≥ 0, got {q}"
+                "scene `{}` has no inflow boundary",
+                self.scene.name
             )));
+        };
+        let rho0 = self.eos.rho0;
+        let (eos, g) = (self.eos, self.prm.g);
+        let mass = rho0 * self.dx * self.dx;
+        let before = self.p.len();
+        let surface = inf.bed + ((h_in / self.dx).round().max(1.0)) * self.dx;
+        let keep = inf.set(
+            q,
+            h_in,
+            self.domain[1][1],
+            &mut self.p,
+            &mut self.open.next_id,
+            mass,
+            |z| eos.density(rho0 * g * (surface - z)),
+        )?;
+        self.open.created += (self.p.len() - before) as u64;
+        let removed = keep.iter().filter(|k| !**k).count();
+        if removed > 0 {
+            self.p.retain(&keep);
+            self.open.removed += removed as u64;
         }
-        if !(h_in.is_finite() && h_in > 0.0) {
-            return Err(Error::Input(format!(
-                "inflow depth must be finite and > 0, got {h_in}"
-            )));
-        }
-        Err(Error::Input(format!(
-            "scene `{}` has no inflow boundary",
-            self.scene.name
-        )))
+        let n = self.p.len();
+        self.ensure_buffers(n);
+        self.sort()?;
+        self.derive();
+        Ok(())
     }
 
     /// The co-simulation outputs at the current state.
     pub fn outputs(&mut self) -> Outputs {
         let d = self.diagnostics();
-        Outputs {
+        let q = self.window_discharges();
+        let mut o = Outputs {
             t: d.t,
             fluid_particles: d.fluid_particles,
             probes: d.probes,
             ..Default::default()
+        };
+        if let Some(w) = &self.scene.weir {
+            let gx = w.head_gauge_x.unwrap_or(w.crest_x - 4.0 * w.design_head);
+            o.upstream_level = self.water_level(gx);
+            o.weir_head = o.upstream_level - (w.bed_z + w.height);
+            o.weir_discharge = q.get(2).copied().unwrap_or(0.0);
         }
+        o.outflow_discharge = q.get(1).copied().unwrap_or(0.0);
+        o.inflow_discharge = q.first().copied().unwrap_or(0.0);
+        o.line_discharges = q.get(2..).map(|v| v.to_vec()).unwrap_or_default();
+        o
     }
 
     /// The full state as bytes (see [`crate::state`]).
@@ -701,6 +1002,18 @@ impl Simulation {
         w.u64(self.steps);
         w.u64(self.total_pairs);
         state::write_particles(&mut w, &self.p);
+        let o = &self.open;
+        w.u64(o.next_id);
+        w.u64(o.created);
+        w.u64(o.removed);
+        w.f64(o.vol_in);
+        w.f64(o.vol_out);
+        w.f64s(&o.line_vol);
+        w.f64s(&o.inflow.as_ref().map(|f| f.to_floats()).unwrap_or_default());
+        w.u64(o.history.len() as u64);
+        for row in &o.history {
+            w.f64s(row);
+        }
         w.0
     }
 
@@ -734,6 +1047,36 @@ impl Simulation {
         let steps = r.u64()?;
         let pairs = r.u64()?;
         let p = state::read_particles(r)?;
+        let mut o = self.open.clone();
+        o.next_id = r.u64()?;
+        o.created = r.u64()?;
+        o.removed = r.u64()?;
+        o.vol_in = r.f64()?;
+        o.vol_out = r.f64()?;
+        o.line_vol = r.f64s()?;
+        if o.line_vol.len() != o.lines.len() {
+            return Err(Error::State(
+                "discharge lines do not match the scene".into(),
+            ));
+        }
+        let inf = r.f64s()?;
+        match &mut o.inflow {
+            Some(f) => f.from_floats(&inf)?,
+            None if inf.is_empty() => {}
+            None => {
+                return Err(Error::State(
+                    "inflow state for a scene without inflow".into(),
+                ))
+            }
+        }
+        let nh = r.u64()? as usize;
+        if nh > 10_000_000 {
+            return Err(Error::State("corrupt history length".into()));
+        }
+        o.history.clear();
+        for _ in 0..nh {
+            o.history.push_back(r.f64s()?);
+        }
         if !r.done() {
             return Err(Error::State("trailing bytes after the state".into()));
         }
@@ -744,6 +1087,7 @@ impl Simulation {
         self.steps = steps;
         self.total_pairs = pairs;
         self.p = p;
+        self.open = o;
         self.ensure_buffers(self.p.len());
         self.sort()?;
         self.derive();
@@ -752,6 +1096,10 @@ impl Simulation {
 
     /// Integral quantities and probes at the current state.
     pub fn diagnostics(&mut self) -> Diagnostics {
+        if self.stale {
+            // Only fails on clustering, which the next step reports.
+            let _ = self.sort();
+        }
         self.derive();
         let g = self.prm.g;
         let rho0 = self.eos.rho0;

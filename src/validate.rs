@@ -7,7 +7,6 @@ use crate::particles::Kind;
 use crate::reference;
 use crate::runner::{self, RunOptions, Summary};
 use crate::scene::Scene;
-use crate::simulation::Diagnostics;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -78,11 +77,11 @@ pub fn particle_png(
     fp.save_png(path).map_err(|e| io_err(path, e))
 }
 
-fn drift_series(series: &[Diagnostics], t_scale: f64) -> (Vec<f64>, Vec<f64>) {
-    let e0 = series.first().map(|d| d.e_pot).unwrap_or(1.0);
+fn drift_series(series: &[crate::runner::Sample], t_scale: f64) -> (Vec<f64>, Vec<f64>) {
+    let e0 = series.first().map(|d| d.d.e_pot).unwrap_or(1.0);
     series
         .iter()
-        .map(|d| (d.t / t_scale, (d.e_pot - e0) / e0))
+        .map(|d| (d.d.t / t_scale, (d.d.e_pot - e0) / e0))
         .unzip()
 }
 

@@ -1,0 +1,111 @@
+//! Gauges: water level at a vertical line, discharge through vertical line
+//! segments (counted exactly from particle crossings), free-surface profiles.
+
+use crate::particles::{Kind, Particles};
+
+/// Water level (m) at `x`: the highest fluid particle within Δx of the line,
+/// plus Δx/2 (the top of its cell); `bed` if there is none.
+pub fn water_level(p: &Particles, x: f64, dx: f64, bed: f64) -> f64 {
+    let mut top = f64::NEG_INFINITY;
+    for i in 0..p.len() {
+        if p.kind[i] == Kind::Fluid && (p.x[i] - x).abs() < dx && p.z[i] > top {
+            top = p.z[i];
+        }
+    }
+    if top.is_finite() {
+        (top + 0.5 * dx).max(bed)
+    } else {
+        bed
+    }
+}
+
+/// A vertical segment x = `x`, z ∈ `z`, through which volume is counted.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Line {
+    /// Name.
+    pub name: String,
+    /// x (m).
+    pub x: f64,
+    /// [z0, z1] (m).
+    pub z: [f64; 2],
+}
+
+/// Fraction of a particle's cell (width Δx, centred at `x`) that lies past
+/// the line at `x_line`.
+#[inline]
+fn past(x: f64, x_line: f64, dx: f64) -> f64 {
+    ((x - x_line) / dx + 0.5).clamp(0.0, 1.0)
+}
+
+/// Adds the signed volume per unit width (m²) that crossed each line in +x
+/// during a step, from the start-of-step x `x0` to the end-of-step state.
+/// A particle carries its cell volume m/ρ0 and crosses a line gradually,
+/// as its cell of width Δx passes it: the count telescopes exactly over
+/// time, and a lattice of particles gives a smooth, not bursty, discharge.
+/// `kinds` selects which particles count.
+pub fn crossings(
+    p: &Particles,
+    x0: &[f64],
+    rho0: f64,
+    dx: f64,
+    lines: &[Line],
+    kinds: &[Kind],
+    out: &mut [f64],
+) {
+    for i in 0..p.len() {
+        if !kinds.contains(&p.kind[i]) {
+            continue;
+        }
+        let (a, b) = (x0[i], p.x[i]);
+        let z = p.z[i];
+        for (k, l) in lines.iter().enumerate() {
+            if z < l.z[0] || z > l.z[1] {
+                continue;
+            }
+            let d = past(b, l.x, dx) - past(a, l.x, dx);
+            if d != 0.0 {
+                out[k] += d * p.mass[i] / rho0;
+            }
+        }
+    }
+}
+
+/// Upper and lower free surfaces over columns of width Δx: for each column
+/// centre x, the top of the highest fluid particle (`upper`) and, where the
+/// column has an air gap beneath the top water (a nappe), the bottom of the
+/// water just above the gap (`lower`).
+pub fn surface_profiles(
+    p: &Particles,
+    x_from: f64,
+    x_to: f64,
+    dx: f64,
+) -> Vec<(f64, f64, Option<f64>)> {
+    let ncol = ((x_to - x_from) / dx).ceil().max(0.0) as usize;
+    let mut cols: Vec<Vec<f64>> = vec![Vec::new(); ncol];
+    for i in 0..p.len() {
+        if p.kind[i] == Kind::Fluid && p.x[i] >= x_from && p.x[i] < x_to {
+            let c = ((p.x[i] - x_from) / dx) as usize;
+            if c < ncol {
+                cols[c].push(p.z[i]);
+            }
+        }
+    }
+    let mut out = Vec::new();
+    for (c, zs) in cols.iter_mut().enumerate() {
+        if zs.is_empty() {
+            continue;
+        }
+        zs.sort_by(|a, b| b.partial_cmp(a).unwrap_or(std::cmp::Ordering::Equal));
+        let x = x_from + (c as f64 + 0.5) * dx;
+        let upper = zs[0] + 0.5 * dx;
+        let mut lower = None;
+        for k in 1..zs.len() {
+            if zs[k - 1] - zs[k] > 2.5 * dx {
+                lower = Some(zs[k - 1] - 0.5 * dx);
+                break;
+            }
+        }
+        out.push((x, upper, lower));
+    }
+    out
+}
