@@ -8,8 +8,8 @@ use std::path::PathBuf;
 const USAGE: &str = "usage: weirsph <verb> [args]
   run <scene|file.toml> [--out DIR] [--h-over-dx N] [--t-end S] [--no-hydrostatic-correction]
                         [--no-density-diffusion] [--threads N] [--snapshots] [--quiet]
-  validate <tank|...> [--out DIR] [--h-over-dx N] [--threads N]
-built-in scenes: tank";
+  validate <tank|drain|weir> [--out DIR] [--h-over-dx N] [--t-end S] [--threads N]
+built-in scenes: weir (default), tank, drain, weir-gate";
 
 /// Parsed common flags.
 #[derive(Default)]
@@ -83,7 +83,11 @@ pub fn main(args: &[String]) -> Result<()> {
     let f = parse(&args[1..])?;
     match verb.as_str() {
         "run" => {
-            let name = f.positional.first().map(String::as_str).unwrap_or("tank");
+            let name = f
+                .positional
+                .first()
+                .map(String::as_str)
+                .unwrap_or(crate::scene::DEFAULT_SCENE);
             let mut scene = Scene::load(name)?;
             apply(&mut scene, &f)?;
             let out = f
@@ -125,9 +129,15 @@ pub fn main(args: &[String]) -> Result<()> {
                     let rows = crate::validate::tank(&opts)?;
                     crate::validate::tank_final_states(rows[0].h_over_dx, f.t_end, &out)?;
                 }
+                "drain" => {
+                    crate::validate::drain(&opts)?;
+                }
+                "weir" => {
+                    crate::validate::weir(&opts)?;
+                }
                 other => {
                     return Err(Error::Input(format!(
-                        "unknown validation case `{other}` (cases: tank)"
+                        "unknown validation case `{other}` (cases: tank, drain, weir)"
                     )))
                 }
             }

@@ -245,3 +245,389 @@ pub fn tank_final_states(n: f64, t_end: Option<f64>, out: &Path) -> Result<()> {
     }
     Ok(())
 }
+
+fn write_json(out: &Path, v: &serde_json::Value) -> Result<()> {
+    let jp = out.join("summary.json");
+    std::fs::write(&jp, serde_json::to_string_pretty(v).unwrap_or_default())
+        .map_err(|e| io_err(&jp, e))
+}
+
+fn scene_at(name: &str, opts: &ValidateOptions, n: Option<f64>) -> Result<Scene> {
+    let mut scene = Scene::builtin(name)?;
+    if let Some(n) = n {
+        scene.set_h_over_dx(n)?;
+    }
+    if let Some(t) = opts.t_end {
+        scene.set_t_end(t)?;
+    }
+    Ok(scene)
+}
+
+/// Case B: h/δ against t with the analytic curve (13)–(14), with and
+/// without Π (the paper's Fig. 4). Returns (max |h − h_an|/δ with Π, residual
+/// h/δ at the end with Π, the same without Π).
+pub fn drain(opts: &ValidateOptions) -> Result<serde_json::Value> {
+    std::fs::create_dir_all(&opts.out).map_err(|e| io_err(&opts.out, e))?;
+    let n = opts
+        .h_over_dx
+        .as_ref()
+        .and_then(|v| v.first().copied())
+        .unwrap_or(40.0);
+    let (l, w, delta) = (
+        reference::DRAIN_L,
+        reference::DRAIN_W,
+        reference::DRAIN_DELTA,
+    );
+    let mut chart = Chart::new("Drain: head over the crest (Fig. 4)", "t (s)", "h / delta");
+    let mut results = Vec::new();
+    let mut g = 9.81;
+    let mut t_end = 7.5;
+    for (k, corr) in [true, false].into_iter().enumerate() {
+        let mut scene = scene_at("drain", opts, Some(n))?;
+        scene.scheme.hydrostatic_correction = corr;
+        g = scene.physics.g;
+        t_end = scene.t_end();
+        let tag = if corr { "with" } else { "without" };
+        eprintln!(
+            "validate drain: H/dx = {n}, hydrostatic correction {}",
+            if corr { "on" } else { "off" }
+        );
+        let ro = RunOptions {
+            out: Some(opts.out.join(tag)),
+            progress: opts.progress,
+            threads: opts.threads,
+            snapshots: false,
+        };
+        let (s, series) = runner::run(scene, &ro)?;
+        if let Some(e) = &s.error {
+            return Err(Error::Unstable {
+                t: s.t_reached,
+                cause: format!("drain: {e}"),
+            });
+        }
+        let (t, h): (Vec<f64>, Vec<f64>) = series
+            .iter()
+            .map(|x| (x.d.t, x.o.weir_head.max(0.0) / delta))
+            .unzip();
+        let err = series
+            .iter()
+            .map(|x| {
+                (x.o.weir_head.max(0.0) - reference::drain_head(x.d.t, l, w, delta, g)).abs()
+                    / delta
+            })
+            .fold(0.0, f64::max);
+        let residual = *h.last().unwrap_or(&0.0);
+        chart.add(Series::new(
+            &format!("SPH H/dx={n} {}", if corr { "with Pi" } else { "no Pi" }),
+            t,
+            h,
+            PALETTE[k + 1],
+            Style::Line { width: 2 },
+        ));
+        results.push(serde_json::json!({
+            "hydrostatic_correction": corr, "max_abs_head_error_over_delta": err,
+            "head_ratio_end": residual, "analytic_head_ratio_end": reference::drain_head(t_end, l, w, delta, g) / delta,
+            "wall_s": s.wall_s, "steps": s.steps, "fluid_particles_start": series.first().map(|x| x.d.fluid_particles),
+            "summary": s,
+        }));
+    }
+    let ts: Vec<f64> = (0..=300).map(|i| t_end * i as f64 / 300.0).collect();
+    let ha: Vec<f64> = ts
+        .iter()
+        .map(|&t| reference::drain_head(t, l, w, delta, g) / delta)
+        .collect();
+    chart.add(Series::new(
+        "analytic (13)-(14)",
+        ts,
+        ha,
+        PALETTE[0],
+        Style::Dashed { width: 2 },
+    ));
+    chart.add(Series::new(
+        "paper table",
+        reference::DRAIN_TIME_S.to_vec(),
+        reference::DRAIN_HEAD_RATIO.to_vec(),
+        [0, 0, 0],
+        Style::Markers { radius: 4 },
+    ));
+    let png = opts.out.join("drain_head.png");
+    chart.save_png(&png).map_err(|e| io_err(&png, e))?;
+    let v = serde_json::json!({ "case": "drain", "h_over_dx": n, "runs": results });
+    write_json(&opts.out, &v)?;
+    println!(
+        "drain H/dx={n}: with Pi max|h-h_an|/delta = {:.4}, h/delta(end) = {:.3} (analytic {:.3}); without Pi h/delta(end) = {:.3}",
+        v["runs"][0]["max_abs_head_error_over_delta"].as_f64().unwrap_or(f64::NAN),
+        v["runs"][0]["head_ratio_end"].as_f64().unwrap_or(f64::NAN),
+        v["runs"][0]["analytic_head_ratio_end"].as_f64().unwrap_or(f64::NAN),
+        v["runs"][1]["head_ratio_end"].as_f64().unwrap_or(f64::NAN)
+    );
+    Ok(v)
+}
+
+/// Metrics of a weir run against the paper (case D).
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct WeirMetrics {
+    /// H/Δx.
+    pub h_over_dx: f64,
+    /// Mean far-field (gauge) level over the last 0.5 s (m).
+    pub upstream_level: f64,
+    /// Its relative error against 0.52 m.
+    pub level_error: f64,
+    /// Mean head over the last 0.5 s (m).
+    pub head: f64,
+    /// Mean weir discharge over the last 0.5 s (m²/s).
+    pub weir_discharge: f64,
+    /// Its relative error against the inflow.
+    pub discharge_error: f64,
+    /// Discharge coefficient from the computed head: q / ((2/3) sqrt(2g) h^1.5).
+    pub cd_sph: f64,
+    /// (12)'s coefficient 0.611 + 0.075 h/w at the computed head.
+    pub cd_law: f64,
+    /// Relative difference.
+    pub cd_error: f64,
+    /// Mean |Z_sph − Z_upper| over −1 < X < 2 (in h0).
+    pub upper_nappe_error: f64,
+    /// Mean |Z_sph − Z_lower| over 0 < X < 1.5 (in h0).
+    pub lower_nappe_error: f64,
+    /// Columns compared (upper, lower).
+    pub nappe_columns: (usize, usize),
+    /// Wall seconds.
+    pub wall_s: f64,
+    /// Steps.
+    pub steps: u64,
+    /// Fluid particles at the start.
+    pub fluid_particles_start: usize,
+    /// Simulated time (s).
+    pub t_end: f64,
+}
+
+/// Nappe profile errors (mean |ΔZ| in h0) of the current state; also returns the SPH profile points.
+pub fn nappe_errors(
+    sim: &crate::Simulation,
+    crest_x: f64,
+    crest_z: f64,
+    h0: f64,
+) -> ((f64, usize), (f64, usize), Vec<(f64, f64, Option<f64>)>) {
+    let prof = crate::gauges::surface_profiles(
+        sim.particles(),
+        crest_x - 1.0 * h0,
+        crest_x + 2.0 * h0,
+        sim.dx(),
+    );
+    let (mut su, mut nu, mut sl, mut nl) = (0.0, 0, 0.0, 0);
+    for &(x, up, lo) in &prof {
+        let xx = (x - crest_x) / h0;
+        if xx > -1.0 && xx < 2.0 {
+            su += ((up - crest_z) / h0 - reference::poly(&reference::LODOMEZ_UPPER, xx)).abs();
+            nu += 1;
+        }
+        if xx > 0.0 && xx < 1.5 {
+            if let Some(lo) = lo {
+                sl += ((lo - crest_z) / h0 - reference::poly(&reference::LODOMEZ_LOWER, xx)).abs();
+                nl += 1;
+            }
+        }
+    }
+    let m = |s: f64, n: usize| if n > 0 { s / n as f64 } else { f64::NAN };
+    ((m(su, nu), nu), (m(sl, nl), nl), prof)
+}
+
+/// Case D: far-field level, discharge, discharge coefficient, nappes (Fig. 9),
+/// particle pressure fields (Fig. 7).
+pub fn weir(opts: &ValidateOptions) -> Result<WeirMetrics> {
+    std::fs::create_dir_all(&opts.out).map_err(|e| io_err(&opts.out, e))?;
+    let n = opts
+        .h_over_dx
+        .as_ref()
+        .and_then(|v| v.first().copied())
+        .unwrap_or(80.0);
+    let scene = scene_at("weir", opts, Some(n))?;
+    let t_end = scene.t_end();
+    let wcfg = scene
+        .weir
+        .clone()
+        .ok_or_else(|| Error::Input("weir scene has no [weir]".into()))?;
+    let (crest_x, crest_z, h0, w) = (
+        wcfg.crest_x,
+        wcfg.bed_z + wcfg.height,
+        wcfg.design_head,
+        wcfg.height,
+    );
+    let g = scene.physics.g;
+    let q_in = scene
+        .inflow
+        .as_ref()
+        .map(|f| f.q)
+        .unwrap_or(reference::WEIR_Q);
+    let rho_g_h = scene.physics.rho0 * g * reference::WEIR_LEVEL;
+    let mut sim = crate::Simulation::new(scene.clone())?;
+    if let Some(t) = opts.threads {
+        sim.set_threads(t)?;
+    }
+    let fluid0 = sim.particles().count(Kind::Fluid);
+    let start = std::time::Instant::now();
+    let mut marks: Vec<f64> = [0.3, 0.59, t_end]
+        .into_iter()
+        .filter(|&t| t <= t_end)
+        .collect();
+    marks.dedup();
+    let dt_out = 0.01;
+    let (mut acc_level, mut acc_q, mut acc_head, mut cnt) = (0.0, 0.0, 0.0, 0);
+    let mut t = 0.0;
+    let mut series_t = Vec::new();
+    let mut series_h = Vec::new();
+    let mut series_q = Vec::new();
+    while t < t_end - 1e-12 {
+        t = (t + dt_out).min(t_end);
+        sim.advance_to(t)?;
+        let o = sim.outputs();
+        series_t.push(t);
+        series_h.push(o.weir_head);
+        series_q.push(o.weir_discharge);
+        if t >= t_end - 0.5 - 1e-9 {
+            acc_level += o.upstream_level;
+            acc_q += o.weir_discharge;
+            acc_head += o.weir_head;
+            cnt += 1;
+        }
+        if let Some(&m) = marks.first() {
+            if t >= m - 1e-9 {
+                marks.remove(0);
+                let p = sim.particles();
+                let pres = sim.pressures();
+                let (mut xs, mut zs, mut vs) = (Vec::new(), Vec::new(), Vec::new());
+                for i in 0..p.len() {
+                    if p.kind[i] == Kind::Fluid {
+                        xs.push(p.x[i]);
+                        zs.push(p.z[i]);
+                        vs.push(pres[i] / rho_g_h);
+                    }
+                }
+                let title = format!("Weir H/dx={n} at t = {t:.2} s: p/(rho g H) (paper Fig. 7)");
+                particle_png(
+                    &xs,
+                    &zs,
+                    &vs,
+                    &title,
+                    Some((0.0, 1.0)),
+                    &opts.out.join(format!("weir_pressure_t{t:.2}.png")),
+                )?;
+            }
+        }
+        if opts.progress {
+            eprint!(
+                "\rvalidate weir H/dx={n}: t = {t:.2}/{t_end:.2} s, wall {:.0} s   ",
+                start.elapsed().as_secs_f64()
+            );
+        }
+    }
+    if opts.progress {
+        eprintln!();
+    }
+    let wall_s = start.elapsed().as_secs_f64();
+    let cntf = cnt.max(1) as f64;
+    let (level, q, head) = (acc_level / cntf, acc_q / cntf, acc_head / cntf);
+    let cd_sph = q / (2.0 / 3.0 * (2.0 * g).sqrt() * head.max(1e-9).powf(1.5));
+    let cd_law = 0.611 + 0.075 * head / w;
+    let ((eu, nu), (el, nl), prof) = nappe_errors(&sim, crest_x, crest_z, h0);
+    // Fig. 9: SPH free surfaces against the Lodomez fits.
+    let mut fig = Chart::new(
+        &format!("Weir nappes at t = {t_end:.2} s, H/dx={n} (paper Fig. 9)"),
+        "X = x/h0",
+        "Z = z/h0",
+    )
+    .equal_aspect(true);
+    let (ux, uz): (Vec<f64>, Vec<f64>) = prof
+        .iter()
+        .map(|&(x, u, _)| ((x - crest_x) / h0, (u - crest_z) / h0))
+        .unzip();
+    let (lx, lz): (Vec<f64>, Vec<f64>) = prof
+        .iter()
+        .filter_map(|&(x, _, l)| l.map(|l| ((x - crest_x) / h0, (l - crest_z) / h0)))
+        .unzip();
+    fig.add(Series::new(
+        "SPH upper surface",
+        ux,
+        uz,
+        PALETTE[0],
+        Style::Markers { radius: 3 },
+    ));
+    fig.add(Series::new(
+        "SPH lower nappe",
+        lx,
+        lz,
+        PALETTE[1],
+        Style::Markers { radius: 3 },
+    ));
+    let xs_u: Vec<f64> = (0..=60).map(|i| -1.0 + 3.0 * i as f64 / 60.0).collect();
+    let zs_u: Vec<f64> = xs_u
+        .iter()
+        .map(|&x| reference::poly(&reference::LODOMEZ_UPPER, x))
+        .collect();
+    let xs_l: Vec<f64> = (0..=60).map(|i| 1.5 * i as f64 / 60.0).collect();
+    let zs_l: Vec<f64> = xs_l
+        .iter()
+        .map(|&x| reference::poly(&reference::LODOMEZ_LOWER, x))
+        .collect();
+    fig.add(Series::new(
+        "Lodomez 2014 upper (15)",
+        xs_u,
+        zs_u,
+        PALETTE[2],
+        Style::Line { width: 2 },
+    ));
+    fig.add(Series::new(
+        "Lodomez 2014 lower (16)",
+        xs_l,
+        zs_l,
+        PALETTE[3],
+        Style::Line { width: 2 },
+    ));
+    let png = opts.out.join("weir_nappes.png");
+    fig.save_png(&png).map_err(|e| io_err(&png, e))?;
+    let mut hc = Chart::new(
+        &format!("Weir H/dx={n}: head and discharge"),
+        "t (s)",
+        "head (m), discharge (m2/s)",
+    );
+    hc.add(Series::new(
+        "weir head",
+        series_t.clone(),
+        series_h,
+        PALETTE[0],
+        Style::Line { width: 2 },
+    ));
+    hc.add(Series::new(
+        "weir discharge",
+        series_t,
+        series_q,
+        PALETTE[1],
+        Style::Line { width: 2 },
+    ));
+    let png = opts.out.join("weir_head_discharge.png");
+    hc.save_png(&png).map_err(|e| io_err(&png, e))?;
+    let m = WeirMetrics {
+        h_over_dx: n,
+        upstream_level: level,
+        level_error: (level - reference::WEIR_LEVEL) / reference::WEIR_LEVEL,
+        head,
+        weir_discharge: q,
+        discharge_error: (q - q_in) / q_in,
+        cd_sph,
+        cd_law,
+        cd_error: (cd_sph - cd_law) / cd_law,
+        upper_nappe_error: eu,
+        lower_nappe_error: el,
+        nappe_columns: (nu, nl),
+        wall_s,
+        steps: sim.steps(),
+        fluid_particles_start: fluid0,
+        t_end,
+    };
+    write_json(
+        &opts.out,
+        &serde_json::json!({ "case": "weir", "metrics": m }),
+    )?;
+    println!("{}", serde_json::to_string_pretty(&m).unwrap_or_default());
+    Ok(m)
+}
