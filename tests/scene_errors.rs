@@ -22,11 +22,19 @@ fn unknown_fields_are_named() {
 #[test]
 fn invalid_values_are_named_with_a_reason() {
     let cases = [
-        ("h_over_dx = 40.0", "h_over_dx = 0.0", "resolution.h_over_dx"),
+        (
+            "h_over_dx = 40.0",
+            "h_over_dx = 0.0",
+            "resolution.h_over_dx",
+        ),
         ("cfl = 0.8", "cfl = -1.0", "scheme.cfl"),
         ("g = 9.81", "g = nan", "physics.g"),
         ("t_star_end = 100.0", "t_star_end = -5.0", "time.t_star_end"),
-        ("x = [0.0, 1.0]\nz = [0.0, 0.5]", "x = [1.0, 0.0]\nz = [0.0, 0.5]", "fluid[0].x"),
+        (
+            "x = [0.0, 1.0]\nz = [0.0, 0.5]",
+            "x = [1.0, 0.0]\nz = [0.0, 0.5]",
+            "fluid[0].x",
+        ),
     ];
     for (from, to, field) in cases {
         let text = tank_text().replacen(from, to, 1);
@@ -43,12 +51,19 @@ fn syntax_errors_and_missing_sections_are_reported() {
     assert!(!r.is_empty());
     let (f, _) = field_of(&tank_text().replace("[time]\nt_star_end = 100.0", "[time]"));
     assert_eq!(f, "time");
-    assert!(matches!(Scene::load("/no/such/file.toml"), Err(Error::Io(_))));
+    assert!(matches!(
+        Scene::load("/no/such/file.toml"),
+        Err(Error::Io(_))
+    ));
 }
 
 #[test]
 fn fluid_entirely_inside_walls_is_rejected() {
-    let text = tank_text().replacen("x = [0.0, 1.0]\nz = [0.0, 0.5]", "x = [-0.9, -0.5]\nz = [-0.9, -0.5]", 1);
+    let text = tank_text().replacen(
+        "x = [0.0, 1.0]\nz = [0.0, 0.5]",
+        "x = [-0.9, -0.5]\nz = [-0.9, -0.5]",
+        1,
+    );
     let s = Scene::from_toml_str(&text).unwrap();
     assert!(matches!(Simulation::new(s), Err(Error::Scene { .. })));
 }

@@ -33,6 +33,9 @@ fn still_tank_keeps_its_energy_with_the_correction_and_swells_without() {
     assert!(speed < 0.01 * g_h.sqrt(), "max speed {speed}");
     assert!(dev < 0.01, "density variation {dev}");
     let (drift_no, speed_no, _) = run(false);
-    assert!(drift_no > 0.0 && drift_no > 10.0 * drift.abs(), "without correction {drift_no} vs {drift}");
+    assert!(
+        drift_no > 0.0 && drift_no > 10.0 * drift.abs(),
+        "without correction {drift_no} vs {drift}"
+    );
     assert!(speed_no > speed, "{speed_no} vs {speed}");
 }
