@@ -1,0 +1,85 @@
+//! Coarse weir cases (D and B) with bounds justified from the full runs.
+//!
+//! Case D at H/Δx = 20 (validate weir, 2026-12-14): level −1.1 %, Cd from the
+//! computed head −3.0 % against (12), upper nappe 0.034 h0. The CI version
+//! runs H/Δx = 14 for 2.5 s; bounds are about twice the H/Δx = 20 errors.
+
+use weirsph::{scene::rehbock_head, Scene, Simulation};
+
+fn weir(n: f64) -> Simulation {
+    let mut s = Scene::builtin("weir").unwrap();
+    s.set_h_over_dx(n).unwrap();
+    Simulation::new(s).unwrap()
+}
+
+fn mean_head(sim: &mut Simulation, t0: f64, t1: f64) -> (f64, f64) {
+    let (mut h, mut q, mut k) = (0.0, 0.0, 0);
+    let mut t = t0;
+    while t < t1 - 1e-9 {
+        t += 0.05;
+        sim.advance_to(t).unwrap();
+        let o = sim.outputs();
+        h += o.weir_head;
+        q += o.weir_discharge;
+        k += 1;
+    }
+    (h / k as f64, q / k as f64)
+}
+
+#[test]
+fn coarse_weir_head_discharge_and_ledger() {
+    let mut sim = weir(14.0);
+    sim.advance_to(2.0).unwrap();
+    let (head, q) = mean_head(&mut sim, 2.0, 2.5);
+    let o = sim.outputs();
+    let l = sim.ledger();
+    assert_eq!(l.created - l.removed, l.stored, "{l:?}");
+    assert!((o.inflow_discharge - 0.203).abs() < 0.01 * 0.203, "inflow {}", o.inflow_discharge);
+    assert!((head - 0.22).abs() < 0.06 * 0.22, "head {head}");
+    let cd = q / (2.0 / 3.0 * (2.0f64 * 9.81).sqrt() * head.powf(1.5));
+    let cd_law = 0.611 + 0.075 * head / 0.3;
+    assert!((cd - cd_law).abs() < 0.08 * cd_law, "Cd {cd} vs {cd_law}");
+    let ((upper, nu), _, _) = weirsph::validate::nappe_errors(&sim, 1.5, 0.3, 0.22);
+    assert!(nu > 5 && upper < 0.08, "upper nappe error {upper} over {nu} columns");
+}
+
+#[test]
+fn inflow_step_raises_the_head_towards_the_discharge_law() {
+    let mut sim = weir(14.0);
+    sim.advance_to(1.5).unwrap();
+    let (h_before, _) = mean_head(&mut sim, 1.5, 2.0);
+    let q_new = 0.3;
+    sim.set_inflow(q_new, 0.6).unwrap();
+    let target = rehbock_head(9.81, 0.3, q_new);
+    sim.advance_to(4.0).unwrap();
+    let (h_after, _) = mean_head(&mut sim, 4.0, 4.5);
+    assert!(target > h_before + 0.03);
+    assert!(h_after > h_before + 0.5 * (target - h_before), "head {h_before} -> {h_after}, target {target}");
+    assert!(h_after < target * 1.1, "overshoot {h_after} vs {target}");
+    assert!(sim.set_inflow(f64::NAN, 0.5).is_err() && sim.set_inflow(0.2, -1.0).is_err());
+    let l = sim.ledger();
+    assert_eq!(l.created - l.removed, l.stored);
+}
+
+#[test]
+fn coarse_drain_follows_the_analytic_head_and_stalls_without_correction() {
+    let run = |corr: bool| {
+        let mut s = Scene::builtin("drain").unwrap();
+        s.set_h_over_dx(16.0).unwrap();
+        s.scheme.hydrostatic_correction = corr;
+        let mut sim = Simulation::new(s).unwrap();
+        let mut worst: f64 = 0.0;
+        for k in 1..=30 {
+            let t = 0.1 * k as f64;
+            sim.advance_to(t).unwrap();
+            let h = sim.outputs().weir_head.max(0.0);
+            let ha = weirsph::reference::drain_head(t, 1.0, 0.4, 0.1, 9.81);
+            worst = worst.max((h - ha).abs() / 0.1);
+        }
+        (worst, sim.outputs().weir_head / 0.1)
+    };
+    let (err, end) = run(true);
+    assert!(err < 0.15, "max |h - h_an| / delta = {err}");
+    let (_, end_no) = run(false);
+    assert!(end_no > end + 0.1, "without Pi h/delta = {end_no}, with {end}");
+}
