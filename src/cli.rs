@@ -8,6 +8,7 @@ use std::path::PathBuf;
 const USAGE: &str = "usage: weirsph <verb> [args]
   run <scene|file.toml> [--out DIR] [--h-over-dx N] [--t-end S] [--no-hydrostatic-correction]
                         [--no-density-diffusion] [--threads N] [--snapshots] [--quiet]
+  fmu [--out PATH]        build the FMI 2.0 co-simulation FMU (default target/fmu/weirsph.fmu)
   validate <tank|drain|weir> [--out DIR] [--h-over-dx N] [--t-end S] [--threads N]
 built-in scenes: weir (default), tank, drain, weir-gate";
 
@@ -142,6 +143,13 @@ pub fn main(args: &[String]) -> Result<()> {
                 }
             }
             eprintln!("validation outputs in {}", out.display());
+            Ok(())
+        }
+        "fmu" => {
+            let out = f.out.clone().unwrap_or_else(crate::fmu_package::default_output);
+            let lib = crate::fmu_package::default_cdylib()?;
+            crate::fmu_package::build_fmu(&out, &lib)?;
+            println!("{}", out.display());
             Ok(())
         }
         "help" | "--help" | "-h" => {
