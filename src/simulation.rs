@@ -867,7 +867,8 @@ impl Simulation {
         let rho0 = self.eos.rho0;
         let bound = self.scene.scheme.max_density_deviation;
         let d = &self.domain;
-        let deep = 0.5 * self.dx + self.scene.scheme.wall_offset * self.dx;
+        // Deeper than the staircase of a bevelled face (≈ Δx/√2) plus the lattice offset.
+        let deep = (1.0 + self.scene.scheme.wall_offset) * self.dx;
         for i in 0..p.len() {
             if p.kind[i] != Kind::Fluid {
                 if p.kind[i] == Kind::Outflow && !(p.x[i].is_finite() && p.z[i].is_finite()) {
