@@ -154,6 +154,7 @@ unsafe fn instantiate(
         }
     };
     let model = Model::new(resources.clone()).map_err(|e| e.to_string())?;
+    super::pin_library();
     Ok(Box::new(Instance {
         magic: INSTANCE_MAGIC,
         log: log.clone(),

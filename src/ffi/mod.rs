@@ -109,6 +109,31 @@ pub(crate) unsafe fn write_c_buf(buf: *mut c_char, len: usize, msg: &str) {
     }
 }
 
+/// Keeps this shared library mapped until the process exits, even when the
+/// importer `dlclose`s it (fmpy does on fmi2FreeInstance): worker threads
+/// of a just-dropped thread pool may still be running code from it.
+pub(crate) fn pin_library() {
+    #[cfg(unix)]
+    {
+        let anchor: fn() = pin_library;
+        // SAFETY: dladdr only reads the loader's tables; `info` is plain
+        // data; dlopen with RTLD_NOLOAD never loads anything, it only takes
+        // a reference to (and, with RTLD_NODELETE, pins) an already loaded
+        // object. The handle is intentionally never closed.
+        unsafe {
+            let mut info: libc::Dl_info = std::mem::zeroed();
+            if libc::dladdr(anchor as *const libc::c_void, &mut info) != 0
+                && !info.dli_fname.is_null()
+            {
+                libc::dlopen(
+                    info.dli_fname,
+                    libc::RTLD_LAZY | libc::RTLD_NOLOAD | libc::RTLD_NODELETE,
+                );
+            }
+        }
+    }
+}
+
 /// A `CString` from text that may contain NUL bytes (they become `?`).
 pub(crate) fn c_string(s: &str) -> std::ffi::CString {
     std::ffi::CString::new(s.replace('\0', "?")).unwrap_or_default()

@@ -431,6 +431,8 @@ impl Model {
             (Role::OutflowDischarge, o.outflow_discharge),
             (Role::FluidVolume, o.fluid_particles as f64 * dx * dx),
         ];
+        let (vol_in, vol_out, _) = sim.cumulative_volumes();
+        new.extend([(Role::InflowVolume, vol_in), (Role::OutflowVolume, vol_out)]);
         for k in 0..PROBE_SLOTS {
             new.push((
                 Role::ProbePressure(k),

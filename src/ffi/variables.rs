@@ -138,6 +138,10 @@ pub enum Role {
     FluidParticles,
     /// Fluid particles × Δx² (m² per unit width).
     FluidVolume,
+    /// Cumulative volume entered through the inflow boundary (m²).
+    InflowVolume,
+    /// Cumulative volume left through the outflow boundary (m²).
+    OutflowVolume,
     /// Scene: built-in name, path or TOML text.
     Scene,
     /// Resolution H/Δx (0: the scene's own).
@@ -265,6 +269,10 @@ pub const VARIABLES: &[Var] = &[
         "Number of fluid particles"),
     var(109, "fluid_volume", R::FluidVolume, Real, Output, Continuous, Some("m2"),
         "Fluid volume per unit width: fluid particles times dx squared"),
+    var(110, "inflow_volume", R::InflowVolume, Real, Output, Continuous, Some("m2"),
+        "Volume per unit width entered through the inflow boundary since the start"),
+    var(111, "outflow_volume", R::OutflowVolume, Real, Output, Continuous, Some("m2"),
+        "Volume per unit width left through the outflow boundary since the start"),
     var(200, "scene", R::Scene, Str, Parameter, Fixed, None,
         "Scene: built-in name, path of a TOML file (relative paths also tried in the FMU resources) or TOML text; the default name loads resources/scene.toml"),
     ranged(var(201, "h_over_dx", R::HOverDx, Real, Parameter, Fixed, None,

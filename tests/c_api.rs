@@ -1,0 +1,308 @@
+//! The C API exercised through its Rust `extern "C"` functions: create,
+//! advance, read, state round trip, error paths, two threads.
+
+use std::ffi::{c_char, CStr, CString};
+use std::ptr;
+use weirsph::ffi::c_api::*;
+use WeirsphStatus::*;
+
+const H_OVER_DX: f64 = 10.0;
+
+fn create(scene: &str) -> *mut WeirsphSim {
+    let name = CString::new(scene).unwrap();
+    let mut sim = ptr::null_mut();
+    let mut err = [0 as c_char; 256];
+    let s = unsafe {
+        weirsph_create(
+            name.as_ptr(),
+            H_OVER_DX,
+            &mut sim,
+            err.as_mut_ptr(),
+            err.len(),
+        )
+    };
+    let msg = unsafe { CStr::from_ptr(err.as_ptr()) }.to_string_lossy();
+    assert_eq!(s, WEIRSPH_OK, "{msg}");
+    assert!(msg.is_empty());
+    assert!(!sim.is_null());
+    sim
+}
+
+fn last_error(sim: *mut WeirsphSim) -> String {
+    unsafe { CStr::from_ptr(weirsph_last_error(sim)) }
+        .to_string_lossy()
+        .into_owned()
+}
+
+fn outputs(sim: *mut WeirsphSim) -> (WeirsphOutputs, Vec<f64>) {
+    let mut o = WeirsphOutputs::default();
+    assert_eq!(unsafe { weirsph_outputs(sim, &mut o) }, WEIRSPH_OK);
+    let mut n = 0usize;
+    assert_eq!(unsafe { weirsph_probe_count(sim, &mut n) }, WEIRSPH_OK);
+    assert_eq!(n as u64, o.probe_count);
+    let probes = (0..n)
+        .map(|i| {
+            let mut p = f64::NAN;
+            assert_eq!(
+                unsafe { weirsph_probe_pressure(sim, i, &mut p) },
+                WEIRSPH_OK
+            );
+            p
+        })
+        .collect();
+    (o, probes)
+}
+
+fn save(sim: *mut WeirsphSim) -> Vec<u8> {
+    let mut size = 0usize;
+    assert_eq!(unsafe { weirsph_state_size(sim, &mut size) }, WEIRSPH_OK);
+    let mut needed = 0usize;
+    let s = unsafe { weirsph_save_state(sim, ptr::null_mut(), 0, &mut needed) };
+    assert_eq!(s, WEIRSPH_BUFFER_TOO_SMALL);
+    assert_eq!(needed, size);
+    let mut buf = vec![0u8; size];
+    let mut written = 0usize;
+    let s = unsafe { weirsph_save_state(sim, buf.as_mut_ptr(), buf.len(), &mut written) };
+    assert_eq!(s, WEIRSPH_OK);
+    assert_eq!(written, size);
+    buf
+}
+
+#[test]
+fn create_advance_and_read_outputs() {
+    let sim = create("tank");
+    assert_eq!(unsafe { weirsph_set_threads(sim, 1) }, WEIRSPH_OK);
+    assert_eq!(unsafe { weirsph_advance_to(sim, 0.05) }, WEIRSPH_OK);
+    let mut t = 0.0;
+    assert_eq!(unsafe { weirsph_time(sim, &mut t) }, WEIRSPH_OK);
+    assert_eq!(t, 0.05);
+    let mut dx = 0.0;
+    assert_eq!(unsafe { weirsph_dx(sim, &mut dx) }, WEIRSPH_OK);
+    assert!((dx - 0.05).abs() < 1e-12, "{dx}");
+    let (o, probes) = outputs(sim);
+    assert_eq!(o.t, 0.05);
+    assert_eq!(o.fluid_particles, 200);
+    assert_eq!(probes.len(), 1);
+    // Bed-centre probe of the 0.5 m tank: roughly ρ g (H - z).
+    assert!(probes[0] > 3000.0 && probes[0] < 6000.0, "{}", probes[0]);
+    let mut head = f64::NAN;
+    assert_eq!(unsafe { weirsph_weir_head(sim, &mut head) }, WEIRSPH_OK);
+    assert_eq!(head, o.weir_head);
+    let mut n = 0u64;
+    assert_eq!(unsafe { weirsph_fluid_particles(sim, &mut n) }, WEIRSPH_OK);
+    assert_eq!(n, 200);
+    for f in [
+        weirsph_weir_discharge,
+        weirsph_upstream_level,
+        weirsph_outflow_discharge,
+    ] {
+        let mut v = f64::NAN;
+        assert_eq!(unsafe { f(sim, &mut v) }, WEIRSPH_OK);
+        assert!(v.is_finite());
+    }
+    let v = unsafe { CStr::from_ptr(weirsph_version()) }
+        .to_str()
+        .unwrap();
+    assert_eq!(v, env!("CARGO_PKG_VERSION"));
+    unsafe { weirsph_free(sim) };
+}
+
+#[test]
+fn state_round_trip_continues_bit_exactly() {
+    let a = create("tank");
+    assert_eq!(unsafe { weirsph_advance_to(a, 0.02) }, WEIRSPH_OK);
+    let bytes = save(a);
+    let mut b = ptr::null_mut();
+    let s = unsafe {
+        weirsph_create_from_state(bytes.as_ptr(), bytes.len(), &mut b, ptr::null_mut(), 0)
+    };
+    assert_eq!(s, WEIRSPH_OK);
+    assert_eq!(unsafe { weirsph_advance_to(a, 0.04) }, WEIRSPH_OK);
+    assert_eq!(unsafe { weirsph_advance_to(b, 0.04) }, WEIRSPH_OK);
+    let end = save(a);
+    assert_eq!(end, save(b));
+    assert_eq!(outputs(a), outputs(b));
+    // Roll `a` back and redo the second half.
+    assert_eq!(
+        unsafe { weirsph_restore_state(a, bytes.as_ptr(), bytes.len()) },
+        WEIRSPH_OK
+    );
+    let mut t = 0.0;
+    unsafe { weirsph_time(a, &mut t) };
+    assert_eq!(t, 0.02);
+    assert_eq!(unsafe { weirsph_advance_to(a, 0.04) }, WEIRSPH_OK);
+    assert_eq!(save(a), end);
+    unsafe {
+        weirsph_free(a);
+        weirsph_free(b);
+    }
+}
+
+#[test]
+fn errors_are_reported_and_change_nothing() {
+    let mut sim = ptr::null_mut();
+    let mut err = [0 as c_char; 512];
+    let nope = CString::new("no-such-scene").unwrap();
+    let s = unsafe { weirsph_create(nope.as_ptr(), 10.0, &mut sim, err.as_mut_ptr(), err.len()) };
+    assert_ne!(s, WEIRSPH_OK);
+    assert!(sim.is_null());
+    let msg = unsafe { CStr::from_ptr(err.as_ptr()) }
+        .to_string_lossy()
+        .into_owned();
+    assert!(msg.contains("no-such-scene"), "{msg}");
+    // Truncated into a tiny buffer, still NUL-terminated.
+    let mut small = [1 as c_char; 8];
+    unsafe {
+        weirsph_create(
+            nope.as_ptr(),
+            10.0,
+            &mut sim,
+            small.as_mut_ptr(),
+            small.len(),
+        )
+    };
+    assert_eq!(
+        unsafe { CStr::from_ptr(small.as_ptr()) }.to_bytes().len(),
+        7
+    );
+    let bad = CString::new("name = \"x\"\n[resolution]\nreference_depth = -1\n").unwrap();
+    let s = unsafe {
+        weirsph_create_from_toml(bad.as_ptr(), 0.0, &mut sim, err.as_mut_ptr(), err.len())
+    };
+    assert_eq!(s, WEIRSPH_SCENE_ERROR);
+    let tank = CString::new("tank").unwrap();
+    let s = unsafe {
+        weirsph_create(
+            tank.as_ptr(),
+            f64::NAN,
+            &mut sim,
+            err.as_mut_ptr(),
+            err.len(),
+        )
+    };
+    assert_eq!(s, WEIRSPH_INVALID_ARGUMENT);
+    let s = unsafe { weirsph_create(ptr::null(), 10.0, &mut sim, err.as_mut_ptr(), err.len()) };
+    assert_eq!(s, WEIRSPH_INVALID_ARGUMENT);
+    let s = unsafe {
+        weirsph_create(
+            tank.as_ptr(),
+            10.0,
+            ptr::null_mut(),
+            err.as_mut_ptr(),
+            err.len(),
+        )
+    };
+    assert_eq!(s, WEIRSPH_INVALID_ARGUMENT);
+    let s = unsafe { weirsph_create_from_state(b"junk".as_ptr(), 4, &mut sim, ptr::null_mut(), 0) };
+    assert_eq!(s, WEIRSPH_STATE_ERROR);
+
+    let sim = create("tank");
+    assert_eq!(last_error(sim), "");
+    assert_eq!(unsafe { weirsph_advance_to(sim, 0.01) }, WEIRSPH_OK);
+    // The tank has no inflow; NaN is rejected anyway.
+    assert_eq!(
+        unsafe { weirsph_set_inflow(sim, 0.2, 0.5) },
+        WEIRSPH_INVALID_ARGUMENT
+    );
+    assert!(last_error(sim).contains("inflow"), "{}", last_error(sim));
+    assert_eq!(
+        unsafe { weirsph_set_inflow(sim, f64::NAN, 0.5) },
+        WEIRSPH_INVALID_ARGUMENT
+    );
+    assert_eq!(
+        unsafe { weirsph_set_inflow(sim, 0.2, -1.0) },
+        WEIRSPH_INVALID_ARGUMENT
+    );
+    assert_eq!(
+        unsafe { weirsph_advance_to(sim, 0.005) },
+        WEIRSPH_INVALID_ARGUMENT
+    );
+    assert_eq!(
+        unsafe { weirsph_advance_to(sim, f64::NAN) },
+        WEIRSPH_INVALID_ARGUMENT
+    );
+    assert_eq!(
+        unsafe { weirsph_set_threads(sim, 0) },
+        WEIRSPH_INVALID_ARGUMENT
+    );
+    let mut p = 0.0;
+    assert_eq!(
+        unsafe { weirsph_probe_pressure(sim, 7, &mut p) },
+        WEIRSPH_INVALID_ARGUMENT
+    );
+    assert!(last_error(sim).contains("out of range"));
+    assert_eq!(
+        unsafe { weirsph_time(sim, ptr::null_mut()) },
+        WEIRSPH_INVALID_ARGUMENT
+    );
+    let mut small = [0u8; 16];
+    let s = unsafe { weirsph_save_state(sim, small.as_mut_ptr(), small.len(), ptr::null_mut()) };
+    assert_eq!(s, WEIRSPH_BUFFER_TOO_SMALL);
+    assert_eq!(
+        unsafe { weirsph_restore_state(sim, b"junk".as_ptr(), 4) },
+        WEIRSPH_STATE_ERROR
+    );
+    let mut t = 0.0;
+    unsafe { weirsph_time(sim, &mut t) };
+    assert_eq!(t, 0.01, "failed calls change nothing");
+    assert_eq!(unsafe { weirsph_advance_to(sim, 0.02) }, WEIRSPH_OK);
+    // NULL handles.
+    assert_eq!(
+        unsafe { weirsph_advance_to(ptr::null_mut(), 1.0) },
+        WEIRSPH_INVALID_ARGUMENT
+    );
+    assert!(!unsafe { CStr::from_ptr(weirsph_last_error(ptr::null())) }
+        .to_bytes()
+        .is_empty());
+    unsafe { weirsph_free(ptr::null_mut()) };
+    let name = unsafe { CStr::from_ptr(weirsph_status_name(WEIRSPH_UNSTABLE as i32)) };
+    assert_eq!(name.to_str().unwrap(), "WEIRSPH_UNSTABLE");
+    unsafe { weirsph_free(sim) };
+}
+
+#[test]
+fn a_blow_up_stops_the_handle_until_a_state_is_restored() {
+    // Water thrown sideways out of a small domain: the solver must stop.
+    let mut scene = weirsph::Scene::builtin("tank").unwrap();
+    scene.fluid[0].velocity = [40.0, 0.0];
+    let toml = CString::new(scene.to_toml_string()).unwrap();
+    let mut sim = ptr::null_mut();
+    let s = unsafe { weirsph_create_from_toml(toml.as_ptr(), 10.0, &mut sim, ptr::null_mut(), 0) };
+    assert_eq!(s, WEIRSPH_OK);
+    let start = save(sim);
+    assert_eq!(unsafe { weirsph_advance_to(sim, 1.0) }, WEIRSPH_UNSTABLE);
+    assert!(last_error(sim).contains("stopped"), "{}", last_error(sim));
+    assert_eq!(unsafe { weirsph_advance_to(sim, 2.0) }, WEIRSPH_UNSTABLE);
+    let mut o = WeirsphOutputs::default();
+    assert_eq!(unsafe { weirsph_outputs(sim, &mut o) }, WEIRSPH_UNSTABLE);
+    assert_eq!(
+        unsafe { weirsph_restore_state(sim, start.as_ptr(), start.len()) },
+        WEIRSPH_OK
+    );
+    assert_eq!(unsafe { weirsph_outputs(sim, &mut o) }, WEIRSPH_OK);
+    assert_eq!(o.t, 0.0);
+    assert_eq!(unsafe { weirsph_advance_to(sim, 1e-5) }, WEIRSPH_OK);
+    unsafe { weirsph_free(sim) };
+}
+
+#[test]
+fn two_handles_in_two_threads_do_not_interfere() {
+    let run = |threads: u32| {
+        let sim = create("tank");
+        assert_eq!(unsafe { weirsph_set_threads(sim, threads) }, WEIRSPH_OK);
+        for k in 1..=4 {
+            assert_eq!(
+                unsafe { weirsph_advance_to(sim, 0.01 * k as f64) },
+                WEIRSPH_OK
+            );
+        }
+        let r = (save(sim), outputs(sim));
+        unsafe { weirsph_free(sim) };
+        r
+    };
+    let a = std::thread::spawn(move || run(1));
+    let b = std::thread::spawn(move || run(2));
+    let (a, b) = (a.join().unwrap(), b.join().unwrap());
+    assert_eq!(a, b);
+    assert_eq!(a, run(1));
+}

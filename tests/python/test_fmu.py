@@ -1,0 +1,473 @@
+"""FMI 2.0 Co-Simulation tests of target/fmu/weirsph.fmu with fmpy.
+
+Run with tests/python/run.sh (builds the FMU first), or
+    WEIRSPH_FMU=path/to/weirsph.fmu .venv/bin/python -m pytest tests/python
+"""
+
+import json
+import math
+import pathlib
+import shutil
+import subprocess
+import sys
+import urllib.parse
+from ctypes import byref
+
+import numpy as np
+import pytest
+from fmpy import read_model_description, simulate_fmu
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+from fmpy.logging import addLoggerProxy
+from fmpy.validation import validate_fmu
+
+from conftest import FMU_PATH, H_OVER_DX, STEP, Instance
+
+HERE = pathlib.Path(__file__).resolve().parent
+
+
+def _default_scene_has_inflow():
+    """`has_inflow` of the default scene (an FMU calculated parameter)."""
+    if not FMU_PATH.is_file():
+        return False
+    import tempfile
+
+    from fmpy import extract
+
+    with tempfile.TemporaryDirectory() as d:
+        unzipdir = extract(str(FMU_PATH), unzipdir=d)
+        inst = Instance(read_model_description(unzipdir), unzipdir, "detect")
+        value = inst.get("has_inflow")
+        inst.free()
+    return bool(value)
+
+
+HAS_INFLOW = _default_scene_has_inflow()
+needs_inflow = pytest.mark.skipif(
+    not HAS_INFLOW, reason="the FMU's default scene has no inflow boundary (has_inflow = false)")
+
+
+def errors_in(inst, since, text):
+    return [m for s, c, m in inst.messages[since:] if s >= 3 and c == "logStatusError" and text in m]
+
+
+def test_validate(fmu_path):
+    assert validate_fmu(fmu_path) == []
+
+
+def test_model_description(md):
+    names = {v.name: v for v in md.modelVariables}
+    expected = ["q_in", "h_in", "weir_head", "weir_discharge", "upstream_level", "outflow_discharge",
+                "fluid_particles", "h_over_dx", "weir_height", "weir_x", "flume_length",
+                "hydrostatic_correction", "threads", "scene", "has_inflow"]
+    expected += [f"p_probe_{k}" for k in range(1, 5)]
+    expected += [f"probe_{k}_{c}" for k in range(1, 5) for c in "xz"]
+    for n in expected:
+        assert n in names, n
+    assert len({v.valueReference for v in md.modelVariables}) == len(md.modelVariables)
+    assert names["q_in"].causality == "input" and names["q_in"].unit == "m2/s"
+    assert names["weir_head"].causality == "output" and names["weir_head"].unit == "m"
+    assert names["p_probe_1"].unit == "Pa"
+    assert names["fluid_particles"].type == "Integer"
+    assert names["hydrostatic_correction"].type == "Boolean"
+    assert names["threads"].type == "Integer"
+    assert names["scene"].type == "String"
+    cs = md.coSimulation
+    assert cs.modelIdentifier == "weirsph"
+    assert cs.canGetAndSetFMUstate and cs.canSerializeFMUstate
+    assert cs.canHandleVariableCommunicationStepSize
+
+
+def hydrograph(t_end, base=0.203):
+    t = np.linspace(0.0, t_end, 6)
+    q = base * (1.0 + 0.3 * np.sin(math.pi * t / t_end))
+    return np.array(list(zip(t, q)), dtype=[("time", np.float64), ("q_in", np.float64)])
+
+
+def test_simulate_with_a_hydrograph_input(fmu_path):
+    messages = []
+    outputs = ["weir_head", "weir_discharge", "upstream_level", "outflow_discharge",
+               "p_probe_1", "p_probe_2", "p_probe_3", "p_probe_4", "fluid_particles", "fluid_volume"]
+    res = simulate_fmu(fmu_path, start_time=0.0, stop_time=0.2, step_size=STEP, output_interval=STEP,
+                       input=hydrograph(0.2), start_values={"h_over_dx": H_OVER_DX}, output=outputs,
+                       logger=lambda *a: messages.append(a))
+    assert len(res) == 11
+    assert res["time"][-1] == pytest.approx(0.2)
+    for name in outputs:
+        assert np.all(np.isfinite(res[name])), name
+    assert np.all(res["fluid_particles"] > 0)
+    if HAS_INFLOW:
+        assert np.all(res["upstream_level"] > 0.0)
+    else:
+        assert np.all(res["fluid_particles"] == res["fluid_particles"][0])
+        assert any(b"ignored" in a[4] for a in messages), messages
+
+
+def test_two_instances_in_one_process_give_identical_outputs(md, unzipdir):
+    a = Instance(md, unzipdir, "a")
+    b = Instance(md, unzipdir, "b", params={"threads": 2})
+    for k in range(8):
+        q = 0.203 + 0.01 * k
+        a.set(q_in=q)
+        b.set(q_in=q)
+        a.step()
+        b.step()
+        assert a.outputs() == b.outputs(), k
+    assert a.time == b.time
+    a.free()
+    b.free()
+
+
+def test_fmu_state_rollback_reproduces_outputs(md, unzipdir):
+    inst = Instance(md, unzipdir, "rollback")
+    for _ in range(3):
+        inst.step()
+    state = inst.fmu.getFMUstate()
+    t0, before = inst.time, inst.outputs()
+
+    def continue_run():
+        rows = []
+        for k in range(4):
+            inst.set(q_in=0.25 - 0.01 * k)
+            inst.step(STEP * (1 + k % 2))  # variable communication steps
+            rows.append(inst.outputs())
+        return rows
+
+    first = continue_run()
+    inst.fmu.setFMUstate(state)
+    inst.time = t0
+    assert inst.fmu.getRealStatus(2) == t0  # fmi2LastSuccessfulTime
+    assert inst.outputs() == before
+    assert continue_run() == first
+    inst.fmu.freeFMUstate(state)
+    inst.free()
+
+
+def test_serialize_restore_in_a_fresh_process(md, unzipdir, tmp_path):
+    inst = Instance(md, unzipdir, "serialize")
+    for _ in range(3):
+        inst.step()
+    inst.set(q_in=0.22)
+    state = inst.fmu.getFMUstate()
+    data = inst.fmu.serializeFMUstate(state)
+    inst.fmu.freeFMUstate(state)
+    expected = []
+    for _ in range(3):
+        inst.step()
+        expected.append([x.hex() if isinstance(x, float) else x for x in inst.outputs()])
+    inst.free()
+    state_file = tmp_path / "state.bin"
+    state_file.write_bytes(data)
+    out = subprocess.run([sys.executable, str(HERE / "restore_child.py"), unzipdir, str(state_file),
+                          "3", repr(STEP)], cwd=HERE, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert json.loads(out.stdout.strip().splitlines()[-1]) == expected
+
+
+def test_bad_inputs_are_rejected_with_a_logged_reason(md, unzipdir):
+    inst = Instance(md, unzipdir, "bad_inputs")
+    inst.step()
+    for name, value in [("q_in", math.nan), ("q_in", -0.1), ("q_in", math.inf), ("q_in", 1e6),
+                        ("h_in", 0.0), ("h_in", -1.0), ("h_in", math.nan)]:
+        n = len(inst.messages)
+        with pytest.raises(FMICallException):
+            inst.set(**{name: value})
+        assert errors_in(inst, n, name), (name, value, inst.messages[n:])
+    # Rejected values changed nothing: the instance steps on, outputs stay finite.
+    assert inst.get("q_in") == 0.203
+    inst.step()
+    assert all(math.isfinite(x) for x in inst.outputs())
+    if HAS_INFLOW:
+        # Valid for the FMI layer, rejected by the scene (above the domain top).
+        inst.set(h_in=5.0)
+        n, t = len(inst.messages), inst.time
+        with pytest.raises(FMICallException):
+            inst.fmu.doStep(inst.time, STEP)
+        assert errors_in(inst, n, "inflow"), inst.messages[n:]
+        assert inst.fmu.getRealStatus(2) == t
+        inst.set(h_in=0.52)
+        inst.step()
+    inst.free()
+
+
+def test_wrong_call_orders_return_errors(md, unzipdir):
+    inst = Instance(md, unzipdir, "order", init=False)
+    vr = inst.vars["weir_head"].valueReference
+    checks = []
+
+    def expect_error(text, call, *args, **kwargs):
+        n = len(inst.messages)
+        with pytest.raises(FMICallException):
+            call(*args, **kwargs)
+        checks.append((text, errors_in(inst, n, text)))
+
+    expect_error("not allowed", inst.fmu.doStep, 0.0, STEP)
+    expect_error("calculated", inst.fmu.getReal, [vr])
+    expect_error("not allowed", inst.fmu.exitInitializationMode)
+    inst.init()
+    expect_error("differs", inst.fmu.doStep, 0.5, STEP)
+    expect_error("> 0", inst.fmu.doStep, 0.0, 0.0)
+    expect_error("> 0", inst.fmu.doStep, 0.0, -STEP)
+    expect_error("> 0", inst.fmu.doStep, 0.0, math.nan)
+    expect_error("after initialization", inst.set, h_over_dx=12.0)
+    expect_error("cannot be set", inst.set, weir_head=1.0)
+    expect_error("unknown value reference", inst.fmu.getReal, [999999])
+    expect_error("Integer variable", inst.fmu.getReal, [inst.vars["fluid_particles"].valueReference])
+    expect_error("not supported", inst.fmu.getDirectionalDerivative, [vr], [0], [1.0])
+    expect_error("not supported", inst.fmu.setRealInputDerivatives, [0], [1], [0.0])
+    expect_error("not supported", inst.fmu.getRealOutputDerivatives, [vr], [1])
+    expect_error("not allowed", inst.fmu.enterInitializationMode)
+    assert all(found for _, found in checks), checks
+    # Nothing was damaged: step, terminate, reset, initialize again.
+    inst.step()
+    assert inst.fmu.getRealStatus(2) == STEP
+    inst.fmu.terminate()
+    expect_error("not allowed", inst.fmu.doStep, inst.time, STEP)
+    inst.fmu.reset()
+    inst.time = 0.0
+    inst.init()
+    inst.step()
+    inst.free()
+
+
+def test_instantiate_checks_guid_and_fmu_type(md, unzipdir):
+    messages = []
+    callbacks = fmi2CallbackFunctions()
+    logger = fmi2CallbackLoggerTYPE(lambda env, name, status, cat, msg: messages.append((status, msg)))
+    callbacks.logger = logger
+    addLoggerProxy(byref(callbacks))
+    fmu = FMU2Slave(guid="{00000000-0000-0000-0000-000000000000}", unzipDirectory=unzipdir,
+                    modelIdentifier="weirsph", instanceName="guid")
+    with pytest.raises(Exception, match="instantiate"):
+        fmu.instantiate(callbacks=callbacks)
+    assert any(status == 3 and b"GUID" in msg for status, msg in messages), messages
+    messages.clear()
+    # Model Exchange is not supported.
+    c = fmu.fmi2Instantiate(b"me", 0, md.guid.encode(), None, byref(callbacks), 0, 0)
+    assert not c
+    assert any(b"Co-Simulation only" in msg for _, msg in messages), messages
+    fmu.freeLibrary()
+
+
+def test_resource_locations(md, unzipdir, tmp_path):
+    """fmuResourceLocation as file:///, file:/, file://localhost/, percent-encoded,
+    with or without trailing slash; the scene in resources/ is used."""
+    copy = tmp_path / "with space" / "fmu"
+    shutil.copytree(unzipdir, copy)
+    scene = copy / "resources" / "scene.toml"
+    text = scene.read_text()
+    i = text.find("[[probe]]")
+    if i < 0:
+        pytest.skip("the default scene has no probe")
+    j = text.find("\nx = ", i)
+    k = text.find("\n", j + 1)
+    scene.write_text(text[:j] + "\nx = 0.123" + text[k:])
+    res = str(copy / "resources")
+    quoted = urllib.parse.quote(res)
+    forms = [pathlib.Path(res).as_uri(), pathlib.Path(res).as_uri() + "/", "file:" + quoted,
+             "file://localhost" + quoted + "/", "file://" + res]
+    vr = md.modelVariables[[v.name for v in md.modelVariables].index("probe_1_x")].valueReference
+    for uri in forms + [None]:
+        fmu = FMU2Slave(guid=md.guid, unzipDirectory=str(copy), modelIdentifier="weirsph",
+                        instanceName="res")
+        # NULL callbacks pointer: must be tolerated.
+        fmu.component = fmu.fmi2Instantiate(b"res", 1, md.guid.encode(),
+                                            None if uri is None else uri.encode(), None, 0, 1)
+        assert fmu.component, uri
+        x = fmu.getReal([vr])[0]
+        assert x == (0.123 if uri else pytest.approx(float(md.modelVariables[
+            [v.name for v in md.modelVariables].index("probe_1_x")].start))), uri
+        fmu.freeInstance()
+
+
+def test_null_logger_is_tolerated(md, unzipdir):
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier="weirsph", instanceName="nolog")
+    callbacks = fmi2CallbackFunctions()  # all NULL
+    fmu.instantiate(callbacks=callbacks, loggingOn=True)
+    fmu.setDebugLogging(True, [])
+    fmu.setDebugLogging(True, ["logInfo", "logStatusWarning"])
+    with pytest.raises(FMICallException):
+        fmu.setDebugLogging(True, ["noSuchCategory"])
+    fmu.setupExperiment(startTime=0.0)
+    fmu.setReal([fmu_vr(md, "h_over_dx")], [H_OVER_DX])
+    with pytest.raises(FMICallException):
+        fmu.setReal([fmu_vr(md, "q_in")], [math.nan])
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    fmu.doStep(0.0, STEP)
+    with pytest.raises(FMICallException):
+        fmu.doStep(0.0, STEP)
+    fmu.terminate()
+    fmu.freeInstance()
+
+
+def fmu_vr(md, name):
+    return next(v.valueReference for v in md.modelVariables if v.name == name)
+
+
+def test_many_instances(md, unzipdir):
+    alive = [Instance(md, unzipdir, f"alive{k}") for k in range(4)]
+    for inst in alive:
+        inst.step()
+    assert len({inst.outputs() for inst in alive}) == 1
+    for k in range(12):
+        Instance(md, unzipdir, f"short{k}", init=(k % 3 == 0)).free()
+    for inst in alive:
+        inst.step()
+        inst.free()
+
+
+def test_parameters_scene_threads_and_start_time(md, unzipdir):
+    a = Instance(md, unzipdir, "threads1", start_time=10.0)
+    b = Instance(md, unzipdir, "threads_tunable", start_time=10.0)
+    b.set(threads=2)  # tunable: allowed between steps, results unchanged
+    for _ in range(3):
+        a.step()
+        b.step()
+    assert a.outputs() == b.outputs()
+    assert a.time == pytest.approx(10.0 + 3 * STEP)
+    with pytest.raises(FMICallException):
+        a.fmu.doStep(0.0, STEP)
+    assert a.get("dx") > 0.0
+    assert a.get("fluid_volume") == pytest.approx(a.get("fluid_particles") * a.get("dx") ** 2)
+    a.free()
+    b.free()
+    bad = Instance(md, unzipdir, "bad_scene", init=False)
+    bad.fmu.setupExperiment(startTime=0.0)
+    bad.set(scene="no-such-scene")
+    bad.fmu.enterInitializationMode()
+    n = len(bad.messages)
+    with pytest.raises(FMICallException):
+        bad.fmu.exitInitializationMode()
+    assert errors_in(bad, n, "no-such-scene"), bad.messages[n:]
+    bad.free()
+    tank = Instance(md, unzipdir, "tank", params={"scene": "tank", "hydrostatic_correction": False})
+    tank.step()
+    assert tank.get("p_probe_1") > 1000.0  # bed probe of the still tank
+    assert tank.get("p_probe_4") == 0.0  # the tank has one probe
+    assert not tank.get("has_inflow")
+    assert not tank.get("hydrostatic_correction")
+    tank.free()
+
+
+BLOW_UP_SCENE = """name = "blowup"
+[resolution]
+reference_depth = 0.5
+h_over_dx = 10.0
+[time]
+t_end = 1.0
+[domain]
+x = [-0.1, 1.1]
+z = [-0.1, 0.8]
+[[fluid]]
+x = [0.0, 1.0]
+z = [0.0, 0.5]
+velocity = [40.0, 0.0]
+[[wall]]
+x = [-1.0, 2.0]
+z = [-1.0, 0.0]
+[[wall]]
+x = [-1.0, 0.0]
+z = [-1.0, 0.75]
+[[wall]]
+x = [1.0, 2.0]
+z = [-1.0, 0.75]
+"""
+
+
+def test_solver_failure_is_an_error_and_a_state_restores(md, unzipdir):
+    inst = Instance(md, unzipdir, "blowup", params={"scene": BLOW_UP_SCENE})
+    state = inst.fmu.getFMUstate()
+    before = inst.outputs()
+    n = len(inst.messages)
+    with pytest.raises(FMICallException):
+        inst.fmu.doStep(0.0, 0.5)
+    assert errors_in(inst, n, "stopped"), inst.messages[n:]
+    assert inst.outputs() == before  # never NaN: the last good values
+    with pytest.raises(FMICallException):
+        inst.fmu.doStep(0.0, 0.5)
+    inst.fmu.setFMUstate(state)
+    inst.fmu.freeFMUstate(state)
+    inst.fmu.doStep(0.0, 1e-5)
+    inst.free()
+
+
+# ---------------------------------------------------------------- weir scene
+
+GATE_TARGET_RISE = 0.02   # set point: head of the open-loop start + 2 cm
+GATE_STEP = 0.05
+GATE_T_OPEN = 1.0         # open loop at q = 0.203 to measure the natural head
+GATE_T_END = 7.0
+KP, KI = 1.0, 1.5         # m/s, 1/s (dq/dh of the weir law is about 1.4 m/s)
+
+
+def run_gate_controller(md, unzipdir):
+    inst = Instance(md, unzipdir, "gate")
+    q0, q, integral = 0.203, 0.203, 0.0
+    rows, target = [], None
+    while inst.time < GATE_T_END - 1e-9:
+        head = inst.get("weir_head")
+        if inst.time >= GATE_T_OPEN - 1e-9:
+            if target is None:
+                heads = [h for t, h, _ in rows if t >= GATE_T_OPEN - 0.4]
+                target = float(np.mean(heads)) + GATE_TARGET_RISE
+            e = target - head
+            u = q0 + KP * e + KI * integral
+            q = min(max(u, 0.0), 0.6)
+            if q == u:  # anti-windup: integrate only while not saturated
+                integral += e * GATE_STEP
+        inst.set(q_in=q)
+        rows.append((inst.time, head, q))
+        inst.step(GATE_STEP)
+    inst.free()
+    return target, rows
+
+
+@needs_inflow
+def test_gate_controller_settles_at_its_set_point(md, unzipdir):
+    target, rows = run_gate_controller(md, unzipdir)
+    late = [(h, q) for t, h, q in rows if t >= GATE_T_END - 1.5]
+    heads = np.array([h for h, _ in late])
+    assert abs(heads.mean() - target) < 0.005, (target, heads.mean())
+    assert np.abs(heads - target).max() < 0.015
+    assert np.mean([q for _, q in late]) > 0.203  # a higher head needs more inflow
+
+
+BALANCE_T0, BALANCE_T_END, BALANCE_STEP = 0.3, 4.0, 0.01
+
+
+def run_balance(md, unzipdir):
+    """Weir scene fed a hydrograph q_in(t); rows of (t, q_in during the step
+    ending at t, fluid_particles, fluid_volume, inflow_volume, outflow_volume)."""
+    inst = Instance(md, unzipdir, "balance")
+    rows = []
+    while inst.time < BALANCE_T_END - 1e-9:
+        q = 0.203 * (1.0 + 0.25 * math.sin(2.0 * math.pi * inst.time / BALANCE_T_END))
+        inst.set(q_in=q)
+        inst.step(BALANCE_STEP)
+        rows.append((inst.time, q) + tuple(inst.get(n) for n in (
+            "fluid_particles", "fluid_volume", "inflow_volume", "outflow_volume")))
+    column = round(inst.get("h_in") / inst.get("dx"))
+    inst.free()
+    return rows, column
+
+
+@needs_inflow
+def test_volume_balance(md, unzipdir):
+    """∫q_in − Δoutflow_volume − Δfluid_volume within 1 % of ∫q_in, and the
+    discharge fed by the importer is what entered (∫q_in = Δinflow_volume
+    within 1 %). The buffer particles enter the fluid a whole column at a
+    time, so the window runs between two column entries (jumps of the
+    particle count)."""
+    rows, column = run_balance(md, unzipdir)
+    jumps = [i for i in range(1, len(rows))
+             if rows[i][2] - rows[i - 1][2] >= column / 2 and rows[i][0] >= BALANCE_T0]
+    assert len(jumps) >= 2, "no inflow column entered in the window"
+    a, b = jumps[0], jumps[-1]
+    fed = sum(r[1] * BALANCE_STEP for r in rows[a + 1:b + 1])
+    entered = rows[b][4] - rows[a][4]
+    left = rows[b][5] - rows[a][5]
+    stored = rows[b][3] - rows[a][3]
+    assert abs(fed - entered) < 0.01 * fed, (fed, entered)
+    residual = fed - left - stored
+    assert abs(residual) < 0.01 * fed, (fed, left, stored, residual)
