@@ -81,7 +81,9 @@ def test_model_description(md):
 def hydrograph(t_end, base=0.203):
     t = np.linspace(0.0, t_end, 6)
     q = base * (1.0 + 0.3 * np.sin(math.pi * t / t_end))
-    return np.array(list(zip(t, q)), dtype=[("time", np.float64), ("q_in", np.float64)])
+    h = np.full_like(t, 0.52)
+    return np.array(list(zip(t, q, h)),
+                    dtype=[("time", np.float64), ("q_in", np.float64), ("h_in", np.float64)])
 
 
 def test_simulate_with_a_hydrograph_input(fmu_path):

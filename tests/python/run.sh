@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# End-to-end tests of the FMU and the C API:
+#   1. a Python venv at .venv with fmpy, pytest, numpy (created on first use;
+#      matplotlib is optional),
+#   2. the FMU (fmu/build.sh: cargo build --release + packaging),
+#   3. the C example (gcc), run, and run under valgrind --leak-check=full
+#      when valgrind is installed,
+#   4. the ctypes example,
+#   5. pytest tests/python (fmpy), extra arguments are passed to pytest.
+# Usage: tests/python/run.sh [PYTEST_ARGS...]
+set -euo pipefail
+ROOT="$(cd "$(dirname "$0")/../.." && pwd)"
+cd "$ROOT"
+TARGET="${CARGO_TARGET_DIR:-$ROOT/target}"
+case "$TARGET" in /*) ;; *) TARGET="$ROOT/$TARGET" ;; esac
+VENV="${WEIRSPH_VENV:-$ROOT/.venv}"
+PY="$VENV/bin/python"
+FMU="$TARGET/fmu/weirsph.fmu"
+
+step() { printf '\n== %s\n' "$*"; }
+
+step "Python environment ($VENV)"
+[ -x "$PY" ] || python3 -m venv "$VENV"
+"$PY" -c "import fmpy, pytest, numpy" 2>/dev/null || "$PY" -m pip install --quiet fmpy pytest numpy
+"$PY" -c "import matplotlib" 2>/dev/null \
+  || echo "matplotlib not installed (optional: the examples then write CSV instead of plots)"
+
+step "FMU"
+fmu/build.sh "$FMU"
+
+step "C example"
+make -s -C examples/c build LIBDIR="$TARGET/release" OUT="$TARGET/c"
+"$TARGET/c/weirsph_example" > "$TARGET/c/weirsph_example.log" \
+  || { cat "$TARGET/c/weirsph_example.log"; exit 1; }
+tail -n 4 "$TARGET/c/weirsph_example.log"
+if command -v valgrind > /dev/null; then
+  step "C example under valgrind"
+  valgrind --quiet --leak-check=full --error-exitcode=1 \
+    --suppressions=examples/c/valgrind.supp "$TARGET/c/weirsph_example" > /dev/null
+  echo "valgrind: no leaks, no errors"
+else
+  step "valgrind not installed: skipping the leak check of the C example"
+fi
+
+step "ctypes example"
+"$PY" examples/python/ctypes_example.py --lib "$TARGET/release/libweirsph.so" | tail -n 3
+
+step "pytest (fmpy)"
+WEIRSPH_FMU="$FMU" "$PY" -m pytest -q -p no:cacheprovider tests/python "$@"
