@@ -10,7 +10,7 @@ TARGET="${CARGO_TARGET_DIR:-target}"
 OUT="${1:-$TARGET/fmu/weirsph.fmu}"
 cargo build --release --quiet
 if "$TARGET/release/weirsph" fmu --out "$OUT" 2>"$TARGET/fmu-cli.err"; then
-  echo "$OUT"
+  :
 elif grep -q "unknown verb" "$TARGET/fmu-cli.err"; then
   cargo run --release --quiet --example package_fmu -- --out "$OUT" \
     --cdylib "$TARGET/release/libweirsph.so"

@@ -207,14 +207,15 @@ fn build(mut scene: Scene, h_over_dx: f64) -> Result<Simulation, Failure> {
 /// Version of the library, e.g. `"0.1.0"` (static string).
 #[no_mangle]
 pub extern "C" fn weirsph_version() -> *const c_char {
-    concat!(env!("CARGO_PKG_VERSION"), "\0").as_ptr().cast()
+    let v = || concat!(env!("CARGO_PKG_VERSION"), "\0").as_ptr().cast();
+    guard(v, |_| c"".as_ptr())
 }
 
 /// Name of a status code, e.g. `"WEIRSPH_UNSTABLE"` (static string;
 /// `"WEIRSPH_UNKNOWN"` for values outside the enum).
 #[no_mangle]
 pub extern "C" fn weirsph_status_name(status: c_int) -> *const c_char {
-    let s: &std::ffi::CStr = match status {
+    let name = || match status {
         0 => c"WEIRSPH_OK",
         1 => c"WEIRSPH_INVALID_ARGUMENT",
         2 => c"WEIRSPH_UNSTABLE",
@@ -226,7 +227,7 @@ pub extern "C" fn weirsph_status_name(status: c_int) -> *const c_char {
         8 => c"WEIRSPH_ERROR",
         _ => c"WEIRSPH_UNKNOWN",
     };
-    s.as_ptr()
+    guard(|| name().as_ptr(), |_| c"WEIRSPH_UNKNOWN".as_ptr())
 }
 
 /// Creates a simulation of a scene given by built-in name (e.g. `"tank"`)
@@ -309,7 +310,7 @@ pub unsafe extern "C" fn weirsph_last_error(sim: *const WeirsphSim) -> *const c_
         return c"NULL handle".as_ptr();
     }
     // SAFETY: a live handle per the API contract.
-    unsafe { (*sim).last_error.as_ptr() }
+    guard(|| unsafe { (*sim).last_error.as_ptr() }, |_| c"".as_ptr())
 }
 
 /// Sets the number of worker threads (1..1024). Results do not depend on it.

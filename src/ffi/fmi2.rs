@@ -2,14 +2,15 @@
 //! their standard unprefixed names, exported from the cdylib.
 //!
 //! A thin shell: each function checks its pointers, catches panics and
-//! calls [`Instance`] / [`Model`](super::model::Model). This file has the
-//! life cycle, get/set and fmi2DoStep; [`super::fmi2_state`] has the FMU
+//! calls the instance (state machine, logging) and the
+//! [`crate::ffi::model::Model`]. This file has the
+//! life cycle, get/set and fmi2DoStep; [`crate::ffi::fmi2_state`] has the FMU
 //! state functions, the status queries and the functions not supported
 //! for this Co-Simulation FMU (they return `fmi2Error` and log why).
 //!
 //! # Safety
 //! Every function follows the FMI 2.0 calling convention: `c` is NULL or
-//! a component returned by [`fmi2Instantiate`] and not yet freed; array
+//! a component returned by `fmi2Instantiate` and not yet freed; array
 //! arguments point to at least the given number of elements (they may be
 //! NULL when the count is 0); strings are NUL-terminated UTF-8; an
 //! instance is used from one thread at a time. NULL components and
@@ -72,13 +73,13 @@ pub(super) unsafe fn with_instance(
 /// Returns `"default"`.
 #[no_mangle]
 pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
-    c"default".as_ptr()
+    guard(|| c"default".as_ptr(), |_| c"default".as_ptr())
 }
 
 /// Returns `"2.0"`.
 #[no_mangle]
 pub extern "C" fn fmi2GetVersion() -> *const c_char {
-    c"2.0".as_ptr()
+    guard(|| c"2.0".as_ptr(), |_| c"2.0".as_ptr())
 }
 
 /// Enables or disables log categories (all of them if `nCategories` is 0).
@@ -250,7 +251,7 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
             if let Err(s) = inst.require("fmi2SetupExperiment", &[Phase::Instantiated]) {
                 return s;
             }
-            if stopTimeDefined != 0 && !(stopTime >= startTime) {
+            if stopTimeDefined != 0 && (stopTime.is_nan() || stopTime < startTime) {
                 return inst.error(&format!(
                     "fmi2SetupExperiment: stop time {stopTime} is before start time {startTime}"
                 ));

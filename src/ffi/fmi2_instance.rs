@@ -1,6 +1,6 @@
 //! One FMI 2.0 Co-Simulation instance: the FMI state machine, the logger
 //! and the value-reference lookup around a [`Model`]. The `extern "C"`
-//! entry points in [`super::fmi2`] only convert pointers and call in here.
+//! entry points in [`crate::ffi::fmi2`] only convert pointers and call in here.
 
 use super::c_string;
 use super::fmi2_types::*;

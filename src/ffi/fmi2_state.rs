@@ -1,6 +1,6 @@
 //! FMI 2.0 FMU-state functions (get/set/free, serialize/deserialize), the
 //! status queries, and the functions this Co-Simulation FMU does not
-//! support (they return `fmi2Error` and log why). See [`super::fmi2`] for
+//! support (they return `fmi2Error` and log why). See [`crate::ffi::fmi2`] for
 //! the calling convention (same safety contract).
 #![allow(non_snake_case, clippy::missing_safety_doc)]
 

@@ -10,17 +10,13 @@
 //!   [`model_description`] also turns into `modelDescription.xml`.
 //!
 //! This module is the only place in the crate with `unsafe`. Every
-//! `extern "C"` function catches panics ([`guard`]); there is no mutable
+//! `extern "C"` function catches panics (`guard`); there is no mutable
 //! global state, so any number of instances may run in any threads.
 
 pub mod c_api;
-/// cbindgen:ignore
 pub mod fmi2;
-/// cbindgen:ignore
 mod fmi2_instance;
-/// cbindgen:ignore
 pub mod fmi2_state;
-/// cbindgen:ignore
 pub mod fmi2_types;
 pub mod model;
 pub mod model_description;

@@ -407,7 +407,7 @@ impl Model {
         let target = t + h;
         let sim = self.sim.as_mut().expect("built");
         let local = target - self.start_time;
-        if !(local > sim.time()) {
+        if local <= sim.time() {
             return Err(input_err(format!(
                 "step size {h} is below the time resolution at t = {t}"
             )));

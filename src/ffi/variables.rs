@@ -202,6 +202,7 @@ pub const DEFAULT_Q_IN: f64 = 0.203;
 /// See [`DEFAULT_Q_IN`].
 pub const DEFAULT_H_IN: f64 = 0.52;
 
+#[allow(clippy::too_many_arguments)]
 const fn var(
     vr: u32,
     name: &'static str,
