@@ -146,7 +146,10 @@ pub fn main(args: &[String]) -> Result<()> {
             Ok(())
         }
         "fmu" => {
-            let out = f.out.clone().unwrap_or_else(crate::fmu_package::default_output);
+            let out = f
+                .out
+                .clone()
+                .unwrap_or_else(crate::fmu_package::default_output);
             let lib = crate::fmu_package::default_cdylib()?;
             crate::fmu_package::build_fmu(&out, &lib)?;
             println!("{}", out.display());

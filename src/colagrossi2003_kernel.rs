@@ -19,29 +19,38 @@ pub fn exp_neg(x: f64) -> f64 {
     let y = -(t - k as f64) * (1.0 / 64.0);
     let y2 = y * y;
     let p = (1.0 + y) + y2 * ((0.5 + y * (1.0 / 6.0)) + y2 * (1.0 / 24.0));
-    EXP_TABLE.get()[k] * p
+    EXP_TABLE[k] * p
 }
 
 /// Entries of the exp(−k/64) table: covers x ≥ −16.
 const EXP_TABLE_LEN: usize = 1025;
 
-/// The table exp(−k/64), k = 0 … 1024, computed once (immutable afterwards).
-struct ExpTable(std::sync::OnceLock<Box<[f64; EXP_TABLE_LEN]>>);
-
-impl ExpTable {
-    #[inline(always)]
-    fn get(&self) -> &[f64; EXP_TABLE_LEN] {
-        self.0.get_or_init(|| {
-            let mut t = Box::new([0.0; EXP_TABLE_LEN]);
-            for (k, v) in t.iter_mut().enumerate() {
-                *v = (-(k as f64) / 64.0).exp();
-            }
-            t
-        })
+/// exp(x) by its Taylor series, for |x| ≤ 1/64 (compile time only).
+const fn exp_taylor_small(x: f64) -> f64 {
+    let mut term = 1.0;
+    let mut sum = 1.0;
+    let mut n = 1;
+    while n < 20 {
+        term = term * x / n as f64;
+        sum += term;
+        n += 1;
     }
+    sum
 }
 
-static EXP_TABLE: ExpTable = ExpTable(std::sync::OnceLock::new());
+/// exp(−k/64), k = 0 … 1024, built at compile time by repeated
+/// multiplication (relative error below 1e-13).
+static EXP_TABLE: [f64; EXP_TABLE_LEN] = {
+    let e1 = exp_taylor_small(-1.0 / 64.0);
+    let mut t = [0.0; EXP_TABLE_LEN];
+    t[0] = 1.0;
+    let mut k = 1;
+    while k < EXP_TABLE_LEN {
+        t[k] = t[k - 1] * e1;
+        k += 1;
+    }
+    t
+};
 
 /// The kernel for one smoothing length `d` and support factor `κ`.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -4,8 +4,6 @@
 //! [`crate::simulation`].
 
 use crate::colagrossi2003_kernel::Kernel;
-use crate::ferrari2009_diffusion as ferrari;
-use crate::hu_adams2006_pressure as hu_adams;
 use crate::mahdavi2015_walls::repulsion;
 use crate::neighbours::{CellGrid, NeighbourList};
 use crate::particles::Kind;
@@ -59,6 +57,35 @@ pub struct View<'a> {
     pub c: &'a [f64],
     /// ρ/c².
     pub roc2: &'a [f64],
+    /// The same fields packed per particle.
+    pub packed: &'a [Packed],
+}
+
+/// The per-particle fields a pair interaction reads, packed together so that
+/// a neighbour costs one contiguous load (built once per RK stage).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C)]
+pub struct Packed {
+    /// x.
+    pub x: f64,
+    /// z.
+    pub z: f64,
+    /// u.
+    pub u: f64,
+    /// w.
+    pub w: f64,
+    /// ρ.
+    pub rho: f64,
+    /// p.
+    pub p: f64,
+    /// V = m/ρ.
+    pub vol: f64,
+    /// c.
+    pub c: f64,
+    /// ρ/c².
+    pub roc2: f64,
+    /// 1 for a first-layer wall particle (repulsive), else 0.
+    pub first: f64,
 }
 
 /// Rates of one fluid particle: Dρ/Dt, Du/Dt, Dw/Dt, and the number of
@@ -80,9 +107,13 @@ pub struct Rates {
 #[inline]
 pub fn fluid_rates(v: &View, prm: &Params, i: usize) -> Rates {
     let k = &prm.kernel;
-    let (xi, zi, ui, wi) = (v.x[i], v.z[i], v.u[i], v.w[i]);
-    let (rho_i, p_i, vol_i, c_i, roc2_i) = (v.rho[i], v.p[i], v.vol[i], v.c[i], v.roc2[i]);
+    let pi_ = v.packed[i];
+    let (xi, zi, ui, wi) = (pi_.x, pi_.z, pi_.u, pi_.w);
+    let (rho_i, p_i, vol_i, c_i, roc2_i) = (pi_.rho, pi_.p, pi_.vol, pi_.c, pi_.roc2);
     let corr = if prm.hydrostatic_correction { 1.0 } else { 0.0 };
+    let diffusion = if prm.density_diffusion { 1.0 } else { 0.0 };
+    let half_g = 0.5 * prm.g * corr;
+    let vol_i2 = vol_i * vol_i;
     let mut div = 0.0;
     let mut diff = 0.0;
     let mut ax = 0.0;
@@ -91,40 +122,36 @@ pub fn fluid_rates(v: &View, prm: &Params, i: usize) -> Rates {
     let mut rz = 0.0;
     let mut pairs = 0u32;
     for &j in v.nbrs.of(i) {
-        let j = j as usize;
-        {
-            let dx = xi - v.x[j];
-            let dz = zi - v.z[j];
-            let r2 = dx * dx + dz * dz;
-            if r2 >= k.support2 {
-                continue;
-            }
-            pairs += 1;
-            let f = k.grad_factor(r2);
-            let vol_j = v.vol[j];
-            // Continuity: ρ_i Σ V_j (u_i − u_j)·∇_i W_ij.
-            div += vol_j * ((ui - v.u[j]) * dx + (wi - v.w[j]) * dz) * f;
-            if prm.density_diffusion {
-                // n_ij·∇_i W_ij = −F r (n_ij = −x_ij / r).
-                let n_dot_grad = -f * r2.sqrt();
-                let pi =
-                    corr * ferrari::hydrostatic_correction(prm.g, roc2_i, v.roc2[j], zi, v.z[j]);
-                diff += ferrari::pair_term(c_i, v.c[j], vol_j, rho_i, v.rho[j], pi, n_dot_grad);
-            }
-            let pt = hu_adams::pair_pressure(rho_i, v.rho[j], p_i, v.p[j]);
-            let ff = hu_adams::pair_force_factor(vol_i, vol_j, pt, f);
-            ax += ff * dx;
-            az += ff * dz;
-            if prm.repulsion && v.kind[j] == Kind::WallFirst {
-                let fr = repulsion(r2, prm.repulsion_r0, prm.repulsion_a);
-                rx += fr * dx;
-                rz += fr * dz;
-            }
+        let q = &v.packed[j as usize];
+        let dx = xi - q.x;
+        let dz = zi - q.z;
+        let r2 = dx * dx + dz * dz;
+        if r2 >= k.support2 {
+            continue;
+        }
+        pairs += 1;
+        let f = k.grad_factor(r2);
+        let vol_j = q.vol;
+        // Continuity: ρ_i Σ V_j (u_i − u_j)·∇_i W_ij.
+        div += vol_j * ((ui - q.u) * dx + (wi - q.w) * dz) * f;
+        // Diffusion, n_ij·∇_i W_ij = −F r (n_ij = −x_ij / r), with Π_ij (9)
+        // (`ferrari2009_diffusion` has the same terms as small functions).
+        let pi = half_g * (roc2_i + q.roc2) * (zi - q.z);
+        diff += c_i.max(q.c) * vol_j * (rho_i - q.rho + pi) * (-f * r2.sqrt());
+        // Hu–Adams (10).
+        let pt = (q.rho * p_i + rho_i * q.p) / (rho_i + q.rho);
+        let ff = (vol_i2 + vol_j * vol_j) * pt * f;
+        ax += ff * dx;
+        az += ff * dz;
+        if q.first != 0.0 && prm.repulsion {
+            let fr = repulsion(r2, prm.repulsion_r0, prm.repulsion_a);
+            rx += fr * dx;
+            rz += fr * dz;
         }
     }
     let inv_m = 1.0 / v.mass[i];
     Rates {
-        drho: rho_i * div - diff,
+        drho: rho_i * div - diffusion * diff,
         du: -ax * inv_m + rx,
         dw: -az * inv_m + rz - prm.g,
         pairs,
@@ -280,7 +307,12 @@ mod tests {
         assert!(r.pairs >= 24 && r.pairs <= 32, "{}", r.pairs);
         // A constant field gives no force at all (exact lattice symmetry).
         let pc = vec![5000.0; m];
-        let vc = View { p: &pc, ..v };
+        let packed_c = pk(&pc);
+        let vc = View {
+            p: &pc,
+            packed: &packed_c,
+            ..v
+        };
         let rc = fluid_rates(&vc, &prm, centre);
         let scale = 5000.0 / (rho0 * dx);
         assert!(

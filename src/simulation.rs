@@ -12,7 +12,7 @@ use crate::mahdavi2015_walls as walls;
 use crate::monaghan1994_eos::Eos;
 use crate::neighbours::{CellGrid, NeighbourList};
 use crate::open_boundaries::{self as ob, InflowState};
-use crate::operators::{self, Params, Rates, View};
+use crate::operators::{self, Packed, Params, Rates, View};
 use crate::particles::{Kind, Particles};
 use crate::scene::Scene;
 use crate::state;
@@ -101,6 +101,7 @@ pub struct Simulation {
     snd: Vec<f64>,
     roc2: Vec<f64>,
     wall_p: Vec<f64>,
+    packed: Vec<Packed>,
     rates: Vec<Rates>,
     // RK4 start-of-step state and accumulators.
     y0: [Vec<f64>; 5],
@@ -324,6 +325,7 @@ impl Simulation {
             snd: vec![0.0; n],
             roc2: vec![0.0; n],
             wall_p: vec![0.0; n],
+            packed: vec![Packed::default(); n],
             rates: vec![Rates::default(); n],
             y0: Default::default(),
             acc: Default::default(),
@@ -454,6 +456,7 @@ impl Simulation {
             vol: &self.vol,
             c: &self.snd,
             roc2: &self.roc2,
+            packed: &self.packed,
         }
     }
 
@@ -537,6 +540,25 @@ impl Simulation {
             }
         }
         self.wall_p = wall_p;
+        let p = &self.p;
+        for (i, q) in self.packed.iter_mut().enumerate() {
+            *q = Packed {
+                x: p.x[i],
+                z: p.z[i],
+                u: p.u[i],
+                w: p.w[i],
+                rho: p.rho[i],
+                p: self.pres[i],
+                vol: self.vol[i],
+                c: self.snd[i],
+                roc2: self.roc2[i],
+                first: if p.kind[i] == Kind::WallFirst {
+                    1.0
+                } else {
+                    0.0
+                },
+            };
+        }
     }
 
     /// Evaluates the rates of every fluid particle; returns the pair count.
@@ -858,6 +880,7 @@ impl Simulation {
             v.resize(n, 0.0);
         }
         self.rates.resize(n, Rates::default());
+        self.packed.resize(n, Packed::default());
     }
 
     /// Failure detection after a step: non-finite state, density beyond the
