@@ -259,7 +259,25 @@ mod tests {
         assert!(nbrs
             .build(&pool, &grid, &x, &z, kernel.support() + 0.25 * dx, |_| true)
             .is_none());
+        let pk = |p: &[f64]| {
+            (0..m)
+                .map(|k| Packed {
+                    x: x[k],
+                    z: z[k],
+                    u: u[k],
+                    w: w[k],
+                    rho: rho[k],
+                    p: p[k],
+                    vol: vol[k],
+                    c: c_s[k],
+                    roc2: roc2[k],
+                    first: 0.0,
+                })
+                .collect::<Vec<_>>()
+        };
+        let packed = pk(&p);
         let v = View {
+            packed: &packed,
             grid: &grid,
             nbrs: &nbrs,
             x: &x,

@@ -34,13 +34,20 @@ fn coarse_weir_head_discharge_and_ledger() {
     let o = sim.outputs();
     let l = sim.ledger();
     assert_eq!(l.created - l.removed, l.stored, "{l:?}");
-    assert!((o.inflow_discharge - 0.203).abs() < 0.01 * 0.203, "inflow {}", o.inflow_discharge);
+    assert!(
+        (o.inflow_discharge - 0.203).abs() < 0.01 * 0.203,
+        "inflow {}",
+        o.inflow_discharge
+    );
     assert!((head - 0.22).abs() < 0.06 * 0.22, "head {head}");
     let cd = q / (2.0 / 3.0 * (2.0f64 * 9.81).sqrt() * head.powf(1.5));
     let cd_law = 0.611 + 0.075 * head / 0.3;
     assert!((cd - cd_law).abs() < 0.08 * cd_law, "Cd {cd} vs {cd_law}");
     let ((upper, nu), _, _) = weirsph::validate::nappe_errors(&sim, 1.5, 0.3, 0.22);
-    assert!(nu > 5 && upper < 0.08, "upper nappe error {upper} over {nu} columns");
+    assert!(
+        nu > 5 && upper < 0.08,
+        "upper nappe error {upper} over {nu} columns"
+    );
 }
 
 #[test]
@@ -54,7 +61,10 @@ fn inflow_step_raises_the_head_towards_the_discharge_law() {
     sim.advance_to(4.0).unwrap();
     let (h_after, _) = mean_head(&mut sim, 4.0, 4.5);
     assert!(target > h_before + 0.03);
-    assert!(h_after > h_before + 0.5 * (target - h_before), "head {h_before} -> {h_after}, target {target}");
+    assert!(
+        h_after > h_before + 0.5 * (target - h_before),
+        "head {h_before} -> {h_after}, target {target}"
+    );
     assert!(h_after < target * 1.1, "overshoot {h_after} vs {target}");
     assert!(sim.set_inflow(f64::NAN, 0.5).is_err() && sim.set_inflow(0.2, -1.0).is_err());
     let l = sim.ledger();
@@ -81,5 +91,8 @@ fn coarse_drain_follows_the_analytic_head_and_stalls_without_correction() {
     let (err, end) = run(true);
     assert!(err < 0.15, "max |h - h_an| / delta = {err}");
     let (_, end_no) = run(false);
-    assert!(end_no > end + 0.1, "without Pi h/delta = {end_no}, with {end}");
+    assert!(
+        end_no > end + 0.1,
+        "without Pi h/delta = {end_no}, with {end}"
+    );
 }
