@@ -9,7 +9,7 @@ const USAGE: &str = "usage: weirsph <verb> [args]
   run <scene|file.toml> [--out DIR] [--h-over-dx N] [--t-end S] [--no-hydrostatic-correction]
                         [--no-density-diffusion] [--threads N] [--snapshots] [--quiet]
   fmu [--out PATH]        build the FMI 2.0 co-simulation FMU (default target/fmu/weirsph.fmu)
-  validate <tank|drain|weir> [--out DIR] [--h-over-dx N] [--t-end S] [--threads N]
+  validate <tank|drain|weir|weir-gate> [--out DIR] [--h-over-dx N] [--t-end S] [--threads N]
 built-in scenes: weir (default), tank, drain, weir-gate";
 
 /// Parsed common flags.
@@ -136,9 +136,12 @@ pub fn main(args: &[String]) -> Result<()> {
                 "weir" => {
                     crate::validate::weir(&opts)?;
                 }
+                "weir-gate" => {
+                    crate::validate::weir_gate(&opts)?;
+                }
                 other => {
                     return Err(Error::Input(format!(
-                        "unknown validation case `{other}` (cases: tank, drain, weir)"
+                        "unknown validation case `{other}` (cases: tank, drain, weir, weir-gate)"
                     )))
                 }
             }

@@ -388,10 +388,17 @@ impl Scene {
 
     /// A built-in name or a path to a TOML file.
     pub fn load(name_or_path: &str) -> Result<Scene> {
+        let path = std::path::Path::new(name_or_path);
         if BUILTIN.contains(&name_or_path) {
             Scene::builtin(name_or_path)
+        } else if !path.exists() && !name_or_path.contains('/') && !name_or_path.ends_with(".toml")
+        {
+            Err(Error::Input(format!(
+                "no built-in scene `{name_or_path}` and no such file (built-in: {})",
+                BUILTIN.join(", ")
+            )))
         } else {
-            Scene::from_file(std::path::Path::new(name_or_path))
+            Scene::from_file(path)
         }
     }
 

@@ -861,6 +861,11 @@ impl Simulation {
         gauges::water_level(&self.p, x, self.dx, bed)
     }
 
+    /// Whether the scene has an inflow boundary (so [`Simulation::set_inflow`] can succeed).
+    pub fn has_inflow(&self) -> bool {
+        self.open.inflow.is_some()
+    }
+
     /// Current inflow (q, h_in), if the scene has one.
     pub fn inflow(&self) -> Option<(f64, f64)> {
         self.open.inflow.as_ref().map(|f| (f.q, f.depth))

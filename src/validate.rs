@@ -631,3 +631,95 @@ pub fn weir(opts: &ValidateOptions) -> Result<WeirMetrics> {
     println!("{}", serde_json::to_string_pretty(&m).unwrap_or_default());
     Ok(m)
 }
+
+/// Case C: the weir-gate state at 0.28 s (the paper's Fig. 5), with the
+/// orifice (gate) discharge coefficient `Cd = q_gate / (a sqrt(2 g (h − z_c)))`
+/// and the overflow's coefficient from (12)'s form.
+pub fn weir_gate(opts: &ValidateOptions) -> Result<serde_json::Value> {
+    std::fs::create_dir_all(&opts.out).map_err(|e| io_err(&opts.out, e))?;
+    let n = opts.h_over_dx.as_ref().and_then(|v| v.first().copied());
+    let scene = scene_at("weir-gate", opts, n)?;
+    let t_end = scene.t_end();
+    let g = scene.physics.g;
+    let (a, zc) = (0.02, 0.04);
+    let wcfg = scene
+        .weir
+        .clone()
+        .ok_or_else(|| Error::Input("weir-gate scene has no [weir]".into()))?;
+    let mut sim = crate::Simulation::new(scene.clone())?;
+    if let Some(t) = opts.threads {
+        sim.set_threads(t)?;
+    }
+    let start = std::time::Instant::now();
+    let names = sim.line_names();
+    let gate_k = names
+        .iter()
+        .position(|s| s == "q_gate")
+        .ok_or_else(|| Error::Input("no q_gate line".into()))?;
+    let (mut t, mut acc_cd, mut acc_cw, mut cnt) = (0.0, 0.0, 0.0, 0);
+    let (mut ts, mut qg, mut qw) = (Vec::new(), Vec::new(), Vec::new());
+    while t < t_end - 1e-12 {
+        t = (t + 0.01).min(t_end);
+        sim.advance_to(t)?;
+        let o = sim.outputs();
+        let level = o.upstream_level;
+        let q_gate = o.line_discharges.get(gate_k).copied().unwrap_or(0.0);
+        ts.push(t);
+        qg.push(q_gate);
+        qw.push(o.weir_discharge);
+        if t >= t_end - 0.1 - 1e-9 && level > zc {
+            acc_cd += q_gate / (a * (2.0 * g * (level - zc)).sqrt());
+            let h = (level - wcfg.height).max(1e-9);
+            acc_cw += o.weir_discharge / (2.0 / 3.0 * (2.0 * g).sqrt() * h.powf(1.5));
+            cnt += 1;
+        }
+    }
+    let wall_s = start.elapsed().as_secs_f64();
+    let cd_gate = acc_cd / cnt.max(1) as f64;
+    let cw = acc_cw / cnt.max(1) as f64;
+    let p = sim.particles();
+    let rho_g_h = scene.physics.rho0 * g * scene.resolution.reference_depth;
+    let (mut xs, mut zs, mut vs) = (Vec::new(), Vec::new(), Vec::new());
+    for i in 0..p.len() {
+        if p.kind[i] == Kind::Fluid {
+            xs.push(p.x[i]);
+            zs.push(p.z[i]);
+            vs.push(sim.pressures()[i] / rho_g_h);
+        }
+    }
+    let title = format!("Weir + gate at t = {t_end:.2} s (paper Fig. 5)");
+    particle_png(
+        &xs,
+        &zs,
+        &vs,
+        &title,
+        Some((0.0, 1.0)),
+        &opts.out.join("weir_gate_t0.28.png"),
+    )?;
+    let mut c = Chart::new("Weir + gate: discharges", "t (s)", "q (m2/s)");
+    c.add(Series::new(
+        "gate (underflow)",
+        ts.clone(),
+        qg,
+        PALETTE[0],
+        Style::Line { width: 2 },
+    ));
+    c.add(Series::new(
+        "weir (overflow)",
+        ts,
+        qw,
+        PALETTE[1],
+        Style::Line { width: 2 },
+    ));
+    let png = opts.out.join("weir_gate_discharges.png");
+    c.save_png(&png).map_err(|e| io_err(&png, e))?;
+    let v = serde_json::json!({
+        "case": "weir-gate", "h_over_dx": scene.resolution.reference_depth / sim.dx(), "t_end": t_end,
+        "gate_discharge_coefficient": cd_gate, "weir_discharge_coefficient": cw,
+        "upstream_level_end": sim.outputs().upstream_level, "wall_s": wall_s, "steps": sim.steps(),
+        "fluid_particles_start": (scene.fluid[0].x[1] - scene.fluid[0].x[0]) * (scene.fluid[0].z[1] - scene.fluid[0].z[0]) / (sim.dx() * sim.dx()),
+    });
+    write_json(&opts.out, &v)?;
+    println!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
+    Ok(v)
+}

@@ -364,18 +364,16 @@ impl Model {
         if self.inflow == Inflow::Absent || self.applied == Some((q, h)) {
             return Ok(());
         }
-        match sim.set_inflow(q, h) {
-            Ok(()) => {
-                self.inflow = Inflow::Present;
-                self.applied = Some((q, h));
-            }
-            // HOOK(lead): use a `Simulation::has_inflow()` query once it exists.
-            Err(Error::Input(m)) if self.inflow == Inflow::Unknown && m.contains("no inflow") => {
-                self.inflow = Inflow::Absent;
-                self.warnings
-                    .push(format!("{m}: the inputs q_in and h_in are ignored"));
-            }
-            Err(e) => return Err(e),
+        if self.inflow == Inflow::Unknown && !sim.has_inflow() {
+            self.inflow = Inflow::Absent;
+            self.warnings.push(format!(
+                "scene `{}` has no inflow boundary: the inputs q_in and h_in are ignored",
+                sim.scene().name
+            ));
+        } else {
+            sim.set_inflow(q, h)?;
+            self.inflow = Inflow::Present;
+            self.applied = Some((q, h));
         }
         self.put(
             Role::HasInflow,
