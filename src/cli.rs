@@ -8,6 +8,7 @@ use std::path::PathBuf;
 const USAGE: &str = "usage: weirsph <verb> [args]
   run <scene|file.toml> [--out DIR] [--h-over-dx N] [--t-end S] [--no-hydrostatic-correction]
                         [--no-density-diffusion] [--threads N] [--snapshots] [--quiet]
+  bench [--steps N] [--cases tank@60,weir@40,…] [--threads N] [--out DIR]
   fmu [--out PATH]        build the FMI 2.0 co-simulation FMU (default target/fmu/weirsph.fmu)
   validate <tank|drain|weir|weir-gate> [--out DIR] [--h-over-dx N] [--t-end S] [--threads N]
 built-in scenes: weir (default), tank, drain, weir-gate";
@@ -24,6 +25,8 @@ struct Flags {
     threads: Option<usize>,
     snapshots: bool,
     quiet: bool,
+    steps: Option<u64>,
+    cases: Option<String>,
 }
 
 fn parse(args: &[String]) -> Result<Flags> {
@@ -51,6 +54,14 @@ fn parse(args: &[String]) -> Result<Flags> {
             "--no-density-diffusion" => f.no_diff = true,
             "--snapshots" => f.snapshots = true,
             "--quiet" => f.quiet = true,
+            "--steps" => f.steps = Some(num("--steps", it.next())? as u64),
+            "--cases" => {
+                f.cases = Some(
+                    it.next()
+                        .ok_or_else(|| Error::Input("--cases needs scene@H/dx,…".into()))?
+                        .clone(),
+                )
+            }
             s if s.starts_with("--") => {
                 return Err(Error::Input(format!("unknown flag {s}\n{USAGE}")))
             }
@@ -146,6 +157,25 @@ pub fn main(args: &[String]) -> Result<()> {
                 }
             }
             eprintln!("validation outputs in {}", out.display());
+            Ok(())
+        }
+        "bench" => {
+            let mut o = crate::bench::BenchOptions::default();
+            if let Some(out) = &f.out {
+                o.out = out.clone();
+            }
+            if let Some(n) = f.steps {
+                o.steps = n;
+            }
+            if let Some(c) = &f.cases {
+                o.cases = crate::bench::parse_cases(c)?;
+            }
+            if let Some(t) = f.threads {
+                o.threads = vec![1, t];
+                o.threads.dedup();
+            }
+            crate::bench::run(&o)?;
+            eprintln!("bench outputs in {}", o.out.display());
             Ok(())
         }
         "fmu" => {
