@@ -189,11 +189,17 @@ pub fn extrapolated_pressure(v: &View, prm: &Params, i: usize) -> (f64, f64) {
 /// SPH interpolation of the fluid pressure at a point (Shepard-normalised);
 /// `None` where no fluid particle is within the support.
 pub fn interpolate_pressure(v: &View, prm: &Params, x: f64, z: f64) -> Option<f64> {
+    interpolate(v, prm, x, z).map(|f| f[0])
+}
+
+/// SPH interpolation (Shepard-normalised) of the fluid's [p, u, w] at a
+/// point; `None` where no fluid particle is within the support.
+pub fn interpolate(v: &View, prm: &Params, x: f64, z: f64) -> Option<[f64; 3]> {
     let k = &prm.kernel;
     if !v.grid.contains(x, z) {
         return None;
     }
-    let mut num = 0.0;
+    let mut num = [0.0; 3];
     let mut den = 0.0;
     for (a, b) in v.grid.block_ranges(x, z) {
         for j in a..b {
@@ -205,11 +211,13 @@ pub fn interpolate_pressure(v: &View, prm: &Params, x: f64, z: f64) -> Option<f6
                 continue;
             }
             let wv = k.w(r2) * v.vol[j];
-            num += v.p[j] * wv;
+            num[0] += v.p[j] * wv;
+            num[1] += v.u[j] * wv;
+            num[2] += v.w[j] * wv;
             den += wv;
         }
     }
-    (den > 0.0).then(|| num / den)
+    (den > 0.0).then(|| num.map(|n| n / den))
 }
 
 #[cfg(test)]

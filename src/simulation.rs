@@ -1123,6 +1123,18 @@ impl Simulation {
         Ok(())
     }
 
+    /// SPH interpolation of the fluid's [p, u, w] at points (None where dry).
+    pub fn sample_points(&mut self, pts: &[(f64, f64)]) -> Vec<Option<[f64; 3]>> {
+        if self.stale {
+            let _ = self.sort();
+        }
+        self.derive();
+        let v = self.view();
+        pts.iter()
+            .map(|&(x, z)| operators::interpolate(&v, &self.prm, x, z))
+            .collect()
+    }
+
     /// Integral quantities and probes at the current state.
     pub fn diagnostics(&mut self) -> Diagnostics {
         if self.stale {

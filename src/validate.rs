@@ -606,6 +606,7 @@ pub fn weir(opts: &ValidateOptions) -> Result<WeirMetrics> {
     ));
     let png = opts.out.join("weir_head_discharge.png");
     hc.save_png(&png).map_err(|e| io_err(&png, e))?;
+    section_profiles(&mut sim, &prof, crest_x, crest_z, h0, &opts.out)?;
     let m = WeirMetrics {
         h_over_dx: n,
         upstream_level: level,
@@ -722,4 +723,104 @@ pub fn weir_gate(opts: &ValidateOptions) -> Result<serde_json::Value> {
     write_json(&opts.out, &v)?;
     println!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
     Ok(v)
+}
+
+/// The paper's Fig. 10: pressure p/(ρ g H_s) and horizontal velocity
+/// U/sqrt(2 g h0) against height over the section depth, on section w-w
+/// (through the crest, depth H_w above it) and m-m (through the lower-nappe
+/// apex, depth H_m between the nappes). Reference measurements (Rajaratnam &
+/// Muralidhar 1971) are not in the crate's reference set; the SPH profiles
+/// are plotted in the paper's normalisation and written to `sections.csv`.
+fn section_profiles(
+    sim: &mut crate::Simulation,
+    prof: &[(f64, f64, Option<f64>)],
+    crest_x: f64,
+    crest_z: f64,
+    h0: f64,
+    out: &Path,
+) -> Result<()> {
+    let g = sim.scene().physics.g;
+    let rho0 = sim.scene().physics.rho0;
+    let dx = sim.dx();
+    let upper_at = |x: f64| {
+        prof.iter()
+            .min_by(|a, b| (a.0 - x).abs().total_cmp(&(b.0 - x).abs()))
+            .map(|p| p.1)
+    };
+    let apex = prof
+        .iter()
+        .filter(|p| p.0 > crest_x)
+        .filter_map(|p| p.2.map(|l| (p.0, l, p.1)))
+        .max_by(|a, b| a.1.total_cmp(&b.1));
+    let mut sections = Vec::new();
+    if let Some(top) = upper_at(crest_x + 0.5 * dx) {
+        sections.push(("w-w", crest_x + 0.5 * dx, crest_z, top));
+    }
+    if let Some((xm, zm, top)) = apex {
+        sections.push(("m-m", xm, zm, top));
+    }
+    let mut pc = Chart::new(
+        "Sections (paper Fig. 10): pressure",
+        "p / (rho g H_s)",
+        "(z - z_0) / H_s",
+    );
+    let mut uc = Chart::new(
+        "Sections (paper Fig. 10): velocity",
+        "U / sqrt(2 g h0)",
+        "(z - z_0) / H_s",
+    );
+    let mut csv = String::from("section,x,z,eta,p_norm,u_norm\n");
+    for (k, (name, x, z0, top)) in sections.iter().enumerate() {
+        let hs = top - z0;
+        if hs <= dx {
+            continue;
+        }
+        let pts: Vec<(f64, f64)> = (0..=20).map(|i| (*x, z0 + hs * i as f64 / 20.0)).collect();
+        let vals = sim.sample_points(&pts);
+        let (mut eta, mut pn, mut un) = (Vec::new(), Vec::new(), Vec::new());
+        for ((_, z), v) in pts.iter().zip(vals) {
+            if let Some([p, u, _]) = v {
+                let e = (z - z0) / hs;
+                eta.push(e);
+                pn.push(p / (rho0 * g * hs));
+                un.push(u / (2.0 * g * h0).sqrt());
+                let _ = writeln!(
+                    csv,
+                    "{name},{x:.5},{z:.5},{e:.4},{:.5},{:.5}",
+                    p / (rho0 * g * hs),
+                    u / (2.0 * g * h0).sqrt()
+                );
+            }
+        }
+        pc.add(Series::new(
+            &format!("{name} (H_s = {hs:.3} m)"),
+            pn,
+            eta.clone(),
+            PALETTE[k],
+            Style::LineMarkers {
+                width: 2,
+                radius: 3,
+            },
+        ));
+        uc.add(Series::new(
+            &format!("{name} (H_s = {hs:.3} m)"),
+            un,
+            eta,
+            PALETTE[k],
+            Style::LineMarkers {
+                width: 2,
+                radius: 3,
+            },
+        ));
+    }
+    let cp = out.join("sections.csv");
+    std::fs::write(&cp, csv).map_err(|e| io_err(&cp, e))?;
+    for (c, f) in [
+        (pc, "weir_sections_pressure.png"),
+        (uc, "weir_sections_velocity.png"),
+    ] {
+        let p = out.join(f);
+        c.save_png(&p).map_err(|e| io_err(&p, e))?;
+    }
+    Ok(())
 }
