@@ -9,6 +9,7 @@ const USAGE: &str = "usage: weirsph <verb> [args]
   run <scene|file.toml> [--out DIR] [--h-over-dx N] [--t-end S] [--no-hydrostatic-correction]
                         [--no-density-diffusion] [--threads N] [--snapshots] [--quiet]
   bench [--steps N] [--cases tank@60,weir@40,…] [--threads N] [--out DIR]
+  sweep <tank|drain|weir> [--ladder 10,15,20] [--t-end S] [--out DIR]
   fmu [--out PATH]        build the FMI 2.0 co-simulation FMU (default target/fmu/weirsph.fmu)
   validate <tank|drain|weir|weir-gate> [--out DIR] [--h-over-dx N] [--t-end S] [--threads N]
 built-in scenes: weir (default), tank, drain, weir-gate";
@@ -27,6 +28,7 @@ struct Flags {
     quiet: bool,
     steps: Option<u64>,
     cases: Option<String>,
+    ladder: Option<String>,
 }
 
 fn parse(args: &[String]) -> Result<Flags> {
@@ -54,6 +56,15 @@ fn parse(args: &[String]) -> Result<Flags> {
             "--no-density-diffusion" => f.no_diff = true,
             "--snapshots" => f.snapshots = true,
             "--quiet" => f.quiet = true,
+            "--ladder" => {
+                f.ladder = Some(
+                    it.next()
+                        .ok_or_else(|| {
+                            Error::Input("--ladder needs H/dx values, e.g. 10,20,40".into())
+                        })?
+                        .clone(),
+                )
+            }
             "--steps" => f.steps = Some(num("--steps", it.next())? as u64),
             "--cases" => {
                 f.cases = Some(
@@ -115,11 +126,8 @@ pub fn main(args: &[String]) -> Result<()> {
             let (s, _) = runner::run(scene, &opts)?;
             println!("{}", serde_json::to_string_pretty(&s).unwrap_or_default());
             eprintln!("outputs in {}", out.display());
-            match s.error {
-                Some(e) => Err(Error::Unstable {
-                    t: s.t_reached,
-                    cause: e,
-                }),
+            match s.stop {
+                Some(e) => Err(e),
                 None => Ok(()),
             }
         }
@@ -135,6 +143,7 @@ pub fn main(args: &[String]) -> Result<()> {
                 threads: f.threads,
                 t_end: f.t_end,
                 progress: !f.quiet,
+                correction: !f.no_corr,
             };
             match case {
                 "tank" => {
@@ -176,6 +185,48 @@ pub fn main(args: &[String]) -> Result<()> {
             }
             crate::bench::run(&o)?;
             eprintln!("bench outputs in {}", o.out.display());
+            Ok(())
+        }
+        "sweep" => {
+            let case = f
+                .positional
+                .first()
+                .cloned()
+                .unwrap_or_else(|| "tank".into());
+            let ladder = match &f.ladder {
+                Some(l) => l
+                    .split(',')
+                    .map(|v| {
+                        v.parse::<f64>()
+                            .map_err(|_| Error::Input(format!("--ladder: bad H/dx `{v}`")))
+                    })
+                    .collect::<Result<Vec<f64>>>()?,
+                None => crate::sweep::default_ladder(&case),
+            };
+            let o = crate::sweep::SweepOptions {
+                out: f
+                    .out
+                    .clone()
+                    .unwrap_or_else(|| PathBuf::from("out").join(format!("sweep-{case}"))),
+                case,
+                ladder,
+                t_end: f.t_end,
+                threads: f.threads,
+            };
+            let rows = crate::sweep::run(&o)?;
+            for r in rows {
+                println!(
+                    "{} H/dx={} Pi={} error={:.4e} error2={:.4e} wall={:.1}s {}",
+                    r.case,
+                    r.h_over_dx,
+                    r.hydrostatic_correction,
+                    r.error,
+                    r.error2,
+                    r.wall_s,
+                    r.failure.unwrap_or_default()
+                );
+            }
+            eprintln!("sweep outputs in {}", o.out.display());
             Ok(())
         }
         "fmu" => {

@@ -34,6 +34,7 @@ pub mod runner;
 pub mod scene;
 pub mod simulation;
 pub mod state;
+pub mod sweep;
 pub mod validate;
 
 pub use error::{Error, Result};

@@ -75,6 +75,9 @@ pub struct Summary {
     pub error: Option<String>,
     /// Time (s) at which it stopped.
     pub t_reached: f64,
+    /// The solver's error, if the run stopped early (not serialised; see `error`).
+    #[serde(skip)]
+    pub stop: Option<Error>,
 }
 
 /// One row of `series.csv`.
@@ -311,7 +314,7 @@ pub fn run(scene: Scene, opts: &RunOptions) -> Result<(Summary, Vec<Sample>)> {
         match sim.step_until(target) {
             Ok(_) => steps_since += 1,
             Err(e) => {
-                error = Some(e.to_string());
+                error = Some(e);
                 break;
             }
         }
@@ -378,8 +381,9 @@ pub fn run(scene: Scene, opts: &RunOptions) -> Result<(Summary, Vec<Sample>)> {
         c0: sim.c0(),
         cfl: scene.scheme.cfl,
         threads: sim.threads(),
-        error,
+        error: error.as_ref().map(|e| e.to_string()),
         t_reached: sim.time(),
+        stop: error,
     };
     if let Some(dir) = &opts.out {
         write_run_charts(&scene, &sim, &series, dir)?;

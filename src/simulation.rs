@@ -246,6 +246,23 @@ impl Simulation {
                 "no fluid particle fits outside the walls",
             ));
         }
+        let bound = s.max_density_deviation;
+        if let Some(worst) = (0..p.len())
+            .filter(|&i| p.kind[i] == Kind::Fluid)
+            .map(|i| (p.rho[i] - ph.rho0).abs() / ph.rho0)
+            .reduce(f64::max)
+        {
+            if worst > bound {
+                return Err(crate::error::scene_err(
+                    "physics.c0",
+                    format!(
+                        "c0 = {c0:.3} m/s is too small: the initial hydrostatic compression ({:.1} %) already exceeds scheme.max_density_deviation ({:.1} %)",
+                        100.0 * worst,
+                        100.0 * bound
+                    ),
+                ));
+            }
+        }
         let mut open = Open {
             next_id: id,
             ..Default::default()
@@ -1020,6 +1037,26 @@ impl Simulation {
         o.outflow_discharge = q.get(1).copied().unwrap_or(0.0);
         o.inflow_discharge = q.first().copied().unwrap_or(0.0);
         o.line_discharges = q.get(2..).map(|v| v.to_vec()).unwrap_or_default();
+        // After a stop on a non-finite state, report zeros rather than NaN
+        // (the stop itself was reported as an error).
+        let fin = |v: &mut f64| {
+            if !v.is_finite() {
+                *v = 0.0;
+            }
+        };
+        for v in [
+            &mut o.weir_head,
+            &mut o.weir_discharge,
+            &mut o.upstream_level,
+            &mut o.outflow_discharge,
+            &mut o.inflow_discharge,
+        ] {
+            fin(v);
+        }
+        o.probes
+            .iter_mut()
+            .chain(o.line_discharges.iter_mut())
+            .for_each(fin);
         o
     }
 

@@ -23,6 +23,8 @@ pub struct ValidateOptions {
     pub t_end: Option<f64>,
     /// Progress bar.
     pub progress: bool,
+    /// Π_ij on (single-run cases: weir, weir-gate).
+    pub correction: bool,
 }
 
 /// One row of the tank table.
@@ -441,7 +443,8 @@ pub fn weir(opts: &ValidateOptions) -> Result<WeirMetrics> {
         .as_ref()
         .and_then(|v| v.first().copied())
         .unwrap_or(80.0);
-    let scene = scene_at("weir", opts, Some(n))?;
+    let mut scene = scene_at("weir", opts, Some(n))?;
+    scene.scheme.hydrostatic_correction = opts.correction;
     let t_end = scene.t_end();
     let wcfg = scene
         .weir
@@ -639,7 +642,8 @@ pub fn weir(opts: &ValidateOptions) -> Result<WeirMetrics> {
 pub fn weir_gate(opts: &ValidateOptions) -> Result<serde_json::Value> {
     std::fs::create_dir_all(&opts.out).map_err(|e| io_err(&opts.out, e))?;
     let n = opts.h_over_dx.as_ref().and_then(|v| v.first().copied());
-    let scene = scene_at("weir-gate", opts, n)?;
+    let mut scene = scene_at("weir-gate", opts, n)?;
+    scene.scheme.hydrostatic_correction = opts.correction;
     let t_end = scene.t_end();
     let g = scene.physics.g;
     let (a, zc) = (0.02, 0.04);
