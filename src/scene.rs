@@ -458,6 +458,86 @@ impl Scene {
         self.validate()
     }
 
+    /// Moves and/or resizes the weir plate (a value ≤ 0 keeps that one): the
+    /// bevelled wall block whose face is at the crest, the weir gauges, the
+    /// upstream fluid block (to depth w + h0, h0 from (12) for the inflow's
+    /// q, the discharge-law start) and the inflow depth follow.
+    pub fn set_weir(&mut self, height: f64, crest_x: f64) -> Result<()> {
+        let w = self
+            .weir
+            .clone()
+            .ok_or_else(|| scene_err("weir", "the scene has no [weir] to change"))?;
+        let h = if height > 0.0 { height } else { w.height };
+        let x = if crest_x > 0.0 { crest_x } else { w.crest_x };
+        if !(h.is_finite() && x.is_finite()) {
+            return Err(scene_err("weir", "height and crest_x must be finite"));
+        }
+        let k = self
+            .wall
+            .iter()
+            .position(|b| (b.x[0] - w.crest_x).abs() < 1e-9)
+            .ok_or_else(|| scene_err("wall", "no wall block has its face at weir.crest_x"))?;
+        let thick = self.wall[k].x[1] - self.wall[k].x[0];
+        let b = &mut self.wall[k];
+        b.x = [x, x + thick];
+        b.z[1] = w.bed_z + h;
+        b.anchor = Some([x, w.bed_z + h]);
+        let q = self
+            .inflow
+            .as_ref()
+            .map(|f| f.q)
+            .unwrap_or_else(|| rehbock_discharge(self.physics.g, w.height, w.design_head));
+        let h0 = rehbock_head(self.physics.g, h, q);
+        for f in self
+            .fluid
+            .iter_mut()
+            .filter(|f| (f.x[1] - w.crest_x).abs() < 1e-9)
+        {
+            f.x[1] = x;
+            f.z[1] = w.bed_z + h + h0;
+        }
+        if let Some(inf) = &mut self.inflow {
+            inf.depth = h + h0;
+        }
+        let wm = self.weir.as_mut().expect("checked above");
+        wm.height = h;
+        wm.crest_x = x;
+        wm.design_head = h0;
+        if self.outflow.as_ref().is_some_and(|o| o.x <= x + thick) {
+            return Err(scene_err(
+                "weir.crest_x",
+                format!("the weir at x = {x} m must lie upstream of the outflow"),
+            ));
+        }
+        self.validate()
+    }
+
+    /// Sets the flume length from the inflow to the outflow threshold (m).
+    pub fn set_flume_length(&mut self, length: f64) -> Result<()> {
+        let x_in = self.inflow.as_ref().map(|f| f.x).unwrap_or(0.0);
+        let x_out = x_in + length;
+        let crest = self.weir.as_ref().map(|w| w.crest_x).unwrap_or(x_in);
+        if !(length.is_finite() && x_out > crest + 0.2) {
+            return Err(scene_err(
+                "flume_length",
+                format!("must put the outflow at least 0.2 m past the weir, got {length} m"),
+            ));
+        }
+        let o = self
+            .outflow
+            .as_mut()
+            .ok_or_else(|| scene_err("outflow", "the scene has no outflow to move"))?;
+        let old = o.x;
+        o.x = x_out;
+        if let Some(d) = &mut self.domain {
+            d.x[1] += x_out - old;
+        }
+        for b in self.wall.iter_mut().filter(|b| b.x[1] >= old) {
+            b.x[1] = b.x[1].max(x_out + 1.0);
+        }
+        self.validate()
+    }
+
     /// Checks every value; the error names the first bad field.
     pub fn validate(&self) -> Result<()> {
         fn pos(v: f64, field: &str) -> Result<()> {
@@ -713,6 +793,24 @@ mod tests {
         assert_eq!(s.name, "tank");
         assert!((s.dx() - 0.5 / 40.0).abs() < 1e-15);
         assert!((s.t_end() - 100.0 * (0.5f64 / 9.81).sqrt()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn weir_geometry_setters_move_the_plate_and_its_gauges() {
+        let mut s = Scene::builtin("weir").unwrap();
+        s.set_weir(0.25, 1.2).unwrap();
+        let w = s.weir.clone().unwrap();
+        assert_eq!((w.height, w.crest_x), (0.25, 1.2));
+        assert!(s
+            .wall
+            .iter()
+            .any(|b| b.bevel && b.x[0] == 1.2 && b.z[1] == 0.25));
+        let q = rehbock_discharge(9.81, 0.25, w.design_head);
+        assert!((q - 0.203).abs() < 1e-9);
+        s.set_flume_length(2.4).unwrap();
+        assert_eq!(s.outflow.as_ref().unwrap().x, 2.4);
+        assert!(s.set_flume_length(1.0).is_err());
+        assert!(Scene::builtin("tank").unwrap().set_weir(0.3, 1.0).is_err());
     }
 
     #[test]

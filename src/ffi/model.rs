@@ -8,7 +8,7 @@
 //! Parameters: `h_over_dx` (> 0) is always applied (its default is coarse
 //! so the FMU runs fast; 0 keeps the scene's); `hydrostatic_correction` and
 //! the probe positions override the scene only when the importer set them;
-//! the geometry parameters are stored but reserved (see
+//! the geometry parameters move the weir and the outflow (see
 //! [`Model::apply_geometry`]). Inputs are validated when set (finite,
 //! `q_in` ≥ 0, `h_in` > 0, within the table's range) and handed to
 //! [`Simulation::set_inflow`] before the next step; a scene without an
@@ -327,28 +327,19 @@ impl Model {
     }
 
     /// The geometry parameters `weir_height`, `weir_x`, `flume_length`
-    /// (0 = keep the scene's). The scene API has no setters yet, so they
-    /// are stored and reported, and a non-zero value is ignored with a
-    /// warning.
-    ///
-    /// HOOK(lead): once `Scene::set_weir(height, x)` and
-    /// `Scene::set_flume_length(length)` exist, replace the warning by
-    /// ```ignore
-    /// if h > 0.0 || x > 0.0 { scene.set_weir(h, x)?; } // 0: keep that one
-    /// if l > 0.0 { scene.set_flume_length(l)?; }
-    /// ```
+    /// (0 = keep the scene's), through [`Scene::set_weir`] and
+    /// [`Scene::set_flume_length`].
     pub fn apply_geometry(&mut self, scene: &mut Scene) -> Result<()> {
-        let _ = scene;
-        let set: Vec<&str> = [Role::WeirHeight, Role::WeirX, Role::FlumeLength]
-            .into_iter()
-            .filter(|r| self.real(*r) != 0.0)
-            .map(|r| VARIABLES[index_of_role(r)].name)
-            .collect();
-        if !set.is_empty() {
-            self.warnings.push(format!(
-                "geometry parameters are reserved in this version (the scene API has no setter yet): {} ignored, the scene's geometry is used",
-                set.join(", ")
-            ));
+        let (h, x, l) = (
+            self.real(Role::WeirHeight),
+            self.real(Role::WeirX),
+            self.real(Role::FlumeLength),
+        );
+        if h > 0.0 || x > 0.0 {
+            scene.set_weir(h, x)?;
+        }
+        if l > 0.0 {
+            scene.set_flume_length(l)?;
         }
         Ok(())
     }
