@@ -637,9 +637,10 @@ impl Simulation {
         } else {
             f64::INFINITY
         };
-        // The cell skin (0.25 Δx) must cover the motion within the step.
+        // The neighbour lists' skin (0.25 Δx) must cover the relative motion
+        // of two particles within the step (≤ 2 max|u| dt = 0.2 Δx here).
         let dt_skin = if umax > 0.0 {
-            0.05 * self.dx / umax
+            0.1 * self.dx / umax
         } else {
             f64::INFINITY
         };
