@@ -73,7 +73,7 @@ pub fn crossings(
 /// Upper and lower free surfaces over columns of width Δx: for each column
 /// centre x, the top of the highest fluid particle (`upper`) and, where the
 /// column has an air gap beneath the top water (a nappe), the bottom of the
-/// water just above the gap (`lower`).
+/// water just above the widest gap (`lower`).
 pub fn surface_profiles(
     p: &Particles,
     x_from: f64,
@@ -98,14 +98,41 @@ pub fn surface_profiles(
         zs.sort_by(|a, b| b.partial_cmp(a).unwrap_or(std::cmp::Ordering::Equal));
         let x = x_from + (c as f64 + 0.5) * dx;
         let upper = zs[0] + 0.5 * dx;
+        // The air cavity under the nappe is the column's largest gap; a
+        // smaller hole inside a splashing jet must not be taken for it.
         let mut lower = None;
+        let mut widest = 2.5 * dx;
         for k in 1..zs.len() {
-            if zs[k - 1] - zs[k] > 2.5 * dx {
+            let gap = zs[k - 1] - zs[k];
+            if gap > widest {
+                widest = gap;
                 lower = Some(zs[k - 1] - 0.5 * dx);
-                break;
             }
         }
         out.push((x, upper, lower));
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn profiles_take_the_widest_gap_as_the_nappe_cavity() {
+        let dx = 0.01;
+        let mut p = Particles::default();
+        // One column: jet at z = 0.50..0.46 with a small hole (0.47 missing
+        // and 0.455 present), cavity down to a pool at z = 0.10..0.00.
+        let zs = [0.50, 0.49, 0.48, 0.445, 0.435, 0.10, 0.09, 0.05, 0.0];
+        for (k, z) in zs.iter().enumerate() {
+            p.push(0.005, *z, 0.0, 0.0, 1000.0, 0.1, Kind::Fluid, k as u64);
+        }
+        let prof = surface_profiles(&p, 0.0, 0.01, dx);
+        assert_eq!(prof.len(), 1);
+        let (_, upper, lower) = prof[0];
+        assert!((upper - 0.505).abs() < 1e-12);
+        assert!((lower.unwrap() - 0.43).abs() < 1e-12, "{lower:?}");
+        assert!((water_level(&p, 0.005, dx, 0.0) - 0.505).abs() < 1e-12);
+    }
 }
