@@ -108,7 +108,7 @@ pub fn sample(sim: &mut Simulation) -> Sample {
 fn csv_header(scene: &Scene, lines: &[String]) -> String {
     let mut h = String::from(
         "t,t_star,e_pot,e_kin,max_density_variation,max_speed,max_z,fluid_particles,wall_particles,dt,steps,\
-         weir_head,upstream_level,weir_discharge,inflow_discharge,outflow_discharge,fluid_volume,created,removed,stored",
+         weir_head,upstream_level,weir_discharge,inflow_discharge,outflow_discharge,fluid_volume,created,removed,stored,reservoir_head",
     );
     for l in lines.iter().filter(|l| l.as_str() != "weir") {
         h.push(',');
@@ -125,7 +125,7 @@ fn csv_row(s: &Sample, t_scale: f64, dt: f64, has_weir: bool) -> String {
     let d = &s.d;
     let o = &s.o;
     let mut r = format!(
-        "{:.6},{:.5},{:.9e},{:.6e},{:.6e},{:.6e},{:.6},{},{},{:.6e},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6e},{},{},{}",
+        "{:.6},{:.5},{:.9e},{:.6e},{:.6e},{:.6e},{:.6},{},{},{:.6e},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6e},{},{},{},{:.6}",
         d.t,
         d.t / t_scale,
         d.e_pot,
@@ -145,7 +145,8 @@ fn csv_row(s: &Sample, t_scale: f64, dt: f64, has_weir: bool) -> String {
         s.fluid_volume,
         s.ledger.created,
         s.ledger.removed,
-        s.ledger.stored
+        s.ledger.stored,
+        o.reservoir_head
     );
     let skip = usize::from(has_weir);
     for v in o.line_discharges.iter().skip(skip) {

@@ -72,6 +72,11 @@ pub struct Weir {
     /// Bed level (m).
     #[serde(default)]
     pub bed_z: f64,
+    /// Optional [x0, x1] (m) over which the mean water level is also reported
+    /// (`reservoir_head`): the horizontal reservoir surface that the
+    /// draining-reservoir solution (13) assumes, free of sloshing modes.
+    #[serde(default)]
+    pub level_span: Option<[f64; 2]>,
     /// Averaging window of the discharge outputs (s).
     #[serde(default = "default_window")]
     pub discharge_window: f64,
@@ -694,6 +699,9 @@ impl Scene {
                     "weir",
                     "crest_x, bed_z and head_gauge_x must be finite",
                 ));
+            }
+            if let Some(sp) = w.level_span {
+                span(sp, "weir.level_span")?;
             }
             if w.start != "discharge_law" && w.start != "still" {
                 return Err(scene_err(

@@ -82,6 +82,8 @@ pub struct Outputs {
     pub inflow_discharge: f64,
     /// Discharge through each line of [`Simulation::line_names`] (m²/s).
     pub line_discharges: Vec<f64>,
+    /// Mean water level over `weir.level_span` minus the weir crest (m); 0 without a span.
+    pub reservoir_head: f64,
 }
 
 /// A running simulation.
@@ -1034,6 +1036,13 @@ impl Simulation {
             o.upstream_level = self.water_level(gx);
             o.weir_head = o.upstream_level - (w.bed_z + w.height);
             o.weir_discharge = q.get(2).copied().unwrap_or(0.0);
+            if let Some(sp) = w.level_span {
+                let prof = gauges::surface_profiles(&self.p, sp[0], sp[1], self.dx);
+                if !prof.is_empty() {
+                    let mean = prof.iter().map(|c| c.1).sum::<f64>() / prof.len() as f64;
+                    o.reservoir_head = mean - (w.bed_z + w.height);
+                }
+            }
         }
         o.outflow_discharge = q.get(1).copied().unwrap_or(0.0);
         o.inflow_discharge = q.first().copied().unwrap_or(0.0);

@@ -319,6 +319,27 @@ pub fn drain(opts: &ValidateOptions) -> Result<serde_json::Value> {
             })
             .fold(0.0, f64::max);
         let residual = *h.last().unwrap_or(&0.0);
+        // The same against the reservoir-mean level (the horizontal surface
+        // that (13) assumes; sloshing modes average out).
+        let err_mean = series
+            .iter()
+            .map(|x| {
+                (x.o.reservoir_head.max(0.0) - reference::drain_head(x.d.t, l, w, delta, g)).abs()
+                    / delta
+            })
+            .fold(0.0, f64::max);
+        let hm: Vec<f64> = series
+            .iter()
+            .map(|x| x.o.reservoir_head.max(0.0) / delta)
+            .collect();
+        let tm: Vec<f64> = series.iter().map(|x| x.d.t).collect();
+        chart.add(Series::new(
+            &format!("SPH mean level {}", if corr { "with Pi" } else { "no Pi" }),
+            tm,
+            hm,
+            PALETTE[k + 4],
+            Style::Dashed { width: 1 },
+        ));
         chart.add(Series::new(
             &format!("SPH H/dx={n} {}", if corr { "with Pi" } else { "no Pi" }),
             t,
@@ -328,6 +349,7 @@ pub fn drain(opts: &ValidateOptions) -> Result<serde_json::Value> {
         ));
         results.push(serde_json::json!({
             "hydrostatic_correction": corr, "max_abs_head_error_over_delta": err,
+            "max_abs_mean_level_head_error_over_delta": err_mean,
             "head_ratio_end": residual, "analytic_head_ratio_end": reference::drain_head(t_end, l, w, delta, g) / delta,
             "wall_s": s.wall_s, "steps": s.steps, "fluid_particles_start": series.first().map(|x| x.d.fluid_particles),
             "summary": s,
@@ -357,8 +379,9 @@ pub fn drain(opts: &ValidateOptions) -> Result<serde_json::Value> {
     let v = serde_json::json!({ "case": "drain", "h_over_dx": n, "runs": results });
     write_json(&opts.out, &v)?;
     println!(
-        "drain H/dx={n}: with Pi max|h-h_an|/delta = {:.4}, h/delta(end) = {:.3} (analytic {:.3}); without Pi h/delta(end) = {:.3}",
+        "drain H/dx={n}: with Pi max|h-h_an|/delta = {:.4} (centre line), {:.4} (reservoir mean), h/delta(end) = {:.3} (analytic {:.3}); without Pi h/delta(end) = {:.3}",
         v["runs"][0]["max_abs_head_error_over_delta"].as_f64().unwrap_or(f64::NAN),
+        v["runs"][0]["max_abs_mean_level_head_error_over_delta"].as_f64().unwrap_or(f64::NAN),
         v["runs"][0]["head_ratio_end"].as_f64().unwrap_or(f64::NAN),
         v["runs"][0]["analytic_head_ratio_end"].as_f64().unwrap_or(f64::NAN),
         v["runs"][1]["head_ratio_end"].as_f64().unwrap_or(f64::NAN)
