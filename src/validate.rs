@@ -79,6 +79,25 @@ pub fn particle_png(
     fp.save_png(path).map_err(|e| io_err(path, e))
 }
 
+/// Renders the fluid particles of the current state coloured by p/`p_scale`
+/// on [0, 1] (the paper's p/(ρ g H) figures).
+pub fn fluid_pressure_png(
+    sim: &crate::Simulation,
+    p_scale: f64,
+    title: &str,
+    path: &Path,
+) -> Result<()> {
+    let p = sim.particles();
+    let fluid: Vec<usize> = (0..p.len()).filter(|&i| p.kind[i] == Kind::Fluid).collect();
+    let x: Vec<f64> = fluid.iter().map(|&i| p.x[i]).collect();
+    let z: Vec<f64> = fluid.iter().map(|&i| p.z[i]).collect();
+    let v: Vec<f64> = fluid
+        .iter()
+        .map(|&i| sim.pressures()[i] / p_scale)
+        .collect();
+    particle_png(&x, &z, &v, title, Some((0.0, 1.0)), path)
+}
+
 fn drift_series(series: &[crate::runner::Sample], t_scale: f64) -> (Vec<f64>, Vec<f64>) {
     let e0 = series.first().map(|d| d.d.e_pot).unwrap_or(1.0);
     series
@@ -221,27 +240,16 @@ pub fn tank_final_states(n: f64, t_end: Option<f64>, out: &Path) -> Result<()> {
         let mut sim = crate::Simulation::new(scene.clone())?;
         sim.advance_to(scene.t_end())?;
         let _ = sim.diagnostics();
-        let p = sim.particles();
-        let (mut x, mut z, mut v) = (Vec::new(), Vec::new(), Vec::new());
-        for i in 0..p.len() {
-            if p.kind[i] == Kind::Fluid {
-                x.push(p.x[i]);
-                z.push(p.z[i]);
-                v.push(sim.pressures()[i] / rho_g_h);
-            }
-        }
         let name = if corr { "with" } else { "without" };
         let title = format!(
             "Tank H/dx={n}, t*={:.0}, {} hydrostatic correction",
             scene.t_end() / scene.t_scale(),
             name
         );
-        particle_png(
-            &x,
-            &z,
-            &v,
+        fluid_pressure_png(
+            &sim,
+            rho_g_h,
             &title,
-            Some((0.0, 1.0)),
             &out.join(format!("tank_final_{name}.png")),
         )?;
     }
@@ -519,23 +527,11 @@ pub fn weir(opts: &ValidateOptions) -> Result<WeirMetrics> {
         if let Some(&m) = marks.first() {
             if t >= m - 1e-9 {
                 marks.remove(0);
-                let p = sim.particles();
-                let pres = sim.pressures();
-                let (mut xs, mut zs, mut vs) = (Vec::new(), Vec::new(), Vec::new());
-                for i in 0..p.len() {
-                    if p.kind[i] == Kind::Fluid {
-                        xs.push(p.x[i]);
-                        zs.push(p.z[i]);
-                        vs.push(pres[i] / rho_g_h);
-                    }
-                }
                 let title = format!("Weir H/dx={n} at t = {t:.2} s: p/(rho g H) (paper Fig. 7)");
-                particle_png(
-                    &xs,
-                    &zs,
-                    &vs,
+                fluid_pressure_png(
+                    &sim,
+                    rho_g_h,
                     &title,
-                    Some((0.0, 1.0)),
                     &opts.out.join(format!("weir_pressure_t{t:.2}.png")),
                 )?;
             }
@@ -705,25 +701,9 @@ pub fn weir_gate(opts: &ValidateOptions) -> Result<serde_json::Value> {
     let wall_s = start.elapsed().as_secs_f64();
     let cd_gate = acc_cd / cnt.max(1) as f64;
     let cw = acc_cw / cnt.max(1) as f64;
-    let p = sim.particles();
     let rho_g_h = scene.physics.rho0 * g * scene.resolution.reference_depth;
-    let (mut xs, mut zs, mut vs) = (Vec::new(), Vec::new(), Vec::new());
-    for i in 0..p.len() {
-        if p.kind[i] == Kind::Fluid {
-            xs.push(p.x[i]);
-            zs.push(p.z[i]);
-            vs.push(sim.pressures()[i] / rho_g_h);
-        }
-    }
     let title = format!("Weir + gate at t = {t_end:.2} s (paper Fig. 5)");
-    particle_png(
-        &xs,
-        &zs,
-        &vs,
-        &title,
-        Some((0.0, 1.0)),
-        &opts.out.join("weir_gate_t0.28.png"),
-    )?;
+    fluid_pressure_png(&sim, rho_g_h, &title, &opts.out.join("weir_gate_t0.28.png"))?;
     let mut c = Chart::new("Weir + gate: discharges", "t (s)", "q (m2/s)");
     c.add(Series::new(
         "gate (underflow)",
