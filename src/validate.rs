@@ -98,6 +98,27 @@ pub fn fluid_pressure_png(
     particle_png(&x, &z, &v, title, Some((0.0, 1.0)), path)
 }
 
+/// Line chart of several time series sharing one time axis.
+fn time_chart(
+    title: &str,
+    y_label: &str,
+    t: &[f64],
+    series: &[(&str, Vec<f64>)],
+    path: &Path,
+) -> Result<()> {
+    let mut c = Chart::new(title, "t (s)", y_label);
+    for (k, (label, y)) in series.iter().enumerate() {
+        c.add(Series::new(
+            label,
+            t.to_vec(),
+            y.clone(),
+            PALETTE[k % PALETTE.len()],
+            Style::Line { width: 2 },
+        ));
+    }
+    c.save_png(path).map_err(|e| io_err(path, e))
+}
+
 fn drift_series(series: &[crate::runner::Sample], t_scale: f64) -> (Vec<f64>, Vec<f64>) {
     let e0 = series.first().map(|d| d.d.e_pot).unwrap_or(1.0);
     series
@@ -607,27 +628,13 @@ pub fn weir(opts: &ValidateOptions) -> Result<WeirMetrics> {
     ));
     let png = opts.out.join("weir_nappes.png");
     fig.save_png(&png).map_err(|e| io_err(&png, e))?;
-    let mut hc = Chart::new(
+    time_chart(
         &format!("Weir H/dx={n}: head and discharge"),
-        "t (s)",
         "head (m), discharge (m2/s)",
-    );
-    hc.add(Series::new(
-        "weir head",
-        series_t.clone(),
-        series_h,
-        PALETTE[0],
-        Style::Line { width: 2 },
-    ));
-    hc.add(Series::new(
-        "weir discharge",
-        series_t,
-        series_q,
-        PALETTE[1],
-        Style::Line { width: 2 },
-    ));
-    let png = opts.out.join("weir_head_discharge.png");
-    hc.save_png(&png).map_err(|e| io_err(&png, e))?;
+        &series_t,
+        &[("weir head", series_h), ("weir discharge", series_q)],
+        &opts.out.join("weir_head_discharge.png"),
+    )?;
     section_profiles(&mut sim, &prof, crest_x, crest_z, h0, &opts.out)?;
     let m = WeirMetrics {
         h_over_dx: n,
@@ -704,23 +711,13 @@ pub fn weir_gate(opts: &ValidateOptions) -> Result<serde_json::Value> {
     let rho_g_h = scene.physics.rho0 * g * scene.resolution.reference_depth;
     let title = format!("Weir + gate at t = {t_end:.2} s (paper Fig. 5)");
     fluid_pressure_png(&sim, rho_g_h, &title, &opts.out.join("weir_gate_t0.28.png"))?;
-    let mut c = Chart::new("Weir + gate: discharges", "t (s)", "q (m2/s)");
-    c.add(Series::new(
-        "gate (underflow)",
-        ts.clone(),
-        qg,
-        PALETTE[0],
-        Style::Line { width: 2 },
-    ));
-    c.add(Series::new(
-        "weir (overflow)",
-        ts,
-        qw,
-        PALETTE[1],
-        Style::Line { width: 2 },
-    ));
-    let png = opts.out.join("weir_gate_discharges.png");
-    c.save_png(&png).map_err(|e| io_err(&png, e))?;
+    time_chart(
+        "Weir + gate: discharges",
+        "q (m2/s)",
+        &ts,
+        &[("gate (underflow)", qg), ("weir (overflow)", qw)],
+        &opts.out.join("weir_gate_discharges.png"),
+    )?;
     let v = serde_json::json!({
         "case": "weir-gate", "h_over_dx": scene.resolution.reference_depth / sim.dx(), "t_end": t_end,
         "gate_discharge_coefficient": cd_gate, "weir_discharge_coefficient": cw,
