@@ -42,18 +42,12 @@ impl CellGrid {
     /// Cell coordinates of a point (clamped into the grid).
     #[inline(always)]
     pub fn cell_coords(&self, x: f64, z: f64) -> (usize, usize) {
-        let ix = ((x - self.origin[0]) / self.cell).floor();
-        let iz = ((z - self.origin[1]) / self.cell).floor();
-        let ix = if ix < 0.0 {
-            0
-        } else {
-            (ix as usize).min(self.nx - 1)
-        };
-        let iz = if iz < 0.0 {
-            0
-        } else {
-            (iz as usize).min(self.nz - 1)
-        };
+        // Truncation equals floor for the non-negative values kept; negative
+        // ones and NaN clamp to cell 0 (`as usize` saturates).
+        let fx = (x - self.origin[0]) / self.cell;
+        let fz = (z - self.origin[1]) / self.cell;
+        let ix = if fx > 0.0 { (fx as usize).min(self.nx - 1) } else { 0 };
+        let iz = if fz > 0.0 { (fz as usize).min(self.nz - 1) } else { 0 };
         (ix, iz)
     }
 

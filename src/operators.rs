@@ -3,10 +3,12 @@
 //! is written to shared state. The loops and their execution policy live in
 //! [`crate::simulation`].
 
-use crate::colagrossi2003_kernel::Kernel;
+use crate::colagrossi2003_kernel::{exp_neg_lanes, Kernel, LANES};
+#[cfg(test)]
 use crate::mahdavi2015_walls::repulsion;
 use crate::neighbours::{CellGrid, NeighbourList};
 use crate::particles::Kind;
+use multiversion::multiversion;
 
 /// Constants every operator needs.
 #[derive(Clone, Copy, Debug)]
@@ -88,6 +90,21 @@ pub struct Packed {
     pub first: f64,
 }
 
+/// The neighbour fields of one lane chunk, field by field.
+#[derive(Default)]
+struct Lanes {
+    x: [f64; LANES],
+    z: [f64; LANES],
+    u: [f64; LANES],
+    w: [f64; LANES],
+    rho: [f64; LANES],
+    p: [f64; LANES],
+    vol: [f64; LANES],
+    c: [f64; LANES],
+    roc2: [f64; LANES],
+    first: [f64; LANES],
+}
+
 /// Rates of one fluid particle: Dρ/Dt, Du/Dt, Dw/Dt, and the number of
 /// neighbours within the support (for the pair-interaction count).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -104,8 +121,114 @@ pub struct Rates {
 
 /// Continuity (7) with Ferrari diffusion and Π_ij, and momentum (10) with
 /// gravity and wall repulsion, for fluid particle `i`.
-#[inline]
+///
+/// Neighbours go [`LANES`] at a time: each lane gathers one neighbour, the
+/// arithmetic is branch-free (pairs beyond the support are masked, not
+/// skipped) so the compiler can vectorise it, and each lane keeps its own
+/// sums, added in a fixed order at the end. The last chunk is padded with
+/// `i` itself, whose terms are exactly zero (x_ii = 0).
+#[inline(always)]
 pub fn fluid_rates(v: &View, prm: &Params, i: usize) -> Rates {
+    let k = &prm.kernel;
+    let pi_ = v.packed[i];
+    let (xi, zi, ui, wi) = (pi_.x, pi_.z, pi_.u, pi_.w);
+    let (rho_i, p_i, vol_i, c_i, roc2_i) = (pi_.rho, pi_.p, pi_.vol, pi_.c, pi_.roc2);
+    let corr = if prm.hydrostatic_correction { 1.0 } else { 0.0 };
+    let diffusion = if prm.density_diffusion { 1.0 } else { 0.0 };
+    let rep = if prm.repulsion { 1.0 } else { 0.0 };
+    let half_g = 0.5 * prm.g * corr;
+    let vol_i2 = vol_i * vol_i;
+    let f0 = -2.0 * k.phi * k.inv_d2;
+    let (r0, a_rep) = (prm.repulsion_r0, prm.repulsion_a * rep);
+    let r02 = r0 * r0;
+    let inv_r0 = 1.0 / r0;
+    let list = v.nbrs.of(i);
+    let mut div = [0.0; LANES];
+    let mut diff = [0.0; LANES];
+    let mut ax = [0.0; LANES];
+    let mut az = [0.0; LANES];
+    let mut rx = [0.0; LANES];
+    let mut rz = [0.0; LANES];
+    let mut inside_count = [0u32; LANES];
+    let mut pads = 0u32;
+    let n = list.len();
+    let mut k0 = 0;
+    while k0 < n {
+        let mut idx = [i; LANES];
+        for (l, slot) in idx.iter_mut().enumerate() {
+            if k0 + l < n {
+                *slot = list[k0 + l] as usize;
+            }
+        }
+        pads += (k0 + LANES).saturating_sub(n) as u32;
+        k0 += LANES;
+        let mut q = Lanes::default();
+        for (l, &j) in idx.iter().enumerate() {
+            let p = &v.packed[j];
+            q.x[l] = p.x;
+            q.z[l] = p.z;
+            q.u[l] = p.u;
+            q.w[l] = p.w;
+            q.rho[l] = p.rho;
+            q.p[l] = p.p;
+            q.vol[l] = p.vol;
+            q.c[l] = p.c;
+            q.roc2[l] = p.roc2;
+            q.first[l] = p.first;
+        }
+        let mut dx = [0.0; LANES];
+        let mut dz = [0.0; LANES];
+        let mut e = [0.0; LANES];
+        for l in 0..LANES {
+            dx[l] = xi - q.x[l];
+            dz[l] = zi - q.z[l];
+            e[l] = -(dx[l] * dx[l] + dz[l] * dz[l]) * k.inv_d2;
+        }
+        let ex = exp_neg_lanes(e);
+        for l in 0..LANES {
+            let r2 = dx[l] * dx[l] + dz[l] * dz[l];
+            let inside = r2 < k.support2;
+            inside_count[l] += inside as u32;
+            let f = if inside { f0 * ex[l] } else { 0.0 };
+            let vol_j = q.vol[l];
+            let r = r2.sqrt();
+            // Continuity: ρ_i Σ V_j (u_i − u_j)·∇_i W_ij.
+            div[l] += vol_j * ((ui - q.u[l]) * dx[l] + (wi - q.w[l]) * dz[l]) * f;
+            // Diffusion, n_ij·∇_i W_ij = −F r (n_ij = −x_ij / r), with Π_ij (9)
+            // (`ferrari2009_diffusion` has the same terms as small functions).
+            let pi = half_g * (roc2_i + q.roc2[l]) * dz[l];
+            let cmax = if c_i > q.c[l] { c_i } else { q.c[l] };
+            diff[l] += cmax * vol_j * (rho_i - q.rho[l] + pi) * (-f * r);
+            // Hu–Adams (10).
+            let pt = (q.rho[l] * p_i + rho_i * q.p[l]) / (rho_i + q.rho[l]);
+            let ff = (vol_i2 + vol_j * vol_j) * pt * f;
+            ax[l] += ff * dx[l];
+            az[l] += ff * dz[l];
+            // Repulsion from first-layer wall particles (mahdavi2015_walls::repulsion).
+            let near = q.first[l] != 0.0 && r2 < r02 && r2 > 0.0;
+            let s = 1.0 - r * inv_r0;
+            let rs = if r2 > 0.0 { r } else { 1.0 };
+            let fr = if near { a_rep * s * s / rs } else { 0.0 };
+            rx[l] += fr * dx[l];
+            rz[l] += fr * dz[l];
+        }
+    }
+    const _: () = assert!(LANES == 4, "the lane sum below is written for 4 lanes");
+    let sum = |a: [f64; LANES]| (a[0] + a[1]) + (a[2] + a[3]);
+    let pairs = inside_count.iter().sum::<u32>() - pads;
+    let inv_m = 1.0 / v.mass[i];
+    Rates {
+        drho: rho_i * sum(div) - diffusion * sum(diff),
+        du: -sum(ax) * inv_m + sum(rx),
+        dw: -sum(az) * inv_m + sum(rz) - prm.g,
+        pairs,
+    }
+}
+
+/// The straightforward one-pair-at-a-time form of [`fluid_rates`], kept as
+/// the reference the lane form is tested against.
+#[cfg(test)]
+fn fluid_rates_reference(v: &View, prm: &Params, i: usize) -> Rates {
     let k = &prm.kernel;
     let pi_ = v.packed[i];
     let (xi, zi, ui, wi) = (pi_.x, pi_.z, pi_.u, pi_.w);
@@ -155,6 +278,22 @@ pub fn fluid_rates(v: &View, prm: &Params, i: usize) -> Rates {
         du: -ax * inv_m + rx,
         dw: -az * inv_m + rz - prm.g,
         pairs,
+    }
+}
+
+/// [`fluid_rates`] for the particles `first .. first + out.len()` (zero rates
+/// for non-fluid particles), compiled once per CPU feature level and
+/// dispatched at run time (AVX2 where the CPU has it). Fused multiply-add is
+/// not enabled, so every version gives the same bits.
+#[multiversion(targets("x86_64+avx2+avx", "x86_64+avx"))]
+pub fn fluid_rates_block(v: &View, prm: &Params, first: usize, out: &mut [Rates]) {
+    for (k, r) in out.iter_mut().enumerate() {
+        let i = first + k;
+        *r = if v.kind[i] == Kind::Fluid {
+            fluid_rates(v, prm, i)
+        } else {
+            Rates::default()
+        };
     }
 }
 
@@ -313,6 +452,33 @@ mod tests {
             .find(|&k| (x[k] - 0.07).abs() < 1e-9 && (z[k] - 0.07).abs() < 1e-9)
             .unwrap();
         let r = fluid_rates(&v, &prm, centre);
+        // The lane form agrees with the one-pair-at-a-time form everywhere,
+        // with gravity, Π, diffusion and repulsion switched on.
+        let mut first = packed.clone();
+        for (k, q) in first.iter_mut().enumerate() {
+            q.rho = rho0 * (1.0 + 1e-3 * ((k * 7919) % 13) as f64);
+            q.first = if k % 5 == 0 { 1.0 } else { 0.0 };
+            q.x += 0.2 * dx * (((k * 104729) % 17) as f64 / 17.0 - 0.5);
+        }
+        let vf = View {
+            packed: &first,
+            ..v
+        };
+        let full = Params {
+            g: 9.81,
+            hydrostatic_correction: true,
+            density_diffusion: true,
+            repulsion: true,
+            repulsion_a: 50.0,
+            ..prm
+        };
+        for k in 0..m {
+            let (a, b) = (fluid_rates(&vf, &full, k), fluid_rates_reference(&vf, &full, k));
+            assert_eq!(a.pairs, b.pairs, "particle {k}");
+            for (x, y) in [(a.drho, b.drho), (a.du, b.du), (a.dw, b.dw)] {
+                assert!((x - y).abs() <= 1e-9 * (1.0 + y.abs()), "particle {k}: {x} vs {y}");
+            }
+        }
         assert!(
             (r.du + b / rho0).abs() < 5e-3 * (b / rho0).abs(),
             "du {} vs {}",

@@ -480,31 +480,35 @@ impl Simulation {
     }
 
     /// Derived fields: fluid p, V, c, ρ/c² from ρ; then wall pressure by
-    /// extrapolation and wall density from the inverse EOS.
+    /// extrapolation and wall density from the inverse EOS; then the packed
+    /// copy the pair loop reads. Three parallel passes over chunks.
     fn derive(&mut self) {
         let eos = self.eos;
-        let n = self.p.len();
-        let rho = &self.p.rho;
-        let mass = &self.p.mass;
-        let kind = &self.p.kind;
-        let fill = |i: usize, pres: &mut f64, vol: &mut f64, snd: &mut f64, roc2: &mut f64| {
-            if matches!(kind[i], Kind::Fluid | Kind::Outflow) {
-                let r = rho[i];
-                let c = eos.sound_speed(r);
-                *pres = eos.pressure(r);
-                *vol = mass[i] / r;
-                *snd = c;
-                *roc2 = r / (c * c);
-            }
+        let derived = |r: f64, m: f64| {
+            let c = eos.sound_speed(r);
+            (m / r, c, r / (c * c))
         };
-        for i in 0..n {
-            fill(
-                i,
-                &mut self.pres[i],
-                &mut self.vol[i],
-                &mut self.snd[i],
-                &mut self.roc2[i],
-            );
+        {
+            let (rho, mass, kind) = (&self.p.rho, &self.p.mass, &self.p.kind);
+            self.pool.install(|| {
+                (
+                    self.pres.par_chunks_mut(CHUNK),
+                    self.vol.par_chunks_mut(CHUNK),
+                    self.snd.par_chunks_mut(CHUNK),
+                    self.roc2.par_chunks_mut(CHUNK),
+                )
+                    .into_par_iter()
+                    .enumerate()
+                    .for_each(|(c, (pres, vol, snd, roc2))| {
+                        for k in 0..pres.len() {
+                            let i = c * CHUNK + k;
+                            if matches!(kind[i], Kind::Fluid | Kind::Outflow) {
+                                pres[k] = eos.pressure(rho[i]);
+                                (vol[k], snd[k], roc2[k]) = derived(rho[i], mass[i]);
+                            }
+                        }
+                    })
+            });
         }
         let mut wall_p = std::mem::take(&mut self.wall_p);
         {
@@ -543,41 +547,49 @@ impl Simulation {
             .as_ref()
             .map(|f| f.bed + f.rows as f64 * self.dx)
             .unwrap_or(0.0);
-        for i in 0..n {
-            if self.p.kind[i].is_extrapolated() {
-                let mut pw = wall_p[i];
-                if pw.is_nan() {
-                    pw = self.eos.rho0 * self.prm.g * (inflow_top - self.p.z[i]);
-                }
-                let r = eos.density(pw);
-                let c = eos.sound_speed(r);
-                self.p.rho[i] = r;
-                self.pres[i] = pw;
-                self.vol[i] = self.p.mass[i] / r;
-                self.snd[i] = c;
-                self.roc2[i] = r / (c * c);
-            }
-        }
+        let g = self.prm.g;
+        let p = &mut self.p;
+        let wp = &wall_p;
+        self.pool.install(|| {
+            (
+                p.rho.par_chunks_mut(CHUNK),
+                self.pres.par_chunks_mut(CHUNK),
+                self.vol.par_chunks_mut(CHUNK),
+                self.snd.par_chunks_mut(CHUNK),
+                self.roc2.par_chunks_mut(CHUNK),
+                self.packed.par_chunks_mut(CHUNK),
+            )
+                .into_par_iter()
+                .enumerate()
+                .for_each(|(c, (rho, pres, vol, snd, roc2, packed))| {
+                    for k in 0..rho.len() {
+                        let i = c * CHUNK + k;
+                        let kind = p.kind[i];
+                        if kind.is_extrapolated() {
+                            let mut pw = wp[i];
+                            if pw.is_nan() {
+                                pw = eos.rho0 * g * (inflow_top - p.z[i]);
+                            }
+                            rho[k] = eos.density(pw);
+                            pres[k] = pw;
+                            (vol[k], snd[k], roc2[k]) = derived(rho[k], p.mass[i]);
+                        }
+                        packed[k] = Packed {
+                            x: p.x[i],
+                            z: p.z[i],
+                            u: p.u[i],
+                            w: p.w[i],
+                            rho: rho[k],
+                            p: pres[k],
+                            vol: vol[k],
+                            c: snd[k],
+                            roc2: roc2[k],
+                            first: if kind == Kind::WallFirst { 1.0 } else { 0.0 },
+                        };
+                    }
+                })
+        });
         self.wall_p = wall_p;
-        let p = &self.p;
-        for (i, q) in self.packed.iter_mut().enumerate() {
-            *q = Packed {
-                x: p.x[i],
-                z: p.z[i],
-                u: p.u[i],
-                w: p.w[i],
-                rho: p.rho[i],
-                p: self.pres[i],
-                vol: self.vol[i],
-                c: self.snd[i],
-                roc2: self.roc2[i],
-                first: if p.kind[i] == Kind::WallFirst {
-                    1.0
-                } else {
-                    0.0
-                },
-            };
-        }
     }
 
     /// Evaluates the rates of every fluid particle; returns the pair count.
@@ -592,14 +604,7 @@ impl Simulation {
                     .par_chunks_mut(CHUNK)
                     .enumerate()
                     .for_each(|(c, chunk)| {
-                        for (k, out) in chunk.iter_mut().enumerate() {
-                            let i = c * CHUNK + k;
-                            *out = if v.kind[i] == Kind::Fluid {
-                                operators::fluid_rates(&v, &prm, i)
-                            } else {
-                                Rates::default()
-                            };
-                        }
+                        operators::fluid_rates_block(&v, &prm, c * CHUNK, chunk)
                     })
             });
         }
@@ -681,39 +686,78 @@ impl Simulation {
             let p = &mut self.p;
             let [ax, az, au, aw, ar] = &mut self.acc;
             let [x0, z0, u0, w0, r0] = &self.y0;
-            for i in 0..n {
-                if !p.kind[i].moves() {
-                    continue;
-                }
-                let r = &self.rates[i];
-                ax[i] += wgt * p.u[i];
-                az[i] += wgt * p.w[i];
-                au[i] += wgt * r.du;
-                aw[i] += wgt * r.dw;
-                ar[i] += wgt * r.drho;
-                if stage < 3 {
-                    p.x[i] = x0[i] + adv * p.u[i];
-                    p.z[i] = z0[i] + adv * p.w[i];
-                    p.u[i] = u0[i] + adv * r.du;
-                    p.w[i] = w0[i] + adv * r.dw;
-                    p.rho[i] = r0[i] + adv * r.drho;
-                }
-            }
+            let (rates, kind) = (&self.rates, &p.kind);
+            self.pool.install(|| {
+                (
+                    (
+                        ax.par_chunks_mut(CHUNK),
+                        az.par_chunks_mut(CHUNK),
+                        au.par_chunks_mut(CHUNK),
+                        aw.par_chunks_mut(CHUNK),
+                        ar.par_chunks_mut(CHUNK),
+                    ),
+                    (
+                        p.x.par_chunks_mut(CHUNK),
+                        p.z.par_chunks_mut(CHUNK),
+                        p.u.par_chunks_mut(CHUNK),
+                        p.w.par_chunks_mut(CHUNK),
+                        p.rho.par_chunks_mut(CHUNK),
+                    ),
+                )
+                    .into_par_iter()
+                    .enumerate()
+                    .for_each(|(c, ((ax, az, au, aw, ar), (x, z, u, w, rho)))| {
+                        for k in 0..x.len() {
+                            let i = c * CHUNK + k;
+                            if !kind[i].moves() {
+                                continue;
+                            }
+                            let r = &rates[i];
+                            ax[k] += wgt * u[k];
+                            az[k] += wgt * w[k];
+                            au[k] += wgt * r.du;
+                            aw[k] += wgt * r.dw;
+                            ar[k] += wgt * r.drho;
+                            if stage < 3 {
+                                x[k] = x0[i] + adv * u[k];
+                                z[k] = z0[i] + adv * w[k];
+                                u[k] = u0[i] + adv * r.du;
+                                w[k] = w0[i] + adv * r.dw;
+                                rho[k] = r0[i] + adv * r.drho;
+                            }
+                        }
+                    })
+            });
         }
         let h6 = dt / 6.0;
         {
             let p = &mut self.p;
             let [ax, az, au, aw, ar] = &self.acc;
             let [x0, z0, u0, w0, r0] = &self.y0;
-            for i in 0..n {
-                if p.kind[i].moves() {
-                    p.x[i] = x0[i] + h6 * ax[i];
-                    p.z[i] = z0[i] + h6 * az[i];
-                    p.u[i] = u0[i] + h6 * au[i];
-                    p.w[i] = w0[i] + h6 * aw[i];
-                    p.rho[i] = r0[i] + h6 * ar[i];
-                }
-            }
+            let kind = &p.kind;
+            self.pool.install(|| {
+                (
+                    p.x.par_chunks_mut(CHUNK),
+                    p.z.par_chunks_mut(CHUNK),
+                    p.u.par_chunks_mut(CHUNK),
+                    p.w.par_chunks_mut(CHUNK),
+                    p.rho.par_chunks_mut(CHUNK),
+                )
+                    .into_par_iter()
+                    .enumerate()
+                    .for_each(|(c, (x, z, u, w, rho))| {
+                        for k in 0..x.len() {
+                            let i = c * CHUNK + k;
+                            if kind[i].moves() {
+                                x[k] = x0[i] + h6 * ax[i];
+                                z[k] = z0[i] + h6 * az[i];
+                                u[k] = u0[i] + h6 * au[i];
+                                w[k] = w0[i] + h6 * aw[i];
+                                rho[k] = r0[i] + h6 * ar[i];
+                            }
+                        }
+                    })
+            });
         }
         self.time = if dt == remaining {
             t_limit
