@@ -25,7 +25,7 @@ pub fn exp_neg(x: f64) -> f64 {
 /// Lanes of the pair loop: neighbours are processed `LANES` at a time with
 /// one accumulator per lane, summed in a fixed order at the end, so results
 /// do not depend on how wide the CPU's vector unit is.
-pub const LANES: usize = 4;
+pub const LANES: usize = 8;
 
 /// exp(x) for x ≤ 0, lane by lane, without a table (so it vectorises):
 /// x = n ln2 + r with |r| ≤ ln2/2, exp(r) by a degree-11 Taylor polynomial

@@ -90,6 +90,20 @@ pub struct Packed {
     pub first: f64,
 }
 
+/// Sum of the lanes by pairwise halving (a fixed order).
+#[inline(always)]
+fn lane_sum(mut a: [f64; LANES]) -> f64 {
+    const _: () = assert!(LANES.is_power_of_two());
+    let mut w = LANES;
+    while w > 1 {
+        w /= 2;
+        for l in 0..w {
+            a[l] += a[l + w];
+        }
+    }
+    a[0]
+}
+
 /// The neighbour fields of one lane chunk, field by field.
 #[derive(Default)]
 struct Lanes {
@@ -213,8 +227,7 @@ pub fn fluid_rates(v: &View, prm: &Params, i: usize) -> Rates {
             rz[l] += fr * dz[l];
         }
     }
-    const _: () = assert!(LANES == 4, "the lane sum below is written for 4 lanes");
-    let sum = |a: [f64; LANES]| (a[0] + a[1]) + (a[2] + a[3]);
+    let sum = lane_sum;
     let pairs = inside_count.iter().sum::<u32>() - pads;
     let inv_m = 1.0 / v.mass[i];
     Rates {
@@ -285,7 +298,7 @@ fn fluid_rates_reference(v: &View, prm: &Params, i: usize) -> Rates {
 /// for non-fluid particles), compiled once per CPU feature level and
 /// dispatched at run time (AVX2 where the CPU has it). Fused multiply-add is
 /// not enabled, so every version gives the same bits.
-#[multiversion(targets("x86_64+avx2+avx", "x86_64+avx"))]
+#[multiversion(targets("x86_64+avx512f+avx512dq+avx512vl+avx2+avx", "x86_64+avx2+avx", "x86_64+avx"))]
 pub fn fluid_rates_block(v: &View, prm: &Params, first: usize, out: &mut [Rates]) {
     for (k, r) in out.iter_mut().enumerate() {
         let i = first + k;
