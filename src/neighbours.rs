@@ -202,19 +202,23 @@ impl NeighbourList {
                             continue;
                         }
                         let list = &mut idx[k * MAX_NEIGHBOURS..(k + 1) * MAX_NEIGHBOURS];
+                        // Branch-free compaction: every candidate is written,
+                        // the write position only advances for a neighbour;
+                        // the last slot is scratch, so at most
+                        // MAX_NEIGHBOURS − 1 neighbours are kept.
+                        let (xi, zi) = (x[i], z[i]);
                         let mut m = 0;
-                        for (a, b) in grid.block_ranges(x[i], z[i]) {
+                        for (a, b) in grid.block_ranges(xi, zi) {
                             for j in a..b {
-                                let d2 = (x[i] - x[j]).powi(2) + (z[i] - z[j]).powi(2);
-                                if d2 < r2max && j != i {
-                                    if m < MAX_NEIGHBOURS {
-                                        list[m] = j as u32;
-                                        m += 1;
-                                    } else if over.is_none() {
-                                        over = Some(i);
-                                    }
-                                }
+                                let (ddx, ddz) = (xi - x[j], zi - z[j]);
+                                let hit = (ddx * ddx + ddz * ddz < r2max) & (j != i);
+                                list[m.min(MAX_NEIGHBOURS - 1)] = j as u32;
+                                m += hit as usize;
                             }
+                        }
+                        if m >= MAX_NEIGHBOURS {
+                            over = over.or(Some(i));
+                            m = MAX_NEIGHBOURS - 1;
                         }
                         *count = m as u32;
                     }

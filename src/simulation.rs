@@ -453,7 +453,7 @@ impl Simulation {
                     "particles clustered at ({:.4}, {:.4}): more than {} neighbours",
                     self.p.x[i],
                     self.p.z[i],
-                    crate::neighbours::MAX_NEIGHBOURS
+                    crate::neighbours::MAX_NEIGHBOURS - 1
                 ),
             });
         }
