@@ -10,6 +10,7 @@ const USAGE: &str = "usage: weirsph <verb> [args]
                         [--no-density-diffusion] [--threads N] [--snapshots] [--quiet]
   bench [--steps N] [--cases tank@60,weir@40,…] [--threads N] [--out DIR]
   sweep <tank|drain|weir> [--ladder 10,15,20] [--t-end S] [--out DIR]
+  sweep domain [--h-over-dx 20] [--t-end S] [--out DIR]   case D on trimmed domains
   fmu [--out PATH]        build the FMI 2.0 co-simulation FMU (default target/fmu/weirsph.fmu)
   validate <tank|drain|weir|weir-gate> [--out DIR] [--h-over-dx N] [--t-end S] [--threads N]
 built-in scenes: weir (default), tank, drain, weir-gate";
@@ -193,6 +194,18 @@ pub fn main(args: &[String]) -> Result<()> {
                 .first()
                 .cloned()
                 .unwrap_or_else(|| "tank".into());
+            if case == "domain" {
+                let o = crate::domain_study::DomainOptions {
+                    h_over_dx: f.h_over_dx.unwrap_or(20.0),
+                    t_end: f.t_end.unwrap_or(3.01),
+                    window: 0.5,
+                    out: f.out.clone().unwrap_or_else(|| PathBuf::from("out/sweep-domain")),
+                    threads: f.threads,
+                };
+                crate::domain_study::run(&Scene::builtin(crate::scene::PAPER_WEIR)?, &o)?;
+                eprintln!("sweep outputs in {}", o.out.display());
+                return Ok(());
+            }
             let ladder = match &f.ladder {
                 Some(l) => l
                     .split(',')

@@ -221,7 +221,13 @@ pub struct Scheme {
     pub wall_offset: f64,
     /// Soft repulsion of the first wall layer.
     pub wall_repulsion: bool,
-    /// Repulsion range in Δx.
+    /// Repulsion range in Δx. 1 (the default) reaches exactly to the fluid's
+    /// rest position Δx off the first layer, so still water feels nothing,
+    /// while the ranges of neighbouring first-layer particles overlap and
+    /// leave no gap. With ½ a particle aimed between two first-layer
+    /// particles met no force at all: at H/Δx = 80 splash under the nappe
+    /// went through the weir plate at t = 0.6 s (`validate weir`); with 1
+    /// the same run stays clean, max Δρ/ρ0 7.5 % against 22.6 %.
     pub repulsion_radius: f64,
     /// Repulsion strength: peak acceleration = strength · c0² / range.
     pub repulsion_strength: f64,
@@ -240,7 +246,7 @@ impl Default for Scheme {
             wall_layers: 4,
             wall_offset: 0.5,
             wall_repulsion: true,
-            repulsion_radius: 0.5,
+            repulsion_radius: 1.0,
             repulsion_strength: 0.05,
             max_density_deviation: 0.1,
         }
@@ -328,6 +334,10 @@ const WEIR: &str = include_str!("../examples/scenes/weir.toml");
 
 /// Names of the embedded scenes.
 pub const BUILTIN: &[&str] = &["weir", "tank", "drain", "weir-gate"];
+
+/// The built-in scene with case D on the paper's full domain (what
+/// `validate weir` and the domain study start from).
+pub const PAPER_WEIR: &str = "weir";
 
 /// The default scene of the main job.
 pub const DEFAULT_SCENE: &str = "weir";
