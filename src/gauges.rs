@@ -73,12 +73,16 @@ pub fn crossings(
 /// Upper and lower free surfaces over columns of width Δx: for each column
 /// centre x, the top of the highest fluid particle (`upper`) and, where the
 /// column has an air gap beneath the top water (a nappe), the bottom of the
-/// water just above the widest gap (`lower`).
+/// water just above the widest gap (`lower`). `floor(x)` is the top of the
+/// solid under the column (or −∞): a gap between the water and the solid
+/// counts like one between water and water, so a nappe over a dry cavity
+/// has a lower surface too.
 pub fn surface_profiles(
     p: &Particles,
     x_from: f64,
     x_to: f64,
     dx: f64,
+    floor: &dyn Fn(f64) -> f64,
 ) -> Vec<(f64, f64, Option<f64>)> {
     let ncol = ((x_to - x_from) / dx).ceil().max(0.0) as usize;
     let mut cols: Vec<Vec<f64>> = vec![Vec::new(); ncol];
@@ -95,9 +99,14 @@ pub fn surface_profiles(
         if zs.is_empty() {
             continue;
         }
-        zs.sort_by(|a, b| b.partial_cmp(a).unwrap_or(std::cmp::Ordering::Equal));
         let x = x_from + (c as f64 + 0.5) * dx;
+        zs.sort_by(|a, b| b.partial_cmp(a).unwrap_or(std::cmp::Ordering::Equal));
         let upper = zs[0] + 0.5 * dx;
+        // The solid's top acts as a particle centre half a spacing below it.
+        let f = floor(x);
+        if f.is_finite() {
+            zs.push(f - 0.5 * dx);
+        }
         // The air cavity under the nappe is the column's largest gap; a
         // smaller hole inside a splashing jet must not be taken for it.
         let mut lower = None;
@@ -128,11 +137,28 @@ mod tests {
         for (k, z) in zs.iter().enumerate() {
             p.push(0.005, *z, 0.0, 0.0, 1000.0, 0.1, Kind::Fluid, k as u64);
         }
-        let prof = surface_profiles(&p, 0.0, 0.01, dx);
+        let no_floor = |_: f64| f64::NEG_INFINITY;
+        let prof = surface_profiles(&p, 0.0, 0.01, dx, &no_floor);
         assert_eq!(prof.len(), 1);
         let (_, upper, lower) = prof[0];
         assert!((upper - 0.505).abs() < 1e-12);
         assert!((lower.unwrap() - 0.43).abs() < 1e-12, "{lower:?}");
+        // Over a dry cavity (the bed at z = 0, nothing on it) the nappe's
+        // lower surface is found against the bed.
+        let mut jet = Particles::default();
+        for (k, z) in [0.50, 0.49, 0.48].iter().enumerate() {
+            jet.push(0.005, *z, 0.0, 0.0, 1000.0, 0.1, Kind::Fluid, k as u64);
+        }
+        let bed = |_: f64| 0.0;
+        assert_eq!(surface_profiles(&jet, 0.0, 0.01, dx, &no_floor)[0].2, None);
+        let l = surface_profiles(&jet, 0.0, 0.01, dx, &bed)[0].2.unwrap();
+        assert!((l - 0.475).abs() < 1e-12, "{l}");
+        // Water lying on the bed has no lower surface.
+        let mut pool = Particles::default();
+        for (k, z) in [0.025, 0.015, 0.005].iter().enumerate() {
+            pool.push(0.005, *z, 0.0, 0.0, 1000.0, 0.1, Kind::Fluid, k as u64);
+        }
+        assert_eq!(surface_profiles(&pool, 0.0, 0.01, dx, &bed)[0].2, None);
         assert!((water_level(&p, 0.005, dx, 0.0) - 0.505).abs() < 1e-12);
     }
 }

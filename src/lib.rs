@@ -31,6 +31,7 @@ pub mod open_boundaries;
 pub mod operators;
 pub mod particles;
 pub mod reference;
+pub mod rk4;
 pub mod runner;
 pub mod scene;
 pub mod simulation;

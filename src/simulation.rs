@@ -14,6 +14,7 @@ use crate::neighbours::{CellGrid, NeighbourList};
 use crate::open_boundaries::{self as ob, InflowState};
 use crate::operators::{self, Packed, Params, Rates, View};
 use crate::particles::{Kind, Particles};
+use crate::rk4;
 use crate::scene::Scene;
 use crate::state;
 use rayon::prelude::*;
@@ -675,90 +676,21 @@ impl Simulation {
         for a in self.acc.iter_mut() {
             a.iter_mut().for_each(|v| *v = 0.0);
         }
-        const WEIGHT: [f64; 4] = [1.0, 2.0, 2.0, 1.0];
-        const ADV: [f64; 3] = [0.5, 0.5, 1.0];
         for stage in 0..4 {
             if stage > 0 {
                 pairs += self.evaluate();
             }
-            let wgt = WEIGHT[stage];
-            let adv = if stage < 3 { ADV[stage] * dt } else { 0.0 };
-            let p = &mut self.p;
-            let [ax, az, au, aw, ar] = &mut self.acc;
-            let [x0, z0, u0, w0, r0] = &self.y0;
-            let (rates, kind) = (&self.rates, &p.kind);
-            self.pool.install(|| {
-                (
-                    (
-                        ax.par_chunks_mut(CHUNK),
-                        az.par_chunks_mut(CHUNK),
-                        au.par_chunks_mut(CHUNK),
-                        aw.par_chunks_mut(CHUNK),
-                        ar.par_chunks_mut(CHUNK),
-                    ),
-                    (
-                        p.x.par_chunks_mut(CHUNK),
-                        p.z.par_chunks_mut(CHUNK),
-                        p.u.par_chunks_mut(CHUNK),
-                        p.w.par_chunks_mut(CHUNK),
-                        p.rho.par_chunks_mut(CHUNK),
-                    ),
-                )
-                    .into_par_iter()
-                    .enumerate()
-                    .for_each(|(c, ((ax, az, au, aw, ar), (x, z, u, w, rho)))| {
-                        for k in 0..x.len() {
-                            let i = c * CHUNK + k;
-                            if !kind[i].moves() {
-                                continue;
-                            }
-                            let r = &rates[i];
-                            ax[k] += wgt * u[k];
-                            az[k] += wgt * w[k];
-                            au[k] += wgt * r.du;
-                            aw[k] += wgt * r.dw;
-                            ar[k] += wgt * r.drho;
-                            if stage < 3 {
-                                x[k] = x0[i] + adv * u[k];
-                                z[k] = z0[i] + adv * w[k];
-                                u[k] = u0[i] + adv * r.du;
-                                w[k] = w0[i] + adv * r.dw;
-                                rho[k] = r0[i] + adv * r.drho;
-                            }
-                        }
-                    })
-            });
+            rk4::stage(
+                &self.pool,
+                &mut self.p,
+                &self.rates,
+                &self.y0,
+                &mut self.acc,
+                stage,
+                dt,
+            );
         }
-        let h6 = dt / 6.0;
-        {
-            let p = &mut self.p;
-            let [ax, az, au, aw, ar] = &self.acc;
-            let [x0, z0, u0, w0, r0] = &self.y0;
-            let kind = &p.kind;
-            self.pool.install(|| {
-                (
-                    p.x.par_chunks_mut(CHUNK),
-                    p.z.par_chunks_mut(CHUNK),
-                    p.u.par_chunks_mut(CHUNK),
-                    p.w.par_chunks_mut(CHUNK),
-                    p.rho.par_chunks_mut(CHUNK),
-                )
-                    .into_par_iter()
-                    .enumerate()
-                    .for_each(|(c, (x, z, u, w, rho))| {
-                        for k in 0..x.len() {
-                            let i = c * CHUNK + k;
-                            if kind[i].moves() {
-                                x[k] = x0[i] + h6 * ax[i];
-                                z[k] = z0[i] + h6 * az[i];
-                                u[k] = u0[i] + h6 * au[i];
-                                w[k] = w0[i] + h6 * aw[i];
-                                rho[k] = r0[i] + h6 * ar[i];
-                            }
-                        }
-                    })
-            });
-        }
+        rk4::finish(&self.pool, &mut self.p, &self.y0, &self.acc, dt);
         self.time = if dt == remaining {
             t_limit
         } else {
@@ -1081,7 +1013,9 @@ impl Simulation {
             o.weir_head = o.upstream_level - (w.bed_z + w.height);
             o.weir_discharge = q.get(2).copied().unwrap_or(0.0);
             if let Some(sp) = w.level_span {
-                let prof = gauges::surface_profiles(&self.p, sp[0], sp[1], self.dx);
+                let prof = gauges::surface_profiles(&self.p, sp[0], sp[1], self.dx, &|_| {
+                    f64::NEG_INFINITY
+                });
                 if !prof.is_empty() {
                     let mean = prof.iter().map(|c| c.1).sum::<f64>() / prof.len() as f64;
                     o.reservoir_head = mean - (w.bed_z + w.height);

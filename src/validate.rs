@@ -462,11 +462,21 @@ pub fn nappe_errors(
     crest_z: f64,
     h0: f64,
 ) -> ((f64, usize), (f64, usize), Vec<(f64, f64, Option<f64>)>) {
+    // The solid under a column: the highest wall block containing x.
+    let walls = &sim.scene().wall;
+    let floor = |x: f64| {
+        walls
+            .iter()
+            .filter(|b| b.x[0] <= x && x <= b.x[1])
+            .map(|b| b.z[1])
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
     let prof = crate::gauges::surface_profiles(
         sim.particles(),
         crest_x - 1.0 * h0,
         crest_x + 2.0 * h0,
         sim.dx(),
+        &floor,
     );
     let (mut su, mut nu, mut sl, mut nl) = (0.0, 0, 0.0, 0);
     for &(x, up, lo) in &prof {
