@@ -29,9 +29,9 @@ impl Default for BenchOptions {
             steps: 200,
             cases: vec![
                 ("tank".into(), 60.0),
-                ("weir".into(), 20.0),
-                ("weir".into(), 40.0),
-                ("weir".into(), 80.0),
+                ("weir-paper".into(), 20.0),
+                ("weir-paper".into(), 40.0),
+                ("weir-paper".into(), 80.0),
             ],
             threads: vec![1, 2],
         }

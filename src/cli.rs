@@ -13,7 +13,7 @@ const USAGE: &str = "usage: weirsph <verb> [args]
   sweep domain [--h-over-dx 20] [--t-end S] [--out DIR]   case D on trimmed domains
   fmu [--out PATH]        build the FMI 2.0 co-simulation FMU (default target/fmu/weirsph.fmu)
   validate <tank|drain|weir|weir-gate> [--out DIR] [--h-over-dx N] [--t-end S] [--threads N]
-built-in scenes: weir (default), tank, drain, weir-gate";
+built-in scenes: weir (default), tank, drain, weir-gate, weir-paper (case D on the paper's domain)";
 
 /// Parsed common flags.
 #[derive(Default)]

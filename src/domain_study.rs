@@ -234,7 +234,7 @@ mod tests {
 
     #[test]
     fn trims_move_the_boundaries_and_keep_the_weir() {
-        let paper = Scene::builtin("weir").unwrap();
+        let paper = Scene::builtin(crate::scene::PAPER_WEIR).unwrap();
         let t = trimmed(
             &paper,
             Trim {

@@ -344,6 +344,24 @@ pub fn interpolate_pressure(v: &View, prm: &Params, x: f64, z: f64) -> Option<f6
     interpolate(v, prm, x, z).map(|f| f[0])
 }
 
+/// The fluid's colour function at a point, Σ_f V_f W(x − x_f) over fluid
+/// particles f: about 1 inside the water, ½ at a free surface, 0 in air.
+pub fn colour(v: &View, prm: &Params, x: f64, z: f64) -> f64 {
+    let k = &prm.kernel;
+    if !v.grid.contains(x, z) {
+        return 0.0;
+    }
+    let mut sum = 0.0;
+    for (a, b) in v.grid.block_ranges(x, z) {
+        for j in a..b {
+            if v.kind[j] == Kind::Fluid {
+                sum += k.w((x - v.x[j]).powi(2) + (z - v.z[j]).powi(2)) * v.vol[j];
+            }
+        }
+    }
+    sum
+}
+
 /// SPH interpolation (Shepard-normalised) of the fluid's [p, u, w] at a
 /// point; `None` where no fluid particle is within the support.
 pub fn interpolate(v: &View, prm: &Params, x: f64, z: f64) -> Option<[f64; 3]> {

@@ -331,13 +331,14 @@ const TANK: &str = include_str!("../examples/scenes/tank.toml");
 const DRAIN: &str = include_str!("../examples/scenes/drain.toml");
 const WEIR_GATE: &str = include_str!("../examples/scenes/weir-gate.toml");
 const WEIR: &str = include_str!("../examples/scenes/weir.toml");
+const WEIR_PAPER: &str = include_str!("../examples/scenes/weir-paper.toml");
 
 /// Names of the embedded scenes.
-pub const BUILTIN: &[&str] = &["weir", "tank", "drain", "weir-gate"];
+pub const BUILTIN: &[&str] = &["weir", "tank", "drain", "weir-gate", "weir-paper"];
 
 /// The built-in scene with case D on the paper's full domain (what
 /// `validate weir` and the domain study start from).
-pub const PAPER_WEIR: &str = "weir";
+pub const PAPER_WEIR: &str = "weir-paper";
 
 /// The default scene of the main job.
 pub const DEFAULT_SCENE: &str = "weir";
@@ -391,6 +392,7 @@ impl Scene {
             "drain" => DRAIN,
             "weir-gate" => WEIR_GATE,
             "weir" => WEIR,
+            "weir-paper" => WEIR_PAPER,
             _ => {
                 return Err(Error::Input(format!(
                     "no built-in scene `{name}` (built-in: {})",

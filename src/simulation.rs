@@ -1160,6 +1160,19 @@ impl Simulation {
             .collect()
     }
 
+    /// The fluid's colour function Σ V W (≈ 1 in water, ½ at a free
+    /// surface, 0 in air) at points.
+    pub fn colour_at(&mut self, pts: &[(f64, f64)]) -> Vec<f64> {
+        if self.stale {
+            let _ = self.sort();
+        }
+        self.derive();
+        let v = self.view();
+        pts.iter()
+            .map(|&(x, z)| operators::colour(&v, &self.prm, x, z))
+            .collect()
+    }
+
     /// Integral quantities and probes at the current state.
     pub fn diagnostics(&mut self) -> Diagnostics {
         if self.stale {

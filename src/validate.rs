@@ -457,13 +457,14 @@ pub struct WeirMetrics {
 
 /// Nappe profile errors (mean |ΔZ| in h0) of the current state; also returns the SPH profile points.
 pub fn nappe_errors(
-    sim: &crate::Simulation,
+    sim: &mut crate::Simulation,
     crest_x: f64,
     crest_z: f64,
     h0: f64,
 ) -> ((f64, usize), (f64, usize), Vec<(f64, f64, Option<f64>)>) {
+    let dx = sim.dx();
     // The solid under a column: the highest wall block containing x.
-    let walls = &sim.scene().wall;
+    let walls = sim.scene().wall.clone();
     let floor = |x: f64| {
         walls
             .iter()
@@ -471,13 +472,45 @@ pub fn nappe_errors(
             .map(|b| b.z[1])
             .fold(f64::NEG_INFINITY, f64::max)
     };
-    let prof = crate::gauges::surface_profiles(
+    let mut prof = crate::gauges::surface_profiles(
         sim.particles(),
         crest_x - 1.0 * h0,
         crest_x + 2.0 * h0,
-        sim.dx(),
+        dx,
         &floor,
     );
+    // The lower nappe from the colour function, which a void inside the
+    // jet (particle disorder near the crest) does not break: going down
+    // from the upper surface, the first level where the colour falls below
+    // ½ and stays below it for Δx, above the solid.
+    let step = 0.25 * dx;
+    for c in prof.iter_mut() {
+        let (x, up) = (c.0, c.1);
+        let bottom = floor(x).max(crest_z - 2.0 * h0);
+        let n = ((up - bottom) / step).floor().max(0.0) as usize;
+        let pts: Vec<(f64, f64)> = (0..=n).map(|k| (x, up - k as f64 * step)).collect();
+        let col = sim.colour_at(&pts);
+        let run = (dx / step).round() as usize;
+        let mut lower = None;
+        let mut was_wet = false;
+        let mut k = 0;
+        while k < col.len() {
+            if col[k] >= 0.5 {
+                was_wet = true;
+            } else if was_wet {
+                let end = (k + run).min(col.len());
+                if end - k == run && col[k..end].iter().all(|&v| v < 0.5) {
+                    // Linear interpolation of the ½ crossing.
+                    let (a, b) = (col[k - 1], col[k]);
+                    let f = (a - 0.5) / (a - b);
+                    lower = Some(pts[k - 1].1 - f * step);
+                    break;
+                }
+            }
+            k += 1;
+        }
+        c.2 = lower;
+    }
     let (mut su, mut nu, mut sl, mut nl) = (0.0, 0, 0.0, 0);
     for &(x, up, lo) in &prof {
         let xx = (x - crest_x) / h0;
@@ -505,7 +538,7 @@ pub fn weir(opts: &ValidateOptions) -> Result<WeirMetrics> {
         .as_ref()
         .and_then(|v| v.first().copied())
         .unwrap_or(80.0);
-    let mut scene = scene_at("weir", opts, Some(n))?;
+    let mut scene = scene_at(crate::scene::PAPER_WEIR, opts, Some(n))?;
     scene.scheme.hydrostatic_correction = opts.correction;
     let t_end = scene.t_end();
     let wcfg = scene
@@ -582,7 +615,7 @@ pub fn weir(opts: &ValidateOptions) -> Result<WeirMetrics> {
     let (level, q, head) = (acc_level / cntf, acc_q / cntf, acc_head / cntf);
     let cd_sph = q / (2.0 / 3.0 * (2.0 * g).sqrt() * head.max(1e-9).powf(1.5));
     let cd_law = 0.611 + 0.075 * head / w;
-    let ((eu, nu), (el, nl), prof) = nappe_errors(&sim, crest_x, crest_z, h0);
+    let ((eu, nu), (el, nl), prof) = nappe_errors(&mut sim, crest_x, crest_z, h0);
     // Fig. 9: SPH free surfaces against the Lodomez fits.
     let mut fig = Chart::new(
         &format!("Weir nappes at t = {t_end:.2} s, H/dx={n} (paper Fig. 9)"),
