@@ -10,6 +10,7 @@ const USAGE: &str = "usage: weirsph <verb> [args]
                         [--no-density-diffusion] [--threads N] [--snapshots] [--quiet]
   bench [--steps N] [--cases tank@60,weir@40,…] [--threads N] [--out DIR]
   sweep <tank|drain|weir> [--ladder 10,15,20] [--t-end S] [--out DIR]
+  sweep stability [--quick] [--t-end S] [--threads N] [--out DIR]   (default 1 thread, target/sweep/stability)
   fmu [--out PATH]        build the FMI 2.0 co-simulation FMU (default target/fmu/weirsph.fmu)
   validate <tank|drain|weir|weir-gate> [--out DIR] [--h-over-dx N] [--t-end S] [--threads N]
 built-in scenes: weir (default), tank, drain, weir-gate";
@@ -29,6 +30,7 @@ struct Flags {
     steps: Option<u64>,
     cases: Option<String>,
     ladder: Option<String>,
+    quick: bool,
 }
 
 fn parse(args: &[String]) -> Result<Flags> {
@@ -56,6 +58,7 @@ fn parse(args: &[String]) -> Result<Flags> {
             "--no-density-diffusion" => f.no_diff = true,
             "--snapshots" => f.snapshots = true,
             "--quiet" => f.quiet = true,
+            "--quick" => f.quick = true,
             "--ladder" => {
                 f.ladder = Some(
                     it.next()
@@ -95,6 +98,26 @@ fn apply(scene: &mut Scene, f: &Flags) -> Result<()> {
     if f.no_diff {
         scene.scheme.density_diffusion = false;
     }
+    Ok(())
+}
+
+/// `sweep stability`: the stability matrix, then a one-line summary per outcome group.
+fn stability(f: &Flags) -> Result<()> {
+    let o = crate::stability::StudyOptions {
+        out: f
+            .out
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("target/sweep/stability")),
+        threads: f.threads.unwrap_or(1),
+        t_end: f.t_end,
+        quick: f.quick,
+    };
+    let rows = crate::stability::run(&o)?;
+    for g in ["accurate", "inaccurate", "failed", "rejected"] {
+        let n = rows.iter().filter(|r| r.outcome.group() == g).count();
+        println!("{g}: {n}");
+    }
+    eprintln!("stability outputs in {}", o.out.display());
     Ok(())
 }
 
@@ -193,6 +216,9 @@ pub fn main(args: &[String]) -> Result<()> {
                 .first()
                 .cloned()
                 .unwrap_or_else(|| "tank".into());
+            if case == "stability" {
+                return stability(&f);
+            }
             let ladder = match &f.ladder {
                 Some(l) => l
                     .split(',')

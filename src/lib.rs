@@ -33,6 +33,8 @@ pub mod reference;
 pub mod runner;
 pub mod scene;
 pub mod simulation;
+pub mod stability;
+pub mod stability_report;
 pub mod state;
 pub mod sweep;
 pub mod validate;

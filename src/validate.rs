@@ -486,6 +486,14 @@ pub fn nappe_errors(
     ((m(su, nu), nu), (m(sl, nl), nl), prof)
 }
 
+/// The discharge coefficient of a weir run, `q / ((2/3) sqrt(2g) h^1.5)` from
+/// the measured discharge `q` (m²/s) and head `h` (m), and (12)'s coefficient
+/// `0.611 + 0.075 h/w` at that head, for a weir of height `w` (m).
+pub fn discharge_coefficients(q: f64, head: f64, w: f64, g: f64) -> (f64, f64) {
+    let cd_sph = q / (2.0 / 3.0 * (2.0 * g).sqrt() * head.max(1e-9).powf(1.5));
+    (cd_sph, 0.611 + 0.075 * head / w)
+}
+
 /// Case D: far-field level, discharge, discharge coefficient, nappes (Fig. 9),
 /// particle pressure fields (Fig. 7).
 pub fn weir(opts: &ValidateOptions) -> Result<WeirMetrics> {
@@ -570,8 +578,7 @@ pub fn weir(opts: &ValidateOptions) -> Result<WeirMetrics> {
     let wall_s = start.elapsed().as_secs_f64();
     let cntf = cnt.max(1) as f64;
     let (level, q, head) = (acc_level / cntf, acc_q / cntf, acc_head / cntf);
-    let cd_sph = q / (2.0 / 3.0 * (2.0 * g).sqrt() * head.max(1e-9).powf(1.5));
-    let cd_law = 0.611 + 0.075 * head / w;
+    let (cd_sph, cd_law) = discharge_coefficients(q, head, w, g);
     let ((eu, nu), (el, nl), prof) = nappe_errors(&sim, crest_x, crest_z, h0);
     // Fig. 9: SPH free surfaces against the Lodomez fits.
     let mut fig = Chart::new(
