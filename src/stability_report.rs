@@ -175,7 +175,8 @@ const PANELS: [(&str, bool); 4] = [
 ];
 
 /// The chart: a row of four panels per case, tiled into one image.
-pub fn chart(records: &[RunRecord], base_n: [f64; 2]) -> (u32, u32, Vec<u8>) {
+/// The dashed line in each panel is the accuracy tolerance of the plotted metric.
+pub fn chart(records: &[RunRecord], tol: &Tolerances, base_n: [f64; 2]) -> (u32, u32, Vec<u8>) {
     let (pw, ph) = (440u32, 330u32);
     let cases = [Case::Tank, Case::Weir];
     let (w, h) = (pw * PANELS.len() as u32, ph * cases.len() as u32);
@@ -196,13 +197,17 @@ pub fn chart(records: &[RunRecord], base_n: [f64; 2]) -> (u32, u32, Vec<u8>) {
             / 3.0;
         let hi = finite.iter().cloned().fold(0.0, f64::max).max(1e-2) * 30.0;
         let top = hi / 3.0;
+        let tol_y = match case {
+            Case::Tank => tol.tank_drift,
+            Case::Weir => tol.weir_cd,
+        };
         let y_label = match case {
             Case::Tank => "|E_pot drift|",
             Case::Weir => "|Cd error|",
         };
         for (col, &(x_label, log_x)) in PANELS.iter().enumerate() {
             let title = if col == 0 {
-                format!("{}: failed/rejected along the top", case.name())
+                format!("{}: switches", case.name())
             } else {
                 format!("{}: {x_label}", case.name())
             };
@@ -212,7 +217,7 @@ pub fn chart(records: &[RunRecord], base_n: [f64; 2]) -> (u32, u32, Vec<u8>) {
                 .log_y(true)
                 .y_range(lo, hi);
             if col == 0 {
-                c = c.x_range(-0.5, 2.5);
+                c = c.x_range(-0.5, 4.0);
             }
             for (gname, colour) in GROUPS {
                 let sel: Vec<(f64, f64, String)> = mine
@@ -222,10 +227,9 @@ pub fn chart(records: &[RunRecord], base_n: [f64; 2]) -> (u32, u32, Vec<u8>) {
                         let x = x_of(col, r, base_n[row])?;
                         let (y, lab) = match gname {
                             "accurate" | "inaccurate" => (metric(case, r).max(1e-6), String::new()),
-                            "failed" => (
-                                top,
-                                r.stop_t.map(|t| format!("t={t:.2}")).unwrap_or_default(),
-                            ),
+                            "failed" => {
+                                (top, r.stop_t.map(|t| format!("{t:.2}")).unwrap_or_default())
+                            }
                             _ => (top, "rej.".into()),
                         };
                         y.is_finite().then_some((x, y, lab))
@@ -234,7 +238,12 @@ pub fn chart(records: &[RunRecord], base_n: [f64; 2]) -> (u32, u32, Vec<u8>) {
                 if sel.is_empty() && col != 0 {
                     continue;
                 }
-                let label = if col == 0 { gname } else { "" };
+                let label = match (col, gname) {
+                    (0, "failed") => "failed (at top, stop t)",
+                    (0, "rejected") => "rejected (at top)",
+                    (0, g) => g,
+                    _ => "",
+                };
                 c.add(
                     Series::new(
                         label,
@@ -246,6 +255,28 @@ pub fn chart(records: &[RunRecord], base_n: [f64; 2]) -> (u32, u32, Vec<u8>) {
                     .with_point_labels(sel.iter().map(|p| p.2.clone()).collect()),
                 );
             }
+            let xs: Vec<f64> = mine
+                .iter()
+                .filter_map(|r| x_of(col, r, base_n[row]))
+                .collect();
+            let (x0, x1) = if col == 0 {
+                (-0.5, 4.0)
+            } else {
+                let lo = xs.iter().cloned().fold(f64::INFINITY, f64::min);
+                let hi = xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+                if log_x {
+                    (lo / 1.3, hi * 1.3)
+                } else {
+                    (lo - 1.0, hi + 1.0)
+                }
+            };
+            c.add(Series::new(
+                if col == 0 { "tolerance" } else { "" },
+                vec![x0, x1],
+                vec![tol_y; 2],
+                [40, 40, 40],
+                Style::Dashed { width: 1 },
+            ));
             let buf = c.render();
             let (cw, chh) = c.dims();
             for y in 0..chh.min(ph) {
@@ -267,7 +298,7 @@ pub fn write_all(out: &Path, records: &[RunRecord], tol: &Tolerances) -> Result<
     let p = out.join("stability.md");
     std::fs::write(&p, markdown(records, tol)).map_err(|e| io(&p, e))?;
     let base_n = |case| crate::stability::baseline(case, false).h_over_dx;
-    let (w, h, img) = chart(records, [base_n(Case::Tank), base_n(Case::Weir)]);
+    let (w, h, img) = chart(records, tol, [base_n(Case::Tank), base_n(Case::Weir)]);
     let p = out.join("stability.png");
     crate::io::png::write_rgb(&p, w, h, &img).map_err(|e| io(&p, e))?;
     Ok(())
