@@ -13,6 +13,7 @@
 //! Start from [`Scene`] (TOML) and [`Simulation`].
 #![warn(missing_docs)]
 
+pub mod auto_resolution;
 pub mod bench;
 pub mod cli;
 pub mod colagrossi2003_kernel;

@@ -71,6 +71,8 @@ pub struct Summary {
     pub cfl: f64,
     /// Worker threads.
     pub threads: usize,
+    /// With `h_over_dx = "auto"`: the target and the H/Δx chosen for it (else null).
+    pub auto_resolution: Option<crate::auto_resolution::Choice>,
     /// Error message if the run stopped early (the summary is still written).
     pub error: Option<String>,
     /// Time (s) at which it stopped.
@@ -272,6 +274,16 @@ pub fn run(scene: Scene, opts: &RunOptions) -> Result<(Summary, Vec<Sample>)> {
         .unwrap_or(t_end / 200.0)
         .min(t_end);
     let snap_every = scene.time.snapshot_interval.unwrap_or(0.0);
+    let auto_resolution = scene.auto_resolution()?;
+    if let (Some(c), true) = (&auto_resolution, opts.progress) {
+        eprintln!(
+            "resolution auto: H/dx = {} (measured |Cd error| {:.1} % <= target {:.1} %, {:.0} s wall in the table)",
+            c.h_over_dx,
+            100.0 * c.cd_error,
+            100.0 * c.target_cd_error,
+            c.wall_s
+        );
+    }
     let mut sim = Simulation::new(scene.clone())?;
     if let Some(n) = opts.threads {
         sim.set_threads(n)?;
@@ -382,6 +394,7 @@ pub fn run(scene: Scene, opts: &RunOptions) -> Result<(Summary, Vec<Sample>)> {
         c0: sim.c0(),
         cfl: scene.scheme.cfl,
         threads: sim.threads(),
+        auto_resolution,
         error: error.as_ref().map(|e| e.to_string()),
         t_reached: sim.time(),
         stop: error,

@@ -4,6 +4,7 @@
 //! are rejected with an [`Error::Scene`] naming the field and the reason.
 //! The built-in scenes are embedded in the binary (see [`Scene::builtin`]).
 
+pub use crate::auto_resolution::HOverDx;
 use crate::error::{scene_err, Error, Result};
 use serde::{Deserialize, Serialize};
 
@@ -157,11 +158,18 @@ pub struct Resolution {
     /// Reference depth H (m): sets Δx = H / h_over_dx, the velocity scale
     /// sqrt(2 g H) for c0, and t* = t sqrt(g/H).
     pub reference_depth: f64,
-    /// H/Δx (the paper's resolution measure).
-    #[serde(default)]
-    pub h_over_dx: Option<f64>,
-    /// Particle spacing Δx (m); overrides `h_over_dx`.
-    #[serde(default)]
+    /// H/Δx (the paper's resolution measure): a number, or `"auto"` (weir
+    /// scenes only: the coarsest H/Δx of the measured case-D table that
+    /// meets `target_cd_error`, see [`crate::auto_resolution`]). Default 40.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub h_over_dx: Option<HOverDx>,
+    /// With `h_over_dx = "auto"` (and only then): the accepted relative
+    /// error of the discharge coefficient against (12), e.g. 0.02.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target_cd_error: Option<f64>,
+    /// Particle spacing Δx (m); overrides a numeric `h_over_dx` (not
+    /// allowed with `"auto"`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dx: Option<f64>,
 }
 
@@ -414,11 +422,42 @@ impl Scene {
 
     /// Particle spacing Δx (m).
     pub fn dx(&self) -> f64 {
-        match (self.resolution.dx, self.resolution.h_over_dx) {
+        match (self.resolution.dx, self.h_over_dx()) {
             (Some(dx), _) => dx,
             (None, Some(n)) => self.resolution.reference_depth / n,
             (None, None) => self.resolution.reference_depth / 40.0,
         }
+    }
+
+    /// H/Δx as a number: the given one, or the one `"auto"` picks (None if
+    /// not set, or if `"auto"` cannot pick; [`Scene::validate`] reports that).
+    pub fn h_over_dx(&self) -> Option<f64> {
+        match self.resolution.h_over_dx {
+            Some(HOverDx::Value(n)) => Some(n),
+            Some(HOverDx::Auto) => self.auto_resolution().ok().flatten().map(|c| c.h_over_dx),
+            None => None,
+        }
+    }
+
+    /// The choice of `h_over_dx = "auto"` (None for a numeric or absent H/Δx).
+    pub fn auto_resolution(&self) -> Result<Option<crate::auto_resolution::Choice>> {
+        const FIELD: &str = "resolution.h_over_dx";
+        if self.resolution.h_over_dx != Some(HOverDx::Auto) {
+            return Ok(None);
+        }
+        if self.weir.is_none() {
+            return Err(scene_err(
+                FIELD,
+                "\"auto\" needs a [weir]: its table is measured on the weir (case D)",
+            ));
+        }
+        let target = self.resolution.target_cd_error.ok_or_else(|| {
+            scene_err(
+                "resolution.target_cd_error",
+                "h_over_dx = \"auto\" needs the accepted discharge-coefficient error, e.g. target_cd_error = 0.02",
+            )
+        })?;
+        crate::auto_resolution::pick(target).map(Some)
     }
 
     /// Expected maximum speed u_ref (m/s).
@@ -451,7 +490,8 @@ impl Scene {
 
     /// Sets the resolution to H/Δx = `n` (clears an explicit `dx`).
     pub fn set_h_over_dx(&mut self, n: f64) -> Result<()> {
-        self.resolution.h_over_dx = Some(n);
+        self.resolution.h_over_dx = Some(HOverDx::Value(n));
+        self.resolution.target_cd_error = None;
         self.resolution.dx = None;
         self.validate()
     }
@@ -570,7 +610,21 @@ impl Scene {
         }
         let r = &self.resolution;
         pos(r.reference_depth, "resolution.reference_depth")?;
-        if let Some(n) = r.h_over_dx {
+        if r.h_over_dx == Some(HOverDx::Auto) {
+            if r.dx.is_some() {
+                return Err(scene_err(
+                    "resolution.dx",
+                    "cannot be combined with h_over_dx = \"auto\"",
+                ));
+            }
+            self.auto_resolution()?;
+        } else if r.target_cd_error.is_some() {
+            return Err(scene_err(
+                "resolution.target_cd_error",
+                "only applies with h_over_dx = \"auto\"",
+            ));
+        }
+        if let Some(HOverDx::Value(n)) = r.h_over_dx {
             pos(n, "resolution.h_over_dx")?;
             if n < 2.0 || n > 2000.0 {
                 return Err(scene_err(
@@ -784,7 +838,20 @@ fn toml_error_field(msg: &str, text: &str, span: Option<std::ops::Range<usize>>)
         let line_start = text[..start].rfind('\n').map(|i| i + 1).unwrap_or(0);
         let line = text[line_start..].lines().next().unwrap_or("");
         if let Some(eq) = line.find('=') {
-            return line[..eq].trim().to_string();
+            let key = line[..eq].trim();
+            // Prefix the enclosing [table] (not for [[arrays]]: no index known).
+            let table = text[..line_start]
+                .lines()
+                .rev()
+                .map(str::trim)
+                .find(|l| l.starts_with('['))
+                .filter(|l| !l.starts_with("[["))
+                .and_then(|l| l[1..].split(']').next())
+                .map(str::trim);
+            return match table {
+                Some(t) if !t.is_empty() && !key.contains('.') => format!("{t}.{key}"),
+                _ => key.to_string(),
+            };
         }
         return line.trim().to_string();
     }

@@ -294,5 +294,5 @@ fn the_matrix_varies_one_factor_at_a_time_over_at_least_20_runs() {
         ),
         (0.8, 10.0, true)
     );
-    assert_eq!(s.resolution.h_over_dx, Some(15.0));
+    assert_eq!(s.h_over_dx(), Some(15.0));
 }

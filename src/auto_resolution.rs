@@ -1,0 +1,194 @@
+//! `[resolution] h_over_dx = "auto"`: the coarsest measured H/Δx that meets
+//! an accuracy target (`target_cd_error`, the discharge coefficient's
+//! relative error against (12)), from a table of measured case-D runs.
+//!
+//! The field `resolution.h_over_dx` is a [`HOverDx`]: a number, as before,
+//! or the string `"auto"`.
+
+use crate::error::{scene_err, Result};
+use serde::de::{self, Visitor};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+/// One measured resolution of case D (the weir with steady inflow, 3.01 s).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Measured {
+    /// H/Δx.
+    pub h_over_dx: f64,
+    /// |Cd error| against (12) (relative).
+    pub cd_error: f64,
+    /// Mean upper-nappe distance to Lodomez (15), in h0.
+    pub upper_nappe_error: f64,
+    /// Wall seconds of the full run (2 threads, loaded 2-core machine).
+    pub wall_s: f64,
+}
+
+/// Measured case-D accuracy by resolution, coarsest first. From the runs of
+/// 2026-12-14 with the landed code (`weirsph validate weir --h-over-dx N`,
+/// the numbers in README.md and docs/VALIDATION.md); to be replaced by the
+/// output of `weirsph sweep weir` (its `sweep.csv`: `error2` is |Cd error|,
+/// `error` the upper-nappe error, `wall_s`).
+pub const CASE_D: [Measured; 2] = [
+    Measured {
+        h_over_dx: 20.0,
+        cd_error: 0.028,
+        upper_nappe_error: 0.044,
+        wall_s: 51.0,
+    },
+    Measured {
+        h_over_dx: 40.0,
+        cd_error: 0.015,
+        upper_nappe_error: 0.033,
+        wall_s: 451.0,
+    },
+];
+
+/// The resolution picked for a target (reported in `summary.json` as `auto_resolution`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Choice {
+    /// The requested |Cd error|.
+    pub target_cd_error: f64,
+    /// The chosen H/Δx.
+    pub h_over_dx: f64,
+    /// The table's |Cd error| at that H/Δx.
+    pub cd_error: f64,
+    /// The table's upper-nappe error (h0) at that H/Δx.
+    pub upper_nappe_error: f64,
+    /// The table's wall seconds at that H/Δx.
+    pub wall_s: f64,
+}
+
+/// The coarsest entry of `table` (ordered coarsest first) whose |Cd error|
+/// meets `target`; a scene error on `resolution.target_cd_error` naming the
+/// best available if none does.
+pub fn pick_from(table: &[Measured], target: f64) -> Result<Choice> {
+    const FIELD: &str = "resolution.target_cd_error";
+    if !(target.is_finite() && target > 0.0) {
+        return Err(scene_err(
+            FIELD,
+            format!("must be a positive finite number, got {target}"),
+        ));
+    }
+    let mut sorted: Vec<Measured> = table.to_vec();
+    sorted.sort_by(|a, b| a.h_over_dx.total_cmp(&b.h_over_dx));
+    if let Some(m) = sorted.iter().find(|m| m.cd_error <= target * (1.0 + 1e-12)) {
+        return Ok(Choice {
+            target_cd_error: target,
+            h_over_dx: m.h_over_dx,
+            cd_error: m.cd_error,
+            upper_nappe_error: m.upper_nappe_error,
+            wall_s: m.wall_s,
+        });
+    }
+    let best = sorted
+        .iter()
+        .min_by(|a, b| a.cd_error.total_cmp(&b.cd_error));
+    Err(scene_err(
+        FIELD,
+        match best {
+            Some(b) => format!(
+                "no measured resolution meets |Cd error| ≤ {:.2} %; the best available is {:.2} % at H/Δx = {}",
+                100.0 * target,
+                100.0 * b.cd_error,
+                b.h_over_dx
+            ),
+            None => "no measured resolutions to choose from".to_string(),
+        },
+    ))
+}
+
+/// [`pick_from`] on the measured case-D table [`CASE_D`].
+pub fn pick(target: f64) -> Result<Choice> {
+    pick_from(&CASE_D, target)
+}
+
+/// `resolution.h_over_dx`: a number or `"auto"`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum HOverDx {
+    /// H/Δx given directly.
+    Value(f64),
+    /// Chosen by [`pick`] from `resolution.target_cd_error`.
+    Auto,
+}
+
+impl Serialize for HOverDx {
+    fn serialize<S: Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        match self {
+            HOverDx::Value(n) => s.serialize_f64(*n),
+            HOverDx::Auto => s.serialize_str("auto"),
+        }
+    }
+}
+
+struct HOverDxVisitor;
+
+impl Visitor<'_> for HOverDxVisitor {
+    type Value = HOverDx;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("a number (H/Δx) or \"auto\"")
+    }
+
+    fn visit_f64<E: de::Error>(self, v: f64) -> std::result::Result<HOverDx, E> {
+        Ok(HOverDx::Value(v))
+    }
+
+    fn visit_i64<E: de::Error>(self, v: i64) -> std::result::Result<HOverDx, E> {
+        Ok(HOverDx::Value(v as f64))
+    }
+
+    fn visit_u64<E: de::Error>(self, v: u64) -> std::result::Result<HOverDx, E> {
+        Ok(HOverDx::Value(v as f64))
+    }
+
+    fn visit_str<E: de::Error>(self, v: &str) -> std::result::Result<HOverDx, E> {
+        if v == "auto" {
+            Ok(HOverDx::Auto)
+        } else {
+            Err(E::invalid_value(de::Unexpected::Str(v), &self))
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for HOverDx {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> std::result::Result<HOverDx, D::Error> {
+        d.deserialize_any(HOverDxVisitor)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::error::Error;
+
+    #[test]
+    fn picks_the_coarsest_entry_that_meets_the_target() {
+        assert_eq!(pick(0.02).unwrap().h_over_dx, 40.0);
+        assert_eq!(pick(0.03).unwrap().h_over_dx, 20.0);
+        assert_eq!(pick(0.028).unwrap().h_over_dx, 20.0);
+        assert_eq!(pick(0.015).unwrap().h_over_dx, 40.0);
+        let c = pick(0.5).unwrap();
+        assert_eq!((c.h_over_dx, c.cd_error, c.wall_s), (20.0, 0.028, 51.0));
+    }
+
+    #[test]
+    fn an_unreachable_target_names_the_field_and_the_best_available() {
+        match pick(0.001) {
+            Err(Error::Scene { field, reason }) => {
+                assert_eq!(field, "resolution.target_cd_error");
+                assert!(reason.contains("1.50 % at H/Δx = 40"), "{reason}");
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(matches!(pick(-1.0), Err(Error::Scene { .. })));
+        assert!(matches!(pick(f64::NAN), Err(Error::Scene { .. })));
+        assert!(pick_from(&[], 0.5).is_err());
+    }
+
+    #[test]
+    fn the_table_is_ordered_coarsest_first_and_gets_more_accurate() {
+        for w in CASE_D.windows(2) {
+            assert!(w[0].h_over_dx < w[1].h_over_dx);
+            assert!(w[0].cd_error > w[1].cd_error);
+        }
+    }
+}
