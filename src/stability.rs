@@ -387,29 +387,30 @@ pub fn classify(case: Case, stop: Option<&Error>, m: &Metrics, tol: &Tolerances)
         Some(e) => return Outcome::Bug(format!("unexpected error: {e}")),
         None => {}
     }
-    let out = |b: bool| !b; // NaN compares false: a metric that is NaN fails
+    // |v| beyond the tolerance; a NaN metric counts as beyond (never accurate).
+    let out = |v: f64, tol: f64| !(v.abs() <= tol);
     match case {
         Case::Tank => {
-            if out(m.initial_density_variation <= tol.tank_density) {
+            if out(m.initial_density_variation, tol.tank_density) {
                 Outcome::Inaccurate(Inaccuracy::Compressible)
-            } else if out(m.max_density_variation <= tol.tank_density) {
+            } else if out(m.max_density_variation, tol.tank_density) {
                 Outcome::Inaccurate(Inaccuracy::PressureNoise)
             } else if m.e_pot_drift > tol.tank_drift {
                 Outcome::Inaccurate(Inaccuracy::Swelling)
-            } else if out(m.e_pot_drift >= -tol.tank_drift) {
+            } else if out(m.e_pot_drift, tol.tank_drift) {
                 Outcome::Inaccurate(Inaccuracy::Sinking)
             } else {
                 Outcome::Accurate
             }
         }
         Case::Weir => {
-            if out(m.initial_density_variation <= tol.weir_density) {
+            if out(m.initial_density_variation, tol.weir_density) {
                 Outcome::Inaccurate(Inaccuracy::Compressible)
-            } else if out(m.max_density_variation <= tol.weir_density) {
+            } else if out(m.max_density_variation, tol.weir_density) {
                 Outcome::Inaccurate(Inaccuracy::PressureNoise)
-            } else if out(m.cd_error.abs() <= tol.weir_cd) {
+            } else if out(m.cd_error, tol.weir_cd) {
                 Outcome::Inaccurate(Inaccuracy::Discharge)
-            } else if out(m.level_error.abs() <= tol.weir_level) {
+            } else if out(m.level_error, tol.weir_level) {
                 Outcome::Inaccurate(Inaccuracy::Level)
             } else {
                 Outcome::Accurate
