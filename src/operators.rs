@@ -473,16 +473,10 @@ mod tests {
             ..prm
         };
         for k in 0..m {
-            let (a, b) = (
-                fluid_rates(&vf, &full, k),
-                fluid_rates_reference(&vf, &full, k),
-            );
+            let (a, b) = (fluid_rates(&vf, &full, k), fluid_rates_reference(&vf, &full, k));
             assert_eq!(a.pairs, b.pairs, "particle {k}");
             for (x, y) in [(a.drho, b.drho), (a.du, b.du), (a.dw, b.dw)] {
-                assert!(
-                    (x - y).abs() <= 1e-9 * (1.0 + y.abs()),
-                    "particle {k}: {x} vs {y}"
-                );
+                assert!((x - y).abs() <= 1e-9 * (1.0 + y.abs()), "particle {k}: {x} vs {y}");
             }
         }
         assert!(

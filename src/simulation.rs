@@ -603,7 +603,9 @@ impl Simulation {
                 rates
                     .par_chunks_mut(CHUNK)
                     .enumerate()
-                    .for_each(|(c, chunk)| operators::fluid_rates_block(&v, &prm, c * CHUNK, chunk))
+                    .for_each(|(c, chunk)| {
+                        operators::fluid_rates_block(&v, &prm, c * CHUNK, chunk)
+                    })
             });
         }
         let pairs = rates.iter().map(|r| r.pairs as u64).sum();
