@@ -13,6 +13,7 @@
 //! Start from [`Scene`] (TOML) and [`Simulation`].
 #![warn(missing_docs)]
 
+pub mod auto_resolution;
 pub mod bench;
 pub mod cli;
 pub mod colagrossi2003_kernel;
@@ -35,6 +36,8 @@ pub mod rk4;
 pub mod runner;
 pub mod scene;
 pub mod simulation;
+pub mod stability;
+pub mod stability_report;
 pub mod state;
 pub mod sweep;
 pub mod validate;
