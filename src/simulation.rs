@@ -20,7 +20,7 @@ use crate::state;
 use rayon::prelude::*;
 
 /// Chunk of particles per rayon task.
-const CHUNK: usize = 512;
+const CHUNK: usize = 128;
 
 /// Time-step limits of the last step.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -116,7 +116,7 @@ pub struct Simulation {
     last: StepInfo,
     total_pairs: u64,
     threads: usize,
-    pool: rayon::ThreadPool,
+    pool: std::sync::Arc<rayon::ThreadPool>,
     open: Open,
     /// Particles were added or removed since the last sort.
     stale: bool,
@@ -356,7 +356,7 @@ impl Simulation {
             last: StepInfo::default(),
             total_pairs: 0,
             threads,
-            pool: build_pool(threads)?,
+            pool: std::sync::Arc::new(build_pool(threads)?),
             open,
             stale: false,
         };
@@ -373,7 +373,7 @@ impl Simulation {
                 "thread count must be within 1..1024, got {threads}"
             )));
         }
-        self.pool = build_pool(threads)?;
+        self.pool = std::sync::Arc::new(build_pool(threads)?);
         self.threads = threads;
         Ok(())
     }
@@ -616,6 +616,15 @@ impl Simulation {
 
     /// Advances one classic RK4 step, not beyond `t_limit`. Returns the step info.
     pub fn step_until(&mut self, t_limit: f64) -> Result<StepInfo> {
+        // The whole step runs on a worker of the instance's pool, so its
+        // many short parallel passes do not each hand work over from the
+        // caller's thread (measured: a third of the time at H/Δx = 20 went
+        // to waking and parking threads).
+        let pool = std::sync::Arc::clone(&self.pool);
+        pool.install(|| self.step_inner(t_limit))
+    }
+
+    fn step_inner(&mut self, t_limit: f64) -> Result<StepInfo> {
         if !(t_limit > self.time) {
             return Err(Error::Input(format!(
                 "step target {t_limit} is not after t = {}",
@@ -950,10 +959,13 @@ impl Simulation {
                 self.time
             )));
         }
-        while self.time < t {
-            self.step_until(t)?;
-        }
-        Ok(())
+        let pool = std::sync::Arc::clone(&self.pool);
+        pool.install(|| {
+            while self.time < t {
+                self.step_inner(t)?;
+            }
+            Ok(())
+        })
     }
 
     /// Sets the inflow discharge `q` (m²/s per unit width) and depth `h_in` (m).
