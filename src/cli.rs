@@ -7,13 +7,13 @@ use std::path::PathBuf;
 
 const USAGE: &str = "usage: weirsph <verb> [args]
   run <scene|file.toml> [--out DIR] [--h-over-dx N] [--t-end S] [--no-hydrostatic-correction]
-                        [--no-density-diffusion] [--threads N] [--snapshots] [--quiet]
+                        [--no-density-diffusion] [--cfl C] [--threads N] [--snapshots] [--quiet]
   bench [--steps N] [--cases tank@60,weir@40,…] [--threads N] [--out DIR]
   sweep <tank|drain|weir> [--ladder 10,15,20] [--t-end S] [--out DIR]
-  sweep domain [--h-over-dx 20] [--t-end S] [--out DIR]   case D on trimmed domains
+  sweep domain [--h-over-dx 20] [--t-end 5] [--out DIR]   case D on trimmed domains (means over the last 1 s)
   sweep stability [--quick] [--t-end S] [--threads N] [--out DIR]   (default 1 thread, target/sweep/stability)
   fmu [--out PATH]        build the FMI 2.0 co-simulation FMU (default target/fmu/weirsph.fmu)
-  validate <tank|drain|weir|weir-gate> [--out DIR] [--h-over-dx N] [--t-end S] [--threads N]
+  validate <tank|drain|weir|weir-gate> [--out DIR] [--h-over-dx N] [--t-end S] [--cfl C] [--threads N]
 built-in scenes: weir (default), tank, drain, weir-gate, weir-paper (case D on the paper's domain)";
 
 /// Parsed common flags.
@@ -31,6 +31,7 @@ struct Flags {
     steps: Option<u64>,
     cases: Option<String>,
     ladder: Option<String>,
+    cfl: Option<f64>,
     quick: bool,
 }
 
@@ -54,6 +55,7 @@ fn parse(args: &[String]) -> Result<Flags> {
             }
             "--h-over-dx" => f.h_over_dx = Some(num("--h-over-dx", it.next())?),
             "--t-end" => f.t_end = Some(num("--t-end", it.next())?),
+            "--cfl" => f.cfl = Some(num("--cfl", it.next())?),
             "--threads" => f.threads = Some(num("--threads", it.next())? as usize),
             "--no-hydrostatic-correction" => f.no_corr = true,
             "--no-density-diffusion" => f.no_diff = true,
@@ -98,6 +100,10 @@ fn apply(scene: &mut Scene, f: &Flags) -> Result<()> {
     }
     if f.no_diff {
         scene.scheme.density_diffusion = false;
+    }
+    if let Some(c) = f.cfl {
+        scene.scheme.cfl = c;
+        scene.validate()?;
     }
     Ok(())
 }
@@ -168,6 +174,7 @@ pub fn main(args: &[String]) -> Result<()> {
                 t_end: f.t_end,
                 progress: !f.quiet,
                 correction: !f.no_corr,
+                cfl: f.cfl,
             };
             match case {
                 "tank" => {
@@ -220,8 +227,8 @@ pub fn main(args: &[String]) -> Result<()> {
             if case == "domain" {
                 let o = crate::domain_study::DomainOptions {
                     h_over_dx: f.h_over_dx.unwrap_or(20.0),
-                    t_end: f.t_end.unwrap_or(3.01),
-                    window: 0.5,
+                    t_end: f.t_end.unwrap_or(5.0),
+                    window: 1.0,
                     out: f.out.clone().unwrap_or_else(|| PathBuf::from("out/sweep-domain")),
                     threads: f.threads,
                 };

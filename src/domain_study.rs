@@ -48,15 +48,17 @@ pub const PAPER: Trim = Trim {
 };
 
 /// The variants measured: one change at a time, then combinations.
-pub const VARIANTS: [Trim; 8] = [
+pub const VARIANTS: [Trim; 10] = [
     PAPER,
+    Trim { wall_layers: 3, ..PAPER },
+    Trim { inflow_x: 0.2, ..PAPER },
     Trim { inflow_x: 0.3, ..PAPER },
-    Trim { inflow_x: 0.5, ..PAPER },
+    Trim { inflow_x: 0.4, ..PAPER },
     Trim { outflow_x: 2.3, ..PAPER },
     Trim { outflow_x: 2.0, ..PAPER },
-    Trim { wall_layers: 3, ..PAPER },
-    Trim { inflow_x: 0.5, outflow_x: 2.0, wall_layers: 3 },
-    Trim { inflow_x: 0.3, outflow_x: 2.3, wall_layers: 3 },
+    Trim { outflow_x: 1.85, ..PAPER },
+    Trim { inflow_x: 0.2, outflow_x: 2.0, wall_layers: 3 },
+    Trim { inflow_x: 0.3, outflow_x: 2.0, wall_layers: 3 },
 ];
 
 /// One run of the study.

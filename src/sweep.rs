@@ -104,6 +104,7 @@ fn one(case: &str, n: f64, corr: bool, opts: &SweepOptions) -> Result<SweepRow> 
                 t_end: opts.t_end,
                 progress: false,
                 correction: corr,
+                cfl: None,
             };
             match validate::weir(&vo) {
                 Ok(m) => (

@@ -25,6 +25,8 @@ pub struct ValidateOptions {
     pub progress: bool,
     /// Π_ij on (single-run cases: weir, weir-gate).
     pub correction: bool,
+    /// CFL number instead of the scene's.
+    pub cfl: Option<f64>,
 }
 
 /// One row of the tank table.
@@ -144,8 +146,7 @@ pub fn tank(opts: &ValidateOptions) -> Result<Vec<TankRow>> {
     for (k, &n) in ladder.iter().enumerate() {
         let mut pair = Vec::new();
         for corr in [true, false] {
-            let mut scene = Scene::builtin("tank")?;
-            scene.set_h_over_dx(n)?;
+            let mut scene = scene_at("tank", opts, Some(n))?;
             if let Some(t) = opts.t_end {
                 scene.set_t_end(t)?;
             }
@@ -290,6 +291,10 @@ fn scene_at(name: &str, opts: &ValidateOptions, n: Option<f64>) -> Result<Scene>
     }
     if let Some(t) = opts.t_end {
         scene.set_t_end(t)?;
+    }
+    if let Some(c) = opts.cfl {
+        scene.scheme.cfl = c;
+        scene.validate()?;
     }
     Ok(scene)
 }
