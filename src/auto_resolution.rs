@@ -57,9 +57,10 @@ pub struct Choice {
     pub wall_s: f64,
 }
 
-/// The coarsest entry of `table` (ordered coarsest first) whose |Cd error|
-/// meets `target`; a scene error on `resolution.target_cd_error` naming the
-/// best available if none does.
+/// The coarsest entry of `table` from which on every finer entry meets
+/// `target` too (a coarse run that meets it by luck, with a finer one that
+/// does not, is not chosen); a scene error on `resolution.target_cd_error`
+/// naming the best available if none does.
 pub fn pick_from(table: &[Measured], target: f64) -> Result<Choice> {
     const FIELD: &str = "resolution.target_cd_error";
     if !(target.is_finite() && target > 0.0) {
@@ -70,7 +71,9 @@ pub fn pick_from(table: &[Measured], target: f64) -> Result<Choice> {
     }
     let mut sorted: Vec<Measured> = table.to_vec();
     sorted.sort_by(|a, b| a.h_over_dx.total_cmp(&b.h_over_dx));
-    if let Some(m) = sorted.iter().find(|m| m.cd_error <= target * (1.0 + 1e-12)) {
+    let meets = |m: &Measured| m.cd_error <= target * (1.0 + 1e-12);
+    let first = (0..sorted.len()).find(|&k| sorted[k..].iter().all(meets));
+    if let Some(m) = first.map(|k| sorted[k]) {
         return Ok(Choice {
             target_cd_error: target,
             h_over_dx: m.h_over_dx,

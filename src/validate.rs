@@ -604,7 +604,7 @@ pub fn weir(opts: &ValidateOptions) -> Result<WeirMetrics> {
         if let Some(&m) = marks.first() {
             if t >= m - 1e-9 {
                 marks.remove(0);
-                let title = format!("Weir H/dx={n} at t = {t:.2} s: p/(rho g H) (paper Fig. 7)");
+                let title = format!("Weir H/dx={n}, t = {t:.2} s: p/(rho g H) (Fig. 7)");
                 fluid_pressure_png(
                     &sim,
                     rho_g_h,
