@@ -22,23 +22,47 @@ pub struct Measured {
     pub wall_s: f64,
 }
 
-/// Measured case-D accuracy by resolution, coarsest first. From the runs of
-/// 2026-12-14 with the landed code (`weirsph validate weir --h-over-dx N`,
-/// the numbers in README.md and docs/VALIDATION.md); to be replaced by the
-/// output of `weirsph sweep weir` (its `sweep.csv`: `error2` is |Cd error|,
-/// `error` the upper-nappe error, `wall_s`).
-pub const CASE_D: [Measured; 2] = [
+/// Measured case-D accuracy by resolution, coarsest first: `weirsph sweep
+/// weir --ladder 10,15,20,30,40` (its `sweep.csv`: `error2` is |Cd error|,
+/// `error` the upper-nappe error, `wall_s`) and `weirsph validate weir
+/// --h-over-dx 80`, run on 2026-12-14 with the landed code on the paper's
+/// domain, 2 threads.
+pub const CASE_D: [Measured; 6] = [
+    Measured {
+        h_over_dx: 10.0,
+        cd_error: 0.05403,
+        upper_nappe_error: 0.0841,
+        wall_s: 1.35,
+    },
+    Measured {
+        h_over_dx: 15.0,
+        cd_error: 0.03685,
+        upper_nappe_error: 0.0603,
+        wall_s: 2.38,
+    },
     Measured {
         h_over_dx: 20.0,
-        cd_error: 0.028,
-        upper_nappe_error: 0.044,
-        wall_s: 51.0,
+        cd_error: 0.03432,
+        upper_nappe_error: 0.0307,
+        wall_s: 5.91,
+    },
+    Measured {
+        h_over_dx: 30.0,
+        cd_error: 0.03133,
+        upper_nappe_error: 0.0307,
+        wall_s: 16.9,
     },
     Measured {
         h_over_dx: 40.0,
-        cd_error: 0.015,
-        upper_nappe_error: 0.033,
-        wall_s: 451.0,
+        cd_error: 0.02663,
+        upper_nappe_error: 0.0258,
+        wall_s: 34.9,
+    },
+    Measured {
+        h_over_dx: 80.0,
+        cd_error: 0.0221,
+        upper_nappe_error: 0.0214,
+        wall_s: 327.0,
     },
 ];
 
@@ -165,12 +189,22 @@ mod tests {
 
     #[test]
     fn picks_the_coarsest_entry_that_meets_the_target() {
-        assert_eq!(pick(0.02).unwrap().h_over_dx, 40.0);
-        assert_eq!(pick(0.03).unwrap().h_over_dx, 20.0);
-        assert_eq!(pick(0.028).unwrap().h_over_dx, 20.0);
-        assert_eq!(pick(0.015).unwrap().h_over_dx, 40.0);
+        assert_eq!(pick(0.035).unwrap().h_over_dx, 20.0);
+        assert_eq!(pick(0.03).unwrap().h_over_dx, 40.0);
+        assert_eq!(pick(0.025).unwrap().h_over_dx, 80.0);
+        assert_eq!(pick(0.04).unwrap().h_over_dx, 15.0);
         let c = pick(0.5).unwrap();
-        assert_eq!((c.h_over_dx, c.cd_error, c.wall_s), (20.0, 0.028, 51.0));
+        assert_eq!((c.h_over_dx, c.cd_error, c.wall_s), (10.0, 0.05403, 1.35));
+        // A coarse entry that meets the target by luck, with a finer one
+        // that does not, is passed over.
+        let m = |n: f64, e: f64| Measured {
+            h_over_dx: n,
+            cd_error: e,
+            upper_nappe_error: 0.0,
+            wall_s: 0.0,
+        };
+        let lucky = [m(10.0, 0.01), m(20.0, 0.04), m(40.0, 0.015)];
+        assert_eq!(pick_from(&lucky, 0.02).unwrap().h_over_dx, 40.0);
     }
 
     #[test]
@@ -178,7 +212,7 @@ mod tests {
         match pick(0.001) {
             Err(Error::Scene { field, reason }) => {
                 assert_eq!(field, "resolution.target_cd_error");
-                assert!(reason.contains("1.50 % at H/Δx = 40"), "{reason}");
+                assert!(reason.contains("2.21 % at H/Δx = 80"), "{reason}");
             }
             other => panic!("{other:?}"),
         }
