@@ -266,11 +266,27 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
 #[no_mangle]
 pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
     unsafe {
+        transition(
+            c,
+            "fmi2EnterInitializationMode",
+            &[Phase::Instantiated],
+            Phase::Initialization,
+        )
+    }
+}
+
+/// Moves an instance from one of the phases `from` to `to` (nothing else
+/// changes), or reports `name` as illegal in the current phase.
+///
+/// # Safety
+/// As for every FMI call: `c` is NULL or an instance from fmi2Instantiate.
+unsafe fn transition(c: fmi2Component, name: &str, from: &[Phase], to: Phase) -> fmi2Status {
+    unsafe {
         with_instance(c, |inst| {
-            if let Err(s) = inst.require("fmi2EnterInitializationMode", &[Phase::Instantiated]) {
+            if let Err(s) = inst.require(name, from) {
                 return s;
             }
-            inst.phase = Phase::Initialization;
+            inst.phase = to;
             fmi2Status::fmi2OK
         })
     }
@@ -307,15 +323,7 @@ pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Sta
 /// Ends the simulation (values stay readable).
 #[no_mangle]
 pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
-    unsafe {
-        with_instance(c, |inst| {
-            if let Err(s) = inst.require("fmi2Terminate", &[Phase::StepComplete]) {
-                return s;
-            }
-            inst.phase = Phase::Terminated;
-            fmi2Status::fmi2OK
-        })
-    }
+    unsafe { transition(c, "fmi2Terminate", &[Phase::StepComplete], Phase::Terminated) }
 }
 
 /// Back to the state after fmi2Instantiate (all values at their start values).
