@@ -25,16 +25,25 @@ use std::time::Instant;
 pub enum Case {
     /// Case A: the hydrostatic tank (built-in scene `tank`).
     Tank,
-    /// Case D: the weir with steady inflow (built-in scene `weir`).
+    /// Case D: the weir with steady inflow (built-in scene `weir-paper`).
     Weir,
 }
 
 impl Case {
-    /// The built-in scene's name (also the case's name in the reports).
+    /// The case's name in the reports.
     pub fn name(self) -> &'static str {
         match self {
             Case::Tank => "tank",
             Case::Weir => "weir",
+        }
+    }
+
+    /// The built-in scene it runs (the weir on the paper's domain, as
+    /// `validate weir`).
+    pub fn scene(self) -> &'static str {
+        match self {
+            Case::Tank => "tank",
+            Case::Weir => crate::scene::PAPER_WEIR,
         }
     }
 }
@@ -170,7 +179,7 @@ pub fn matrix() -> Vec<Variant> {
 
 /// The scene of a variant: the built-in scene at the baseline, with the one factor changed.
 pub fn scene_for(v: &Variant, b: &Baseline) -> Result<Scene> {
-    let mut s = Scene::builtin(v.case.name())?;
+    let mut s = Scene::builtin(v.case.scene())?;
     let n = if v.factor == Factor::HOverDx {
         v.value
     } else {
