@@ -335,7 +335,10 @@ pub fn drain(opts: &ValidateOptions) -> Result<serde_json::Value> {
             snapshots: false,
         };
         let (s, series) = runner::run(scene, &ro)?;
-        if let Some(e) = &s.error {
+        // With Π a stop is a failure of the validation; without Π (the
+        // method the paper improves on) the stop is reported and its curve
+        // drawn up to the stop.
+        if let (Some(e), true) = (&s.error, corr) {
             return Err(Error::Unstable {
                 t: s.t_reached,
                 cause: format!("drain: {e}"),
@@ -386,7 +389,7 @@ pub fn drain(opts: &ValidateOptions) -> Result<serde_json::Value> {
             "max_abs_mean_level_head_error_over_delta": err_mean,
             "head_ratio_end": residual, "analytic_head_ratio_end": reference::drain_head(t_end, l, w, delta, g) / delta,
             "wall_s": s.wall_s, "steps": s.steps, "fluid_particles_start": series.first().map(|x| x.d.fluid_particles),
-            "summary": s,
+            "stopped": s.error, "summary": s,
         }));
     }
     let ts: Vec<f64> = (0..=300).map(|i| t_end * i as f64 / 300.0).collect();
