@@ -20,7 +20,12 @@ use crate::state;
 use rayon::prelude::*;
 
 /// Chunk of particles per rayon task.
-const CHUNK: usize = 128;
+/// Particles per parallel work item: about 16 items per pass, within
+/// 128–512 (small scenes need several items per thread to balance; large
+/// ones fewer, larger items). The split never changes a result.
+fn chunk_len(n: usize) -> usize {
+    (n / 16).clamp(128, 512)
+}
 
 /// Time-step limits of the last step.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -484,6 +489,7 @@ impl Simulation {
     /// extrapolation and wall density from the inverse EOS; then the packed
     /// copy the pair loop reads. Three parallel passes over chunks.
     fn derive(&mut self) {
+        let len = chunk_len(self.p.len());
         let eos = self.eos;
         let derived = |r: f64, m: f64| {
             let c = eos.sound_speed(r);
@@ -493,16 +499,16 @@ impl Simulation {
             let (rho, mass, kind) = (&self.p.rho, &self.p.mass, &self.p.kind);
             self.pool.install(|| {
                 (
-                    self.pres.par_chunks_mut(CHUNK),
-                    self.vol.par_chunks_mut(CHUNK),
-                    self.snd.par_chunks_mut(CHUNK),
-                    self.roc2.par_chunks_mut(CHUNK),
+                    self.pres.par_chunks_mut(len),
+                    self.vol.par_chunks_mut(len),
+                    self.snd.par_chunks_mut(len),
+                    self.roc2.par_chunks_mut(len),
                 )
                     .into_par_iter()
                     .enumerate()
                     .for_each(|(c, (pres, vol, snd, roc2))| {
                         for k in 0..pres.len() {
-                            let i = c * CHUNK + k;
+                            let i = c * len + k;
                             if matches!(kind[i], Kind::Fluid | Kind::Outflow) {
                                 pres[k] = eos.pressure(rho[i]);
                                 (vol[k], snd[k], roc2[k]) = derived(rho[i], mass[i]);
@@ -517,11 +523,11 @@ impl Simulation {
             let prm = self.prm;
             self.pool.install(|| {
                 wall_p
-                    .par_chunks_mut(CHUNK)
+                    .par_chunks_mut(len)
                     .enumerate()
                     .for_each(|(c, chunk)| {
                         for (k, out) in chunk.iter_mut().enumerate() {
-                            let i = c * CHUNK + k;
+                            let i = c * len + k;
                             if v.kind[i].is_extrapolated() {
                                 let (num, den) = operators::extrapolated_pressure(&v, &prm, i);
                                 *out = if v.kind[i] == Kind::Inflow {
@@ -553,18 +559,18 @@ impl Simulation {
         let wp = &wall_p;
         self.pool.install(|| {
             (
-                p.rho.par_chunks_mut(CHUNK),
-                self.pres.par_chunks_mut(CHUNK),
-                self.vol.par_chunks_mut(CHUNK),
-                self.snd.par_chunks_mut(CHUNK),
-                self.roc2.par_chunks_mut(CHUNK),
-                self.packed.par_chunks_mut(CHUNK),
+                p.rho.par_chunks_mut(len),
+                self.pres.par_chunks_mut(len),
+                self.vol.par_chunks_mut(len),
+                self.snd.par_chunks_mut(len),
+                self.roc2.par_chunks_mut(len),
+                self.packed.par_chunks_mut(len),
             )
                 .into_par_iter()
                 .enumerate()
                 .for_each(|(c, (rho, pres, vol, snd, roc2, packed))| {
                     for k in 0..rho.len() {
-                        let i = c * CHUNK + k;
+                        let i = c * len + k;
                         let kind = p.kind[i];
                         if kind.is_extrapolated() {
                             let mut pw = wp[i];
@@ -596,16 +602,17 @@ impl Simulation {
     /// Evaluates the rates of every fluid particle; returns the pair count.
     fn evaluate(&mut self) -> u64 {
         self.derive();
+        let len = chunk_len(self.p.len());
         let mut rates = std::mem::take(&mut self.rates);
         {
             let v = self.view();
             let prm = self.prm;
             self.pool.install(|| {
                 rates
-                    .par_chunks_mut(CHUNK)
+                    .par_chunks_mut(len)
                     .enumerate()
                     .for_each(|(c, chunk)| {
-                        operators::fluid_rates_block(&v, &prm, c * CHUNK, chunk)
+                        operators::fluid_rates_block(&v, &prm, c * len, chunk)
                     })
             });
         }
