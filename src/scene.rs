@@ -894,8 +894,9 @@ mod tests {
             .any(|b| b.bevel && b.x[0] == 1.2 && b.z[1] == 0.25));
         let q = rehbock_discharge(9.81, 0.25, w.design_head);
         assert!((q - 0.203).abs() < 1e-9);
+        // The length runs from the inflow threshold (x = 0.2 m in `weir`).
         s.set_flume_length(2.4).unwrap();
-        assert_eq!(s.outflow.as_ref().unwrap().x, 2.4);
+        assert!((s.outflow.as_ref().unwrap().x - 2.6).abs() < 1e-12);
         assert!(s.set_flume_length(1.0).is_err());
         assert!(Scene::builtin("tank").unwrap().set_weir(0.3, 1.0).is_err());
     }
