@@ -59,7 +59,7 @@ fn the_numeric_form_is_unchanged_and_both_forms_round_trip() {
     let int = Scene::from_toml_str(&weir_text().replacen("h_over_dx = 20.0", "h_over_dx = 30", 1))
         .unwrap();
     assert_eq!(int.h_over_dx(), Some(30.0));
-    for s in [s, Scene::from_toml_str(&auto("0.02")).unwrap()] {
+    for s in [s, Scene::from_toml_str(&auto("0.03")).unwrap()] {
         let back = Scene::from_toml_str(&s.to_toml_string()).unwrap();
         assert_eq!(back, s);
     }
@@ -86,9 +86,9 @@ fn auto_needs_its_target_a_weir_and_no_dx() {
     let (f, r) = scene_error(&stray);
     assert_eq!(f, "resolution.target_cd_error", "{r}");
     assert!(r.contains("only applies"), "{r}");
-    let with_dx = auto("0.02").replacen(
-        "target_cd_error = 0.02",
-        "target_cd_error = 0.02\ndx = 0.01",
+    let with_dx = auto("0.03").replacen(
+        "target_cd_error = 0.03",
+        "target_cd_error = 0.03\ndx = 0.01",
         1,
     );
     assert_eq!(scene_error(&with_dx).0, "resolution.dx");
