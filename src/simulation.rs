@@ -1169,27 +1169,27 @@ impl Simulation {
 
     /// SPH interpolation of the fluid's [p, u, w] at points (None where dry).
     pub fn sample_points(&mut self, pts: &[(f64, f64)]) -> Vec<Option<[f64; 3]>> {
-        if self.stale {
-            let _ = self.sort();
-        }
-        self.derive();
-        let v = self.view();
-        pts.iter()
-            .map(|&(x, z)| operators::interpolate(&v, &self.prm, x, z))
-            .collect()
+        self.at_points(pts, operators::interpolate)
     }
 
     /// The fluid's colour function Σ V W (≈ 1 in water, ½ at a free
     /// surface, 0 in air) at points.
     pub fn colour_at(&mut self, pts: &[(f64, f64)]) -> Vec<f64> {
+        self.at_points(pts, operators::colour)
+    }
+
+    /// Evaluates a point operator on the current, derived state.
+    fn at_points<T>(
+        &mut self,
+        pts: &[(f64, f64)],
+        op: impl Fn(&View, &Params, f64, f64) -> T,
+    ) -> Vec<T> {
         if self.stale {
             let _ = self.sort();
         }
         self.derive();
         let v = self.view();
-        pts.iter()
-            .map(|&(x, z)| operators::colour(&v, &self.prm, x, z))
-            .collect()
+        pts.iter().map(|&(x, z)| op(&v, &self.prm, x, z)).collect()
     }
 
     /// Integral quantities and probes at the current state.
