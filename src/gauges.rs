@@ -70,6 +70,10 @@ pub fn crossings(
     }
 }
 
+/// One column of a surface profile: centre x, upper surface, lower surface
+/// (where there is a nappe).
+pub type Column = (f64, f64, Option<f64>);
+
 /// Upper and lower free surfaces over columns of width Δx: for each column
 /// centre x, the top of the highest fluid particle (`upper`) and, where the
 /// column has an air gap beneath the top water (a nappe), the bottom of the
@@ -83,7 +87,7 @@ pub fn surface_profiles(
     x_to: f64,
     dx: f64,
     floor: &dyn Fn(f64) -> f64,
-) -> Vec<(f64, f64, Option<f64>)> {
+) -> Vec<Column> {
     let ncol = ((x_to - x_from) / dx).ceil().max(0.0) as usize;
     let mut cols: Vec<Vec<f64>> = vec![Vec::new(); ncol];
     for i in 0..p.len() {

@@ -638,7 +638,7 @@ impl Scene {
         }
         if let Some(HOverDx::Value(n)) = r.h_over_dx {
             pos(n, "resolution.h_over_dx")?;
-            if n < 2.0 || n > 2000.0 {
+            if !(2.0..=2000.0).contains(&n) {
                 return Err(scene_err(
                     "resolution.h_over_dx",
                     format!("must be within 2..2000, got {n}"),

@@ -81,7 +81,7 @@ impl<'a> Reader<'a> {
     fn len_prefix(&mut self, elem: usize) -> Result<usize> {
         let n = self.u64()? as usize;
         if n.checked_mul(elem)
-            .map_or(true, |b| b > self.data.len() - self.pos)
+            .is_none_or(|b| b > self.data.len() - self.pos)
         {
             return Err(Error::State("corrupt length in state".into()));
         }

@@ -469,7 +469,7 @@ pub fn nappe_errors(
     crest_x: f64,
     crest_z: f64,
     h0: f64,
-) -> ((f64, usize), (f64, usize), Vec<(f64, f64, Option<f64>)>) {
+) -> ((f64, usize), (f64, usize), Vec<crate::gauges::Column>) {
     let dx = sim.dx();
     // The solid under a column: the highest wall block containing x.
     let walls = sim.scene().wall.clone();

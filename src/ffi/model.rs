@@ -199,7 +199,7 @@ impl Model {
             )));
         }
         self.start_time = start_time;
-        if self.sim.as_ref().map_or(true, |s| s.time() == 0.0) {
+        if self.sim.as_ref().is_none_or(|s| s.time() == 0.0) {
             self.time = start_time;
         }
         Ok(())
