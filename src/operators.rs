@@ -536,6 +536,15 @@ mod tests {
             packed: &packed_c,
             ..v
         };
+        // Colour function: ≈ 1 inside the lattice, ≈ ½ half a spacing above
+        // its top row (the free surface), 0 well above it.
+        let top = 14.0 * dx;
+        let inside = colour(&v, &prm, 0.07, 0.07);
+        let surface = colour(&v, &prm, 0.07, top + 0.5 * dx);
+        let air = colour(&v, &prm, 0.07, top + 3.5 * dx);
+        assert!((inside - 1.0).abs() < 5e-3, "inside {inside}");
+        assert!((surface - 0.5).abs() < 0.05, "surface {surface}");
+        assert_eq!(air, 0.0);
         let rc = fluid_rates(&vc, &prm, centre);
         let scale = 5000.0 / (rho0 * dx);
         assert!(

@@ -1,8 +1,10 @@
 //! Coarse weir cases (D and B) with bounds justified from the full runs.
 //!
-//! Case D at H/Δx = 20 (validate weir, 2026-12-14): level −1.1 %, Cd from the
-//! computed head −3.0 % against (12), upper nappe 0.034 h0. The CI version
-//! runs H/Δx = 14 for 2.5 s; bounds are about twice the H/Δx = 20 errors.
+//! Case D at H/Δx = 20 (validate weir, paper domain, 2026-12-14): level
+//! +0.45 %, Cd from the computed head −3.4 % against (12), upper nappe
+//! 0.031 h0; the trimmed default domain is within 0.1 % of it in head and
+//! discharge (sweep domain). The CI version runs the default scene at
+//! H/Δx = 14 for 2.5 s; bounds are about twice the H/Δx = 20 errors.
 
 use weirsph::{scene::rehbock_head, Scene, Simulation};
 
@@ -95,4 +97,35 @@ fn coarse_drain_follows_the_analytic_head_and_stalls_without_correction() {
         end_no > end + 0.1,
         "without Pi h/delta = {end_no}, with {end}"
     );
+}
+
+/// With κ = 3 and the lattice offset ½ the fourth dummy layer lies 3.5 Δx
+/// inside the face, beyond the support of every fluid particle (at least
+/// 0.5 Δx outside): dropping it must change no bit of the fluid's state
+/// (the trimmed default scene relies on this).
+#[test]
+fn a_fourth_wall_layer_changes_nothing() {
+    let run = |layers: usize| {
+        let mut s = Scene::builtin("weir-paper").unwrap();
+        s.set_h_over_dx(10.0).unwrap();
+        s.scheme.wall_layers = layers;
+        let mut sim = Simulation::new(s).unwrap();
+        sim.advance_to(0.3).unwrap();
+        let p = sim.particles();
+        let mut fluid: Vec<(u64, u64, u64)> = (0..p.len())
+            .filter(|&i| p.kind[i] == weirsph::particles::Kind::Fluid)
+            .map(|i| (p.id[i], p.x[i].to_bits(), p.z[i].to_bits()))
+            .collect();
+        // Ids count the wall particles first, so compare in id order.
+        fluid.sort();
+        let state: Vec<(u64, u64)> = fluid.into_iter().map(|(_, x, z)| (x, z)).collect();
+        (state, p.len())
+    };
+    let (f3, n3) = run(3);
+    let (f4, n4) = run(4);
+    assert!(n4 > n3, "four layers have more particles: {n4} vs {n3}");
+    assert!(f3.len() > 100);
+    assert_eq!(f3.len(), f4.len());
+    let first_diff = f3.iter().zip(&f4).position(|(a, b)| a != b);
+    assert_eq!(first_diff, None, "fluid states differ");
 }
