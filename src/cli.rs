@@ -229,7 +229,10 @@ pub fn main(args: &[String]) -> Result<()> {
                     h_over_dx: f.h_over_dx.unwrap_or(20.0),
                     t_end: f.t_end.unwrap_or(5.0),
                     window: 1.0,
-                    out: f.out.clone().unwrap_or_else(|| PathBuf::from("out/sweep-domain")),
+                    out: f
+                        .out
+                        .clone()
+                        .unwrap_or_else(|| PathBuf::from("out/sweep-domain")),
                     threads: f.threads,
                 };
                 crate::domain_study::run(&Scene::builtin(crate::scene::PAPER_WEIR)?, &o)?;

@@ -50,15 +50,44 @@ pub const PAPER: Trim = Trim {
 /// The variants measured: one change at a time, then combinations.
 pub const VARIANTS: [Trim; 10] = [
     PAPER,
-    Trim { wall_layers: 3, ..PAPER },
-    Trim { inflow_x: 0.2, ..PAPER },
-    Trim { inflow_x: 0.3, ..PAPER },
-    Trim { inflow_x: 0.4, ..PAPER },
-    Trim { outflow_x: 2.3, ..PAPER },
-    Trim { outflow_x: 2.0, ..PAPER },
-    Trim { outflow_x: 1.85, ..PAPER },
-    Trim { inflow_x: 0.2, outflow_x: 2.0, wall_layers: 3 },
-    Trim { inflow_x: 0.3, outflow_x: 2.0, wall_layers: 3 },
+    Trim {
+        wall_layers: 3,
+        ..PAPER
+    },
+    Trim {
+        inflow_x: 0.2,
+        ..PAPER
+    },
+    Trim {
+        inflow_x: 0.3,
+        ..PAPER
+    },
+    Trim {
+        inflow_x: 0.4,
+        ..PAPER
+    },
+    Trim {
+        outflow_x: 2.3,
+        ..PAPER
+    },
+    Trim {
+        outflow_x: 2.0,
+        ..PAPER
+    },
+    Trim {
+        outflow_x: 1.85,
+        ..PAPER
+    },
+    Trim {
+        inflow_x: 0.2,
+        outflow_x: 2.0,
+        wall_layers: 3,
+    },
+    Trim {
+        inflow_x: 0.3,
+        outflow_x: 2.0,
+        wall_layers: 3,
+    },
 ];
 
 /// One run of the study.
@@ -98,7 +127,11 @@ pub fn trimmed(paper: &Scene, t: Trim) -> Result<Scene> {
     if let Some(f) = &mut s.inflow {
         f.x = t.inflow_x;
     }
-    for f in s.fluid.iter_mut().filter(|f| (f.x[0] - old_in).abs() < 1e-9) {
+    for f in s
+        .fluid
+        .iter_mut()
+        .filter(|f| (f.x[0] - old_in).abs() < 1e-9)
+    {
         f.x[0] = t.inflow_x;
     }
     if let Some(d) = &mut s.domain {
@@ -164,7 +197,9 @@ pub fn run(paper: &Scene, opts: &DomainOptions) -> Result<Vec<DomainRow>> {
             t.wall_layers
         );
         let mut r = one(paper, t, opts)?;
-        let (h_base, q_base) = rows.first().map_or((r.head, r.discharge), |b| (b.head, b.discharge));
+        let (h_base, q_base) = rows
+            .first()
+            .map_or((r.head, r.discharge), |b| (b.head, b.discharge));
         r.head_change = r.head / h_base - 1.0;
         r.discharge_change = r.discharge / q_base - 1.0;
         eprintln!(

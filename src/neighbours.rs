@@ -46,8 +46,16 @@ impl CellGrid {
         // ones and NaN clamp to cell 0 (`as usize` saturates).
         let fx = (x - self.origin[0]) / self.cell;
         let fz = (z - self.origin[1]) / self.cell;
-        let ix = if fx > 0.0 { (fx as usize).min(self.nx - 1) } else { 0 };
-        let iz = if fz > 0.0 { (fz as usize).min(self.nz - 1) } else { 0 };
+        let ix = if fx > 0.0 {
+            (fx as usize).min(self.nx - 1)
+        } else {
+            0
+        };
+        let iz = if fz > 0.0 {
+            (fz as usize).min(self.nz - 1)
+        } else {
+            0
+        };
         (ix, iz)
     }
 

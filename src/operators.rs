@@ -298,7 +298,11 @@ fn fluid_rates_reference(v: &View, prm: &Params, i: usize) -> Rates {
 /// for non-fluid particles), compiled once per CPU feature level and
 /// dispatched at run time (AVX2 where the CPU has it). Fused multiply-add is
 /// not enabled, so every version gives the same bits.
-#[multiversion(targets("x86_64+avx512f+avx512dq+avx512vl+avx2+avx", "x86_64+avx2+avx", "x86_64+avx"))]
+#[multiversion(targets(
+    "x86_64+avx512f+avx512dq+avx512vl+avx2+avx",
+    "x86_64+avx2+avx",
+    "x86_64+avx"
+))]
 pub fn fluid_rates_block(v: &View, prm: &Params, first: usize, out: &mut [Rates]) {
     for (k, r) in out.iter_mut().enumerate() {
         let i = first + k;
@@ -504,10 +508,16 @@ mod tests {
             ..prm
         };
         for k in 0..m {
-            let (a, b) = (fluid_rates(&vf, &full, k), fluid_rates_reference(&vf, &full, k));
+            let (a, b) = (
+                fluid_rates(&vf, &full, k),
+                fluid_rates_reference(&vf, &full, k),
+            );
             assert_eq!(a.pairs, b.pairs, "particle {k}");
             for (x, y) in [(a.drho, b.drho), (a.du, b.du), (a.dw, b.dw)] {
-                assert!((x - y).abs() <= 1e-9 * (1.0 + y.abs()), "particle {k}: {x} vs {y}");
+                assert!(
+                    (x - y).abs() <= 1e-9 * (1.0 + y.abs()),
+                    "particle {k}: {x} vs {y}"
+                );
             }
         }
         assert!(

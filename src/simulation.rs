@@ -611,9 +611,7 @@ impl Simulation {
                 rates
                     .par_chunks_mut(len)
                     .enumerate()
-                    .for_each(|(c, chunk)| {
-                        operators::fluid_rates_block(&v, &prm, c * len, chunk)
-                    })
+                    .for_each(|(c, chunk)| operators::fluid_rates_block(&v, &prm, c * len, chunk))
             });
         }
         let pairs = rates.iter().map(|r| r.pairs as u64).sum();

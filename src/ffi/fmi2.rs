@@ -323,7 +323,14 @@ pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Sta
 /// Ends the simulation (values stay readable).
 #[no_mangle]
 pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
-    unsafe { transition(c, "fmi2Terminate", &[Phase::StepComplete], Phase::Terminated) }
+    unsafe {
+        transition(
+            c,
+            "fmi2Terminate",
+            &[Phase::StepComplete],
+            Phase::Terminated,
+        )
+    }
 }
 
 /// Back to the state after fmi2Instantiate (all values at their start values).
