@@ -348,23 +348,20 @@ pub fn drain(opts: &ValidateOptions) -> Result<serde_json::Value> {
             .iter()
             .map(|x| (x.d.t, x.o.weir_head.max(0.0) / delta))
             .unzip();
-        let err = series
-            .iter()
-            .map(|x| {
-                (x.o.weir_head.max(0.0) - reference::drain_head(x.d.t, l, w, delta, g)).abs()
-                    / delta
-            })
-            .fold(0.0, f64::max);
+        // Max |h − h_an|/δ of a head reading over the run.
+        let max_error = |head: fn(&runner::Sample) -> f64| {
+            series
+                .iter()
+                .map(|x| {
+                    (head(x).max(0.0) - reference::drain_head(x.d.t, l, w, delta, g)).abs() / delta
+                })
+                .fold(0.0, f64::max)
+        };
+        let err = max_error(|x| x.o.weir_head);
         let residual = *h.last().unwrap_or(&0.0);
         // The same against the reservoir-mean level (the horizontal surface
         // that (13) assumes; sloshing modes average out).
-        let err_mean = series
-            .iter()
-            .map(|x| {
-                (x.o.reservoir_head.max(0.0) - reference::drain_head(x.d.t, l, w, delta, g)).abs()
-                    / delta
-            })
-            .fold(0.0, f64::max);
+        let err_mean = max_error(|x| x.o.reservoir_head);
         let hm: Vec<f64> = series
             .iter()
             .map(|x| x.o.reservoir_head.max(0.0) / delta)
