@@ -130,6 +130,10 @@ pub fn generate(walls: &[WallBlock], dx: f64, layers: usize, offset: f64) -> Vec
                 if x < xlo - TOL || x > xhi + TOL {
                     continue;
                 }
+                // Above a bevel the rectangle is not solid.
+                if !inside_any(std::slice::from_ref(w), x, z, 0.0) {
+                    continue;
+                }
                 if x - xlo > reach + dx
                     && xhi - x > reach + dx
                     && z - zlo > reach + dx
@@ -256,6 +260,34 @@ mod tests {
         zs.sort_by(|a, b| b.partial_cmp(a).unwrap());
         assert_eq!(zs.len(), 4, "{zs:?}");
         assert!((zs[0] + 0.5 * dx).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_bevelled_plate_has_no_node_above_its_bevel() {
+        // The weir plate of case D: upstream face x = 1.5, 0.12 m thick, top
+        // at 0.3 m, the downstream top corner cut at 45°.
+        let dx = 0.013;
+        let plate = [WallBlock {
+            x: [1.5, 1.62],
+            z: [0.0, 0.3],
+            anchor: Some([1.5, 0.3]),
+            bevel: true,
+        }];
+        let nodes = generate(&plate, dx, 3, 0.5);
+        for n in &nodes {
+            assert!(n.z <= 0.3 - (n.x - 1.5) + 1e-9, "node above the bevel: {n:?}");
+        }
+        // The bevelled face carries a first layer all along it.
+        for k in 1..8 {
+            let x = 1.5 + k as f64 * 0.012;
+            let top = 0.3 - (x - 1.5);
+            assert!(
+                nodes
+                    .iter()
+                    .any(|n| n.first && (n.x - x).abs() < dx && (top - n.z).abs() < 1.5 * dx),
+                "no first-layer node under the bevel at x = {x}"
+            );
+        }
     }
 
     #[test]

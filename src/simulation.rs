@@ -227,12 +227,27 @@ impl Simulation {
         for f in &scene.fluid {
             let surface = f.surface.unwrap_or(f.z[1]);
             // Discharge-law start (§4): upstream blocks move at q/depth.
-            let mut vel = f.velocity;
+            // With an inflow the block moves uniformly; a closed reservoir
+            // (no inflow) starts with the potential flow of a horizontal
+            // surface falling at q/L: u = q ξ/(L D), w = −q ζ/(L D), with ξ
+            // from the upstream end, ζ above the bed (zero at the closed
+            // wall and the bed, the surface falling uniformly).
+            let mut field: Option<(f64, f64, f64)> = None;
             if let (Some(q), Some(w)) = (q_law, &scene.weir) {
                 if f.x[1] <= w.crest_x + 1e-9 {
-                    vel = [q / (surface - w.bed_z), 0.0];
+                    let depth = surface - w.bed_z;
+                    field = Some(if scene.inflow.is_some() {
+                        (q / depth, 0.0, w.bed_z)
+                    } else {
+                        let k = q / ((w.crest_x - f.x[0]) * depth);
+                        (0.0, k, w.bed_z)
+                    });
                 }
             }
+            let velocity = |x: f64, z: f64| match field {
+                None => f.velocity,
+                Some((u, k, bed)) => [u + k * (x - f.x[0]), -k * (z - bed)],
+            };
             let nx = ((f.x[1] - f.x[0]) / dx + 1e-9).floor() as i64;
             let nz = ((f.z[1] - f.z[0]) / dx + 1e-9).floor() as i64;
             for j in 0..nz {
@@ -243,6 +258,7 @@ impl Simulation {
                         continue;
                     }
                     let rho = eos.density(ph.rho0 * ph.g * (surface - z).max(0.0));
+                    let vel = velocity(x, z);
                     p.push(x, z, vel[0], vel[1], rho, mass, Kind::Fluid, id);
                     id += 1;
                 }
