@@ -34,15 +34,19 @@ pub fn inside_any(walls: &[WallBlock], x: f64, z: f64, grow: f64) -> bool {
     })
 }
 
-/// Whether (x, z) lies strictly inside any rectangle, by more than `margin`.
+/// Whether (x, z) lies strictly inside any rectangle, by more than `margin`
+/// from every face. Under a bevel the distance is the normal one,
+/// (top − z)/√2: on the 45° staircase two rows of nodes (at normal depths 0
+/// and Δx/√2) are first-layer nodes, and a vertical measure would flag a
+/// particle that is still among them.
 pub fn strictly_inside_any(walls: &[WallBlock], x: f64, z: f64, margin: f64) -> bool {
     walls.iter().any(|w| {
-        let top = if w.bevel {
-            w.z[1] - (x - w.x[0]).max(0.0)
+        let below_top = if w.bevel {
+            (w.z[1] - (x - w.x[0]).max(0.0) - z) * std::f64::consts::FRAC_1_SQRT_2
         } else {
-            w.z[1]
+            w.z[1] - z
         };
-        x > w.x[0] + margin && x < w.x[1] - margin && z > w.z[0] + margin && z < top - margin
+        x > w.x[0] + margin && x < w.x[1] - margin && z > w.z[0] + margin && below_top > margin
     })
 }
 
@@ -134,10 +138,11 @@ pub fn generate(walls: &[WallBlock], dx: f64, layers: usize, offset: f64) -> Vec
                 if !inside_any(std::slice::from_ref(w), x, z, 0.0) {
                     continue;
                 }
+                let top = if w.bevel { zhi - (x - xlo).max(0.0) } else { zhi };
                 if x - xlo > reach + dx
                     && xhi - x > reach + dx
                     && z - zlo > reach + dx
-                    && zhi - z > reach + dx
+                    && top - z > reach + dx
                 {
                     // Far from this rectangle's own faces: it can still be near a
                     // face of the union only if near another rectangle's edge,
@@ -277,16 +282,21 @@ mod tests {
         for n in &nodes {
             assert!(n.z <= 0.3 - (n.x - 1.5) + 1e-9, "node above the bevel: {n:?}");
         }
-        // The bevelled face carries a first layer all along it.
-        for k in 1..8 {
-            let x = 1.5 + k as f64 * 0.012;
+        // Every lattice column under the bevel carries a first-layer node
+        // within Δx of the face, and three layers below it (no hole inside
+        // the plate).
+        for k in 0..9 {
+            let x = 1.5 + (k as f64 + 0.5) * dx;
             let top = 0.3 - (x - 1.5);
+            let column: Vec<_> = nodes
+                .iter()
+                .filter(|n| (n.x - x).abs() < 1e-9 && n.z > top - 4.0 * dx)
+                .collect();
             assert!(
-                nodes
-                    .iter()
-                    .any(|n| n.first && (n.x - x).abs() < dx && (top - n.z).abs() < 1.5 * dx),
+                column.iter().any(|n| n.first && top - n.z < dx),
                 "no first-layer node under the bevel at x = {x}"
             );
+            assert!(column.len() >= 3, "{} nodes under the bevel at x = {x}", column.len());
         }
     }
 

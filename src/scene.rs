@@ -81,8 +81,11 @@ pub struct Weir {
     /// Averaging window of the discharge outputs (s).
     #[serde(default = "default_window")]
     pub discharge_window: f64,
-    /// Start: "discharge_law" (the paper's: upstream fluid moves at q/depth
-    /// from (12)) or "still".
+    /// Start: "discharge_law" (the paper's: with an inflow the upstream
+    /// fluid moves at q/depth from (12); a closed reservoir of length L and
+    /// depth D starts with the potential flow of its surface falling at q/L,
+    /// u = q ξ/(L D), w = −q ζ/(L D), ξ from its upstream end, ζ above the
+    /// bed) or "still".
     #[serde(default = "default_start")]
     pub start: String,
 }
