@@ -7,6 +7,8 @@ use crate::colagrossi2003_kernel::{exp_neg_lanes, Kernel, LANES};
 #[cfg(test)]
 use crate::mahdavi2015_walls::repulsion;
 use crate::neighbours::{CellGrid, NeighbourList};
+#[cfg(test)]
+use crate::neighbours::Want;
 use crate::particles::Kind;
 use multiversion::multiversion;
 
@@ -439,7 +441,15 @@ mod tests {
             .unwrap();
         let mut nbrs = NeighbourList::default();
         assert!(nbrs
-            .build(&pool, &grid, &x, &z, kernel.support() + 0.25 * dx, |_| true)
+            .build(
+                &pool,
+                &grid,
+                &x,
+                &z,
+                kernel.support() + 0.25 * dx,
+                |_| Want::All,
+                &[]
+            )
             .is_none());
         let pk = |p: &[f64]| {
             (0..m)

@@ -97,8 +97,7 @@ pub struct Sample {
 
 /// Takes a sample of the current state.
 pub fn sample(sim: &mut Simulation) -> Sample {
-    let o = sim.outputs();
-    let d = sim.diagnostics();
+    let (d, o) = sim.diagnostics_and_outputs();
     Sample {
         d,
         o,

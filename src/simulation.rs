@@ -10,7 +10,7 @@ use crate::error::{Error, Result};
 use crate::gauges::{self, Line};
 use crate::mahdavi2015_walls as walls;
 use crate::monaghan1994_eos::Eos;
-use crate::neighbours::{CellGrid, NeighbourList};
+use crate::neighbours::{CellGrid, NeighbourList, Want};
 use crate::open_boundaries::{self as ob, InflowState};
 use crate::operators::{self, Packed, Params, Rates, View};
 use crate::particles::{Kind, Particles};
@@ -116,6 +116,8 @@ pub struct Simulation {
     acc: [Vec<f64>; 5],
     order: Vec<usize>,
     scratch: Vec<f64>,
+    /// Which particles are fluid (the sources of the walls' lists).
+    source: Vec<bool>,
     time: f64,
     steps: u64,
     last: StepInfo,
@@ -372,6 +374,7 @@ impl Simulation {
             acc: Default::default(),
             order: Vec::new(),
             scratch: Vec::new(),
+            source: Vec::new(),
             time: 0.0,
             steps: 0,
             last: StepInfo::default(),
@@ -463,11 +466,25 @@ impl Simulation {
         self.p.permute(&order, &mut self.scratch);
         self.order = order;
         let radius = self.prm.kernel.support() + self.skin;
-        let over = self
-            .nbrs
-            .build(&self.pool, &self.grid, &self.p.x, &self.p.z, radius, |_| {
-                true
-            });
+        // Fluid particles read every neighbour; walls and the inflow buffer
+        // only their fluid neighbours (pressure extrapolation); the outflow
+        // buffer, frozen, reads none.
+        let kind = &self.p.kind;
+        self.source.clear();
+        self.source.extend(kind.iter().map(|k| *k == Kind::Fluid));
+        let over = self.nbrs.build(
+            &self.pool,
+            &self.grid,
+            &self.p.x,
+            &self.p.z,
+            radius,
+            |i| match kind[i] {
+                Kind::Fluid => Want::All,
+                k if k.is_extrapolated() => Want::Sources,
+                _ => Want::Nothing,
+            },
+            &self.source,
+        );
         if let Some(i) = over {
             return Err(Error::Unstable {
                 t: self.time,
@@ -1032,7 +1049,14 @@ impl Simulation {
 
     /// The co-simulation outputs at the current state.
     pub fn outputs(&mut self) -> Outputs {
+        self.diagnostics_and_outputs().1
+    }
+
+    /// [`Simulation::diagnostics`] and [`Simulation::outputs`] of the current
+    /// state, from one evaluation of the derived fields and probes.
+    pub fn diagnostics_and_outputs(&mut self) -> (Diagnostics, Outputs) {
         let d = self.diagnostics();
+        let diag = d.clone();
         let q = self.window_discharges();
         let mut o = Outputs {
             t: d.t,
@@ -1078,7 +1102,7 @@ impl Simulation {
             .iter_mut()
             .chain(o.line_discharges.iter_mut())
             .for_each(fin);
-        o
+        (diag, o)
     }
 
     /// The full state as bytes (see [`crate::state`]).

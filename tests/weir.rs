@@ -1,10 +1,12 @@
 //! Coarse weir cases (D and B) with bounds justified from the full runs.
 //!
-//! Case D at H/Δx = 20 (validate weir, paper domain, 2026-12-14): level
-//! +0.45 %, Cd from the computed head −3.4 % against (12), upper nappe
-//! 0.031 h0; the trimmed default domain is within 0.1 % of it in head and
+//! Case D at H/Δx = 20 (validate weir, paper domain, CFL 1.2, 2026-12-15):
+//! level +0.39 %, Cd from the computed head −3.6 % against (12), upper nappe
+//! 0.046 h0; the trimmed default domain is within 0.1 % of it in head and
 //! discharge (sweep domain). The CI version runs the default scene at
-//! H/Δx = 14 for 2.5 s; bounds are about twice the H/Δx = 20 errors.
+//! H/Δx = 20 to 2.5 s (means over 2.0–2.5 s: head +1.4 %, Cd −4.1 %, upper
+//! nappe 0.046 h0, the flow still settling); the bounds are about twice the
+//! full run's errors.
 
 use weirsph::{scene::rehbock_head, Scene, Simulation};
 
@@ -30,7 +32,7 @@ fn mean_head(sim: &mut Simulation, t0: f64, t1: f64) -> (f64, f64) {
 
 #[test]
 fn coarse_weir_head_discharge_and_ledger() {
-    let mut sim = weir(14.0);
+    let mut sim = weir(20.0);
     sim.advance_to(2.0).unwrap();
     let (head, q) = mean_head(&mut sim, 2.0, 2.5);
     let o = sim.outputs();
