@@ -25,44 +25,46 @@ pub struct Measured {
 /// Measured case-D accuracy by resolution, coarsest first: `weirsph sweep
 /// weir --ladder 10,15,20,30,40` (its `sweep.csv`: `error2` is |Cd error|,
 /// `error` the upper-nappe error, `wall_s`) and `weirsph validate weir
-/// --h-over-dx 80`, run on 2026-12-14 with the landed code on the paper's
-/// domain, 2 threads.
+/// --h-over-dx 80`, run on 2026-12-15 with the landed code on the paper's
+/// domain (CFL 1.2), 2 threads. The Cd error is not monotone in H/Δx below
+/// 30 (2.2 % at 10, 3.6 % at 20): coarse runs can meet a target by luck,
+/// which is why [`pick_from`] asks every finer entry to meet it too.
 pub const CASE_D: [Measured; 6] = [
     Measured {
         h_over_dx: 10.0,
-        cd_error: 0.05403,
-        upper_nappe_error: 0.0841,
-        wall_s: 1.35,
+        cd_error: 0.02151,
+        upper_nappe_error: 0.0674,
+        wall_s: 0.88,
     },
     Measured {
         h_over_dx: 15.0,
-        cd_error: 0.03685,
-        upper_nappe_error: 0.0603,
-        wall_s: 2.38,
+        cd_error: 0.03024,
+        upper_nappe_error: 0.0605,
+        wall_s: 2.37,
     },
     Measured {
         h_over_dx: 20.0,
-        cd_error: 0.03432,
-        upper_nappe_error: 0.0307,
-        wall_s: 5.91,
+        cd_error: 0.03581,
+        upper_nappe_error: 0.0461,
+        wall_s: 4.67,
     },
     Measured {
         h_over_dx: 30.0,
-        cd_error: 0.03133,
-        upper_nappe_error: 0.0307,
-        wall_s: 16.9,
+        cd_error: 0.02196,
+        upper_nappe_error: 0.0292,
+        wall_s: 20.2,
     },
     Measured {
         h_over_dx: 40.0,
-        cd_error: 0.02663,
-        upper_nappe_error: 0.0258,
-        wall_s: 34.9,
+        cd_error: 0.02505,
+        upper_nappe_error: 0.0249,
+        wall_s: 30.0,
     },
     Measured {
         h_over_dx: 80.0,
-        cd_error: 0.0221,
-        upper_nappe_error: 0.0214,
-        wall_s: 327.0,
+        cd_error: 0.0224,
+        upper_nappe_error: 0.0172,
+        wall_s: 227.5,
     },
 ];
 
@@ -106,17 +108,22 @@ pub fn pick_from(table: &[Measured], target: f64) -> Result<Choice> {
             wall_s: m.wall_s,
         });
     }
-    let best = sorted
-        .iter()
-        .min_by(|a, b| a.cd_error.total_cmp(&b.cd_error));
+    // The smallest target that can be met: the lowest worst error over the
+    // entries from some resolution on.
+    let best = (0..sorted.len())
+        .map(|k| {
+            let worst = sorted[k..].iter().map(|m| m.cd_error).fold(0.0, f64::max);
+            (worst, sorted[k].h_over_dx)
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0));
     Err(scene_err(
         FIELD,
         match best {
-            Some(b) => format!(
-                "no measured resolution meets |Cd error| ≤ {:.2} %; the best available is {:.2} % at H/Δx = {}",
+            Some((err, n)) => format!(
+                "no measured resolution meets |Cd error| ≤ {:.2} %; the best available is {:.2} % from H/Δx = {} on",
                 100.0 * target,
-                100.0 * b.cd_error,
-                b.h_over_dx
+                100.0 * err,
+                n
             ),
             None => "no measured resolutions to choose from".to_string(),
         },
@@ -189,12 +196,14 @@ mod tests {
 
     #[test]
     fn picks_the_coarsest_entry_that_meets_the_target() {
-        assert_eq!(pick(0.035).unwrap().h_over_dx, 20.0);
-        assert_eq!(pick(0.03).unwrap().h_over_dx, 40.0);
+        // 20 (3.6 %) misses 0.035 although 10 and 15 meet it.
+        assert_eq!(pick(0.035).unwrap().h_over_dx, 30.0);
+        assert_eq!(pick(0.03).unwrap().h_over_dx, 30.0);
+        // 40 (2.505 %) misses 0.025 by a hair.
         assert_eq!(pick(0.025).unwrap().h_over_dx, 80.0);
-        assert_eq!(pick(0.04).unwrap().h_over_dx, 15.0);
+        assert_eq!(pick(0.036).unwrap().h_over_dx, 10.0);
         let c = pick(0.5).unwrap();
-        assert_eq!((c.h_over_dx, c.cd_error, c.wall_s), (10.0, 0.05403, 1.35));
+        assert_eq!((c.h_over_dx, c.cd_error, c.wall_s), (10.0, 0.02151, 0.88));
         // A coarse entry that meets the target by luck, with a finer one
         // that does not, is passed over.
         let m = |n: f64, e: f64| Measured {
@@ -212,7 +221,7 @@ mod tests {
         match pick(0.001) {
             Err(Error::Scene { field, reason }) => {
                 assert_eq!(field, "resolution.target_cd_error");
-                assert!(reason.contains("2.21 % at H/Δx = 80"), "{reason}");
+                assert!(reason.contains("2.24 % from H/Δx = 80 on"), "{reason}");
             }
             other => panic!("{other:?}"),
         }
@@ -222,10 +231,11 @@ mod tests {
     }
 
     #[test]
-    fn the_table_is_ordered_coarsest_first_and_gets_more_accurate() {
+    fn the_table_is_ordered_coarsest_first_with_cost_and_nappe_accuracy_rising() {
         for w in CASE_D.windows(2) {
             assert!(w[0].h_over_dx < w[1].h_over_dx);
-            assert!(w[0].cd_error > w[1].cd_error);
+            assert!(w[0].wall_s < w[1].wall_s);
+            assert!(w[0].upper_nappe_error > w[1].upper_nappe_error);
         }
     }
 }

@@ -138,7 +138,11 @@ pub fn generate(walls: &[WallBlock], dx: f64, layers: usize, offset: f64) -> Vec
                 if !inside_any(std::slice::from_ref(w), x, z, 0.0) {
                     continue;
                 }
-                let top = if w.bevel { zhi - (x - xlo).max(0.0) } else { zhi };
+                let top = if w.bevel {
+                    zhi - (x - xlo).max(0.0)
+                } else {
+                    zhi
+                };
                 if x - xlo > reach + dx
                     && xhi - x > reach + dx
                     && z - zlo > reach + dx
@@ -280,7 +284,10 @@ mod tests {
         }];
         let nodes = generate(&plate, dx, 3, 0.5);
         for n in &nodes {
-            assert!(n.z <= 0.3 - (n.x - 1.5) + 1e-9, "node above the bevel: {n:?}");
+            assert!(
+                n.z <= 0.3 - (n.x - 1.5) + 1e-9,
+                "node above the bevel: {n:?}"
+            );
         }
         // Every lattice column under the bevel carries a first-layer node
         // within Δx of the face, and three layers below it (no hole inside
@@ -296,7 +303,11 @@ mod tests {
                 column.iter().any(|n| n.first && top - n.z < dx),
                 "no first-layer node under the bevel at x = {x}"
             );
-            assert!(column.len() >= 3, "{} nodes under the bevel at x = {x}", column.len());
+            assert!(
+                column.len() >= 3,
+                "{} nodes under the bevel at x = {x}",
+                column.len()
+            );
         }
     }
 

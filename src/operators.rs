@@ -6,9 +6,9 @@
 use crate::colagrossi2003_kernel::{exp_neg_lanes, Kernel, LANES};
 #[cfg(test)]
 use crate::mahdavi2015_walls::repulsion;
-use crate::neighbours::{CellGrid, NeighbourList};
 #[cfg(test)]
 use crate::neighbours::Want;
+use crate::neighbours::{CellGrid, NeighbourList};
 use crate::particles::Kind;
 use multiversion::multiversion;
 

@@ -337,7 +337,11 @@ pub fn drain(opts: &ValidateOptions) -> Result<serde_json::Value> {
         let label = format!(
             "{}, {} start",
             if corr { "with Pi" } else { "no Pi" },
-            if start == "still" { "still-water" } else { "discharge-law" }
+            if start == "still" {
+                "still-water"
+            } else {
+                "discharge-law"
+            }
         );
         eprintln!("validate drain: H/dx = {n}, {label}");
         let ro = RunOptions {
@@ -392,7 +396,9 @@ pub fn drain(opts: &ValidateOptions) -> Result<serde_json::Value> {
             t,
             h,
             PALETTE[k + 1],
-            Style::Line { width: if k == 0 { 2 } else { 1 } },
+            Style::Line {
+                width: if k == 0 { 2 } else { 1 },
+            },
         ));
         results.push(serde_json::json!({
             "hydrostatic_correction": corr, "start": start,

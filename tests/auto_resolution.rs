@@ -28,10 +28,10 @@ fn scene_error(text: &str) -> (String, String) {
 #[test]
 fn auto_picks_the_coarsest_measured_resolution_that_meets_the_target() {
     for (target, n) in [
-        ("0.03", 40.0),
-        ("0.035", 20.0),
+        ("0.03", 30.0),
+        ("0.035", 30.0),
         ("0.025", 80.0),
-        ("0.05", 15.0),
+        ("0.04", 10.0),
     ] {
         let s = Scene::from_toml_str(&auto(target)).unwrap();
         assert_eq!(s.resolution.h_over_dx, Some(HOverDx::Auto));
@@ -47,7 +47,10 @@ fn auto_picks_the_coarsest_measured_resolution_that_meets_the_target() {
 fn an_unreachable_target_is_a_scene_error_naming_the_field_and_the_best() {
     let (f, r) = scene_error(&auto("0.001"));
     assert_eq!(f, "resolution.target_cd_error");
-    assert!(r.contains("best available is 2.21 % at H/Δx = 80"), "{r}");
+    assert!(
+        r.contains("best available is 2.24 % from H/Δx = 80 on"),
+        "{r}"
+    );
 }
 
 #[test]
