@@ -133,6 +133,11 @@ pub fn main(args: &[String]) -> Result<()> {
     let Some(verb) = args.first() else {
         return Err(Error::Input(USAGE.to_string()));
     };
+    // `weirsph <verb> --help` prints the usage, as `weirsph help` does.
+    if args[1..].iter().any(|a| a == "--help" || a == "-h") {
+        println!("{USAGE}");
+        return Ok(());
+    }
     let f = parse(&args[1..])?;
     match verb.as_str() {
         "run" => {
@@ -293,5 +298,23 @@ pub fn main(args: &[String]) -> Result<()> {
             Ok(())
         }
         v => Err(Error::Input(format!("unknown verb `{v}`\n{USAGE}"))),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn help_after_a_verb_prints_the_usage_and_runs_nothing() {
+        let dir = std::env::temp_dir().join(format!("weirsph-help-{}", std::process::id()));
+        let args: Vec<String> = ["run", "--out", dir.to_str().unwrap(), "--help"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        assert!(main(&args).is_ok());
+        assert!(!dir.exists(), "a run was started");
+        let bad: Vec<String> = ["run", "--bogus"].iter().map(|s| s.to_string()).collect();
+        assert!(matches!(main(&bad), Err(Error::Input(m)) if m.contains("--bogus")));
     }
 }
