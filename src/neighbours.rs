@@ -177,35 +177,18 @@ pub struct NeighbourList {
     pub count: Vec<u32>,
 }
 
-/// Which neighbours a particle's list holds.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Want {
-    /// No list (an empty one).
-    Nothing,
-    /// Every particle within the radius.
-    All,
-    /// Only the particles marked as sources (for a particle whose operator
-    /// reads only those, e.g. a wall's pressure extrapolated from the fluid:
-    /// the list keeps the same sources in the same order, so the result is
-    /// the same to the bit, and the operator walks a shorter list).
-    Sources,
-}
-
 impl NeighbourList {
-    /// Rebuilds the lists, each as `want(i)` asks (`source[j]` marks the
-    /// sources for [`Want::Sources`]), over a grid already sorted to the
-    /// order of `x`, `z`. Returns the index of a particle whose list
-    /// overflowed, if any (its list is truncated).
-    #[allow(clippy::too_many_arguments)]
-    pub fn build<F: Fn(usize) -> Want + Sync>(
+    /// Rebuilds the lists for the particles with `need(i)`, over a grid
+    /// already sorted to the order of `x`, `z`. Returns the index of a particle
+    /// whose list overflowed, if any (its list is truncated).
+    pub fn build<F: Fn(usize) -> bool + Sync>(
         &mut self,
         pool: &rayon::ThreadPool,
         grid: &CellGrid,
         x: &[f64],
         z: &[f64],
         radius: f64,
-        want: F,
-        source: &[bool],
+        need: F,
     ) -> Option<usize> {
         use rayon::prelude::*;
         const CH: usize = 256;
@@ -223,11 +206,9 @@ impl NeighbourList {
                     for (k, count) in cnt.iter_mut().enumerate() {
                         let i = c * CH + k;
                         *count = 0;
-                        let all = match want(i) {
-                            Want::Nothing => continue,
-                            Want::All => true,
-                            Want::Sources => false,
-                        };
+                        if !need(i) {
+                            continue;
+                        }
                         let list = &mut idx[k * MAX_NEIGHBOURS..(k + 1) * MAX_NEIGHBOURS];
                         // Branch-free compaction: every candidate is written,
                         // the write position only advances for a neighbour;
@@ -238,9 +219,7 @@ impl NeighbourList {
                         for (a, b) in grid.block_ranges(xi, zi) {
                             for j in a..b {
                                 let (ddx, ddz) = (xi - x[j], zi - z[j]);
-                                let hit = (ddx * ddx + ddz * ddz < r2max)
-                                    & (j != i)
-                                    & (all | source.get(j).copied().unwrap_or(false));
+                                let hit = (ddx * ddx + ddz * ddz < r2max) & (j != i);
                                 list[m.min(MAX_NEIGHBOURS - 1)] = j as u32;
                                 m += hit as usize;
                             }

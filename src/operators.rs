@@ -6,8 +6,6 @@
 use crate::colagrossi2003_kernel::{exp_neg_lanes, Kernel, LANES};
 #[cfg(test)]
 use crate::mahdavi2015_walls::repulsion;
-#[cfg(test)]
-use crate::neighbours::Want;
 use crate::neighbours::{CellGrid, NeighbourList};
 use crate::particles::Kind;
 use multiversion::multiversion;
@@ -441,15 +439,7 @@ mod tests {
             .unwrap();
         let mut nbrs = NeighbourList::default();
         assert!(nbrs
-            .build(
-                &pool,
-                &grid,
-                &x,
-                &z,
-                kernel.support() + 0.25 * dx,
-                |_| Want::All,
-                &[]
-            )
+            .build(&pool, &grid, &x, &z, kernel.support() + 0.25 * dx, |_| true)
             .is_none());
         let pk = |p: &[f64]| {
             (0..m)

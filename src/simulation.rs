@@ -10,7 +10,7 @@ use crate::error::{Error, Result};
 use crate::gauges::{self, Line};
 use crate::mahdavi2015_walls as walls;
 use crate::monaghan1994_eos::Eos;
-use crate::neighbours::{CellGrid, NeighbourList, Want};
+use crate::neighbours::{CellGrid, NeighbourList};
 use crate::open_boundaries::{self as ob, InflowState};
 use crate::operators::{self, Packed, Params, Rates, View};
 use crate::particles::{Kind, Particles};
@@ -116,8 +116,6 @@ pub struct Simulation {
     acc: [Vec<f64>; 5],
     order: Vec<usize>,
     scratch: Vec<f64>,
-    /// Which particles are fluid (the sources of the walls' lists).
-    source: Vec<bool>,
     time: f64,
     steps: u64,
     last: StepInfo,
@@ -374,7 +372,6 @@ impl Simulation {
             acc: Default::default(),
             order: Vec::new(),
             scratch: Vec::new(),
-            source: Vec::new(),
             time: 0.0,
             steps: 0,
             last: StepInfo::default(),
@@ -466,25 +463,11 @@ impl Simulation {
         self.p.permute(&order, &mut self.scratch);
         self.order = order;
         let radius = self.prm.kernel.support() + self.skin;
-        // Fluid particles read every neighbour; walls and the inflow buffer
-        // only their fluid neighbours (pressure extrapolation); the outflow
-        // buffer, frozen, reads none.
-        let kind = &self.p.kind;
-        self.source.clear();
-        self.source.extend(kind.iter().map(|k| *k == Kind::Fluid));
-        let over = self.nbrs.build(
-            &self.pool,
-            &self.grid,
-            &self.p.x,
-            &self.p.z,
-            radius,
-            |i| match kind[i] {
-                Kind::Fluid => Want::All,
-                k if k.is_extrapolated() => Want::Sources,
-                _ => Want::Nothing,
-            },
-            &self.source,
-        );
+        let over = self
+            .nbrs
+            .build(&self.pool, &self.grid, &self.p.x, &self.p.z, radius, |_| {
+                true
+            });
         if let Some(i) = over {
             return Err(Error::Unstable {
                 t: self.time,
