@@ -107,7 +107,8 @@ pub struct Baseline {
 pub const BASE_CFL: f64 = 0.8;
 /// Baseline c0 factor (the scheme's default).
 pub const BASE_C0_FACTOR: f64 = 10.0;
-/// CFL values of the matrix besides the baseline's 0.8 (the RK4 limit lies between 1.2 and 1.5).
+/// CFL values of the matrix besides the baseline's 0.8 (the tank's limit lies between 1.35 and 1.5;
+/// the case-D scenes run at 1.2).
 pub const CFL_VALUES: [f64; 7] = [0.25, 0.5, 1.2, 1.35, 1.5, 2.0, 3.0];
 /// Tank c0 factors besides 10: 1.5 is rejected up front (the still column
 /// would be compressed by 14 %, beyond the tank's 10 % bound).
