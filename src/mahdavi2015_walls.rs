@@ -19,14 +19,21 @@ use crate::scene::WallBlock;
 
 const TOL: f64 = 1e-9;
 
+/// Height of the block's top at x: `z[1]`, or under a 45° bevel from the
+/// upstream top corner, `z[1] − (x − x[0])`.
+#[inline]
+fn top_at(w: &WallBlock, x: f64) -> f64 {
+    if w.bevel {
+        w.z[1] - (x - w.x[0]).max(0.0)
+    } else {
+        w.z[1]
+    }
+}
+
 /// Whether (x, z) lies inside (or on the boundary of) any rectangle.
 pub fn inside_any(walls: &[WallBlock], x: f64, z: f64, grow: f64) -> bool {
     walls.iter().any(|w| {
-        let top = if w.bevel {
-            w.z[1] - (x - w.x[0]).max(0.0)
-        } else {
-            w.z[1]
-        };
+        let top = top_at(w, x);
         x >= w.x[0] - grow - TOL
             && x <= w.x[1] + grow + TOL
             && z >= w.z[0] - grow - TOL
@@ -42,7 +49,7 @@ pub fn inside_any(walls: &[WallBlock], x: f64, z: f64, grow: f64) -> bool {
 pub fn strictly_inside_any(walls: &[WallBlock], x: f64, z: f64, margin: f64) -> bool {
     walls.iter().any(|w| {
         let below_top = if w.bevel {
-            (w.z[1] - (x - w.x[0]).max(0.0) - z) * std::f64::consts::FRAC_1_SQRT_2
+            (top_at(w, x) - z) * std::f64::consts::FRAC_1_SQRT_2
         } else {
             w.z[1] - z
         };
@@ -138,11 +145,7 @@ pub fn generate(walls: &[WallBlock], dx: f64, layers: usize, offset: f64) -> Vec
                 if !inside_any(std::slice::from_ref(w), x, z, 0.0) {
                     continue;
                 }
-                let top = if w.bevel {
-                    zhi - (x - xlo).max(0.0)
-                } else {
-                    zhi
-                };
+                let top = top_at(w, x);
                 if x - xlo > reach + dx
                     && xhi - x > reach + dx
                     && z - zlo > reach + dx
