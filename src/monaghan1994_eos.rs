@@ -53,6 +53,13 @@ impl Eos {
         }
     }
 
+    /// (p, V = m/ρ, c, ρ/c²) of a particle of mass m at density ρ.
+    #[inline(always)]
+    pub fn derived(&self, rho: f64, m: f64) -> (f64, f64, f64, f64) {
+        let c = self.sound_speed(rho);
+        (self.pressure(rho), m / rho, c, rho / (c * c))
+    }
+
     /// Density from pressure, the inverse of (4). Pressures below −B (which
     /// would give zero or negative density) are clamped to 1 % of ρ0.
     #[inline]

@@ -63,6 +63,33 @@ pub struct View<'a> {
     pub packed: &'a [Packed],
 }
 
+/// What the pair loop reads: the neighbour lists and the packed fields (and
+/// kind and mass, per particle). It holds no reference to the per-field
+/// arrays, so a pass can compute rates and update those arrays at once.
+#[derive(Clone, Copy)]
+pub struct PairView<'a> {
+    /// Neighbour lists of this step (radius support + skin).
+    pub nbrs: &'a NeighbourList,
+    /// Kind.
+    pub kind: &'a [Kind],
+    /// Mass.
+    pub mass: &'a [f64],
+    /// The per-particle fields of the stage, packed.
+    pub packed: &'a [Packed],
+}
+
+impl<'a> View<'a> {
+    /// The part of the view the pair loop reads.
+    pub fn pairs(&self) -> PairView<'a> {
+        PairView {
+            nbrs: self.nbrs,
+            kind: self.kind,
+            mass: self.mass,
+            packed: self.packed,
+        }
+    }
+}
+
 /// The per-particle fields a pair interaction reads, packed together so that
 /// a neighbour costs one contiguous load (built once per RK stage).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -142,7 +169,7 @@ pub struct Rates {
 /// sums, added in a fixed order at the end. The last chunk is padded with
 /// `i` itself, whose terms are exactly zero (x_ii = 0).
 #[inline(always)]
-pub fn fluid_rates(v: &View, prm: &Params, i: usize) -> Rates {
+pub fn fluid_rates(v: &PairView, prm: &Params, i: usize) -> Rates {
     let k = &prm.kernel;
     let pi_ = v.packed[i];
     let (xi, zi, ui, wi) = (pi_.x, pi_.z, pi_.u, pi_.w);
@@ -241,7 +268,7 @@ pub fn fluid_rates(v: &View, prm: &Params, i: usize) -> Rates {
 /// The straightforward one-pair-at-a-time form of [`fluid_rates`], kept as
 /// the reference the lane form is tested against.
 #[cfg(test)]
-fn fluid_rates_reference(v: &View, prm: &Params, i: usize) -> Rates {
+fn fluid_rates_reference(v: &PairView, prm: &Params, i: usize) -> Rates {
     let k = &prm.kernel;
     let pi_ = v.packed[i];
     let (xi, zi, ui, wi) = (pi_.x, pi_.z, pi_.u, pi_.w);
@@ -303,7 +330,7 @@ fn fluid_rates_reference(v: &View, prm: &Params, i: usize) -> Rates {
     "x86_64+avx2+avx",
     "x86_64+avx"
 ))]
-pub fn fluid_rates_block(v: &View, prm: &Params, first: usize, out: &mut [Rates]) {
+pub fn fluid_rates_block(v: &PairView, prm: &Params, first: usize, out: &mut [Rates]) {
     for (k, r) in out.iter_mut().enumerate() {
         let i = first + k;
         *r = if v.kind[i] == Kind::Fluid {
@@ -486,7 +513,7 @@ mod tests {
         let centre = (0..m)
             .find(|&k| (x[k] - 0.07).abs() < 1e-9 && (z[k] - 0.07).abs() < 1e-9)
             .unwrap();
-        let r = fluid_rates(&v, &prm, centre);
+        let r = fluid_rates(&v.pairs(), &prm, centre);
         // The lane form agrees with the one-pair-at-a-time form everywhere,
         // with gravity, Π, diffusion and repulsion switched on.
         let mut first = packed.clone();
@@ -509,8 +536,8 @@ mod tests {
         };
         for k in 0..m {
             let (a, b) = (
-                fluid_rates(&vf, &full, k),
-                fluid_rates_reference(&vf, &full, k),
+                fluid_rates(&vf.pairs(), &full, k),
+                fluid_rates_reference(&vf.pairs(), &full, k),
             );
             assert_eq!(a.pairs, b.pairs, "particle {k}");
             for (x, y) in [(a.drho, b.drho), (a.du, b.du), (a.dw, b.dw)] {
@@ -555,7 +582,7 @@ mod tests {
         assert!((inside - 1.0).abs() < 5e-3, "inside {inside}");
         assert!((surface - 0.5).abs() < 0.05, "surface {surface}");
         assert_eq!(air, 0.0);
-        let rc = fluid_rates(&vc, &prm, centre);
+        let rc = fluid_rates(&vc.pairs(), &prm, centre);
         let scale = 5000.0 / (rho0 * dx);
         assert!(
             rc.du.abs() < 1e-10 * scale && rc.dw.abs() < 1e-10 * scale,

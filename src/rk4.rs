@@ -1,15 +1,12 @@
-//! Classic four-stage Runge–Kutta on (x, z, u, w, ρ), as two parallel
-//! passes over chunks of particles: [`stage`] adds the stage's rates to the
-//! weighted sum and sets the next stage's state from the step's start
-//! state; [`finish`] applies the weighted sum. Only particles that move
-//! (fluid and both buffers) are touched.
+//! Classic four-stage Runge–Kutta on (x, z, u, w, ρ), one particle at a
+//! time, so that the simulation can apply a stage in the same parallel pass
+//! that computes its rates: [`Stage::apply`] adds the stage's rates to the
+//! particle's weighted sum and sets its state for the next stage (from the
+//! step's start state), or, after the last stage, its end state
+//! `y0 + dt/6 · acc`. Only particles that move (fluid and both buffers) are
+//! touched.
 
 use crate::operators::Rates;
-use crate::particles::Particles;
-use rayon::prelude::*;
-
-/// Particles per parallel work item.
-const CHUNK: usize = 512;
 
 /// Stage weights of the classic scheme (sum 6).
 const WEIGHT: [f64; 4] = [1.0, 2.0, 2.0, 1.0];
@@ -17,99 +14,90 @@ const WEIGHT: [f64; 4] = [1.0, 2.0, 2.0, 1.0];
 /// Fraction of dt at which stages 2, 3 and 4 are evaluated.
 const ADVANCE: [f64; 3] = [0.5, 0.5, 1.0];
 
-/// After the rates of `stage` (0–3) are known: `acc += w_s · rates` (with
-/// the velocities as the position rates) and, for stages 0–2, the state of
-/// the next stage `y = y0 + a_{s+1} dt · rates`.
-pub fn stage(
-    pool: &rayon::ThreadPool,
-    p: &mut Particles,
-    rates: &[Rates],
-    y0: &[Vec<f64>; 5],
-    acc: &mut [Vec<f64>; 5],
-    stage: usize,
-    dt: f64,
-) {
-    let wgt = WEIGHT[stage];
-    let adv = ADVANCE.get(stage).map(|a| a * dt);
-    let [ax, az, au, aw, ar] = acc;
-    let [x0, z0, u0, w0, r0] = y0;
-    let kind = &p.kind;
-    pool.install(|| {
-        (
-            (
-                ax.par_chunks_mut(CHUNK),
-                az.par_chunks_mut(CHUNK),
-                au.par_chunks_mut(CHUNK),
-                aw.par_chunks_mut(CHUNK),
-                ar.par_chunks_mut(CHUNK),
-            ),
-            (
-                p.x.par_chunks_mut(CHUNK),
-                p.z.par_chunks_mut(CHUNK),
-                p.u.par_chunks_mut(CHUNK),
-                p.w.par_chunks_mut(CHUNK),
-                p.rho.par_chunks_mut(CHUNK),
-            ),
-        )
-            .into_par_iter()
-            .enumerate()
-            .for_each(|(c, ((ax, az, au, aw, ar), (x, z, u, w, rho)))| {
-                for k in 0..x.len() {
-                    let i = c * CHUNK + k;
-                    if !kind[i].moves() {
-                        continue;
-                    }
-                    let r = &rates[i];
-                    ax[k] += wgt * u[k];
-                    az[k] += wgt * w[k];
-                    au[k] += wgt * r.du;
-                    aw[k] += wgt * r.dw;
-                    ar[k] += wgt * r.drho;
-                    if let Some(adv) = adv {
-                        x[k] = x0[i] + adv * u[k];
-                        z[k] = z0[i] + adv * w[k];
-                        u[k] = u0[i] + adv * r.du;
-                        w[k] = w0[i] + adv * r.dw;
-                        rho[k] = r0[i] + adv * r.drho;
-                    }
-                }
-            })
-    });
+/// One particle's (x, z, u, w, ρ), as mutable references into the arrays.
+pub type StateMut<'a> = [&'a mut f64; 5];
+
+/// What is done with the rates of one stage (0–3) of a step of length dt.
+#[derive(Clone, Copy, Debug)]
+pub struct Stage {
+    weight: f64,
+    /// `a_{s+1} dt` for stages 0–2.
+    advance: Option<f64>,
+    /// dt/6 after the last stage.
+    finish: Option<f64>,
 }
 
-/// The step's end state `y = y0 + dt/6 · acc`.
-pub fn finish(
-    pool: &rayon::ThreadPool,
-    p: &mut Particles,
-    y0: &[Vec<f64>; 5],
-    acc: &[Vec<f64>; 5],
-    dt: f64,
-) {
-    let h6 = dt / 6.0;
-    let [ax, az, au, aw, ar] = acc;
-    let [x0, z0, u0, w0, r0] = y0;
-    let kind = &p.kind;
-    pool.install(|| {
-        (
-            p.x.par_chunks_mut(CHUNK),
-            p.z.par_chunks_mut(CHUNK),
-            p.u.par_chunks_mut(CHUNK),
-            p.w.par_chunks_mut(CHUNK),
-            p.rho.par_chunks_mut(CHUNK),
-        )
-            .into_par_iter()
-            .enumerate()
-            .for_each(|(c, (x, z, u, w, rho))| {
-                for k in 0..x.len() {
-                    let i = c * CHUNK + k;
-                    if kind[i].moves() {
-                        x[k] = x0[i] + h6 * ax[i];
-                        z[k] = z0[i] + h6 * az[i];
-                        u[k] = u0[i] + h6 * au[i];
-                        w[k] = w0[i] + h6 * aw[i];
-                        rho[k] = r0[i] + h6 * ar[i];
-                    }
-                }
-            })
-    });
+impl Stage {
+    /// Stage `stage` (0–3) of a step of length `dt`.
+    pub fn new(stage: usize, dt: f64) -> Stage {
+        Stage {
+            weight: WEIGHT[stage],
+            advance: ADVANCE.get(stage).map(|a| a * dt),
+            finish: (stage == 3).then_some(dt / 6.0),
+        }
+    }
+
+    /// Whether this is the last stage (the step's end state is set).
+    pub fn is_last(&self) -> bool {
+        self.finish.is_some()
+    }
+
+    /// `acc += w_s · (u, w, rates)`; then the next stage's state
+    /// `y = y0 + a_{s+1} dt · (u, w, rates)`, or after the last stage
+    /// `y = y0 + dt/6 · acc`.
+    #[inline(always)]
+    pub fn apply(&self, y: StateMut, acc: StateMut, y0: [f64; 5], r: &Rates) {
+        let [x, z, u, w, rho] = y;
+        let [ax, az, au, aw, ar] = acc;
+        let wgt = self.weight;
+        *ax += wgt * *u;
+        *az += wgt * *w;
+        *au += wgt * r.du;
+        *aw += wgt * r.dw;
+        *ar += wgt * r.drho;
+        let [x0, z0, u0, w0, r0] = y0;
+        if let Some(adv) = self.advance {
+            *x = x0 + adv * *u;
+            *z = z0 + adv * *w;
+            *u = u0 + adv * r.du;
+            *w = w0 + adv * r.dw;
+            *rho = r0 + adv * r.drho;
+        } else if let Some(h6) = self.finish {
+            *x = x0 + h6 * *ax;
+            *z = z0 + h6 * *az;
+            *u = u0 + h6 * *au;
+            *w = w0 + h6 * *aw;
+            *rho = r0 + h6 * *ar;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// dy/dt = y (as ρ' = ρ) over one step is the degree-4 Taylor
+    /// polynomial of e^dt; the positions follow a velocity constant in time.
+    #[test]
+    fn one_step_is_fourth_order_taylor() {
+        let dt = 0.1;
+        let y0 = [1.0, 2.0, 3.0, 0.0, 1.0];
+        let mut y = y0;
+        let mut acc = [0.0; 5];
+        for s in 0..4 {
+            let r = Rates {
+                drho: y[4],
+                du: 0.0,
+                dw: 0.0,
+                pairs: 0,
+            };
+            let [a, b, c, d, e] = &mut y;
+            let [p, q, r_, t, v] = &mut acc;
+            Stage::new(s, dt).apply([a, b, c, d, e], [p, q, r_, t, v], y0, &r);
+        }
+        let taylor = 1.0 + dt + dt * dt / 2.0 + dt.powi(3) / 6.0 + dt.powi(4) / 24.0;
+        assert!((y[4] - taylor).abs() < 1e-15, "{} vs {taylor}", y[4]);
+        assert!((y[0] - (1.0 + 3.0 * dt)).abs() < 1e-15);
+        assert_eq!(y[1], 2.0);
+    }
 }

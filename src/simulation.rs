@@ -108,7 +108,6 @@ pub struct Simulation {
     vol: Vec<f64>,
     snd: Vec<f64>,
     roc2: Vec<f64>,
-    wall_p: Vec<f64>,
     packed: Vec<Packed>,
     rates: Vec<Rates>,
     // RK4 start-of-step state and accumulators.
@@ -365,7 +364,6 @@ impl Simulation {
             vol: vec![0.0; n],
             snd: vec![0.0; n],
             roc2: vec![0.0; n],
-            wall_p: vec![0.0; n],
             packed: vec![Packed::default(); n],
             rates: vec![Rates::default(); n],
             y0: Default::default(),
@@ -501,138 +499,214 @@ impl Simulation {
         }
     }
 
-    /// Derived fields: fluid p, V, c, ρ/c² from ρ; then wall pressure by
-    /// extrapolation and wall density from the inverse EOS; then the packed
-    /// copy the pair loop reads. Three parallel passes over chunks.
+    /// Derived fields of the current state, for output and point sampling:
+    /// [`Self::eos_pass`], [`Self::pack_pass`], then the walls' and inflow
+    /// buffer's extrapolated density and pressure copied into the arrays.
     fn derive(&mut self) {
+        self.eos_pass();
+        self.pack_pass();
+        let p = &mut self.p;
+        for (i, q) in self.packed.iter().enumerate() {
+            if p.kind[i].is_extrapolated() {
+                p.rho[i] = q.rho;
+                self.pres[i] = q.p;
+                self.vol[i] = q.vol;
+                self.snd[i] = q.c;
+                self.roc2[i] = q.roc2;
+            }
+        }
+    }
+
+    /// Fluid and outflow-buffer p, V, c, ρ/c² from ρ (one parallel pass);
+    /// returns max |u|² over the fluid.
+    fn eos_pass(&mut self) -> f64 {
         let len = chunk_len(self.p.len());
         let eos = self.eos;
-        let derived = |r: f64, m: f64| {
-            let c = eos.sound_speed(r);
-            (m / r, c, r / (c * c))
-        };
-        {
-            let (rho, mass, kind) = (&self.p.rho, &self.p.mass, &self.p.kind);
-            self.pool.install(|| {
-                (
-                    self.pres.par_chunks_mut(len),
-                    self.vol.par_chunks_mut(len),
-                    self.snd.par_chunks_mut(len),
-                    self.roc2.par_chunks_mut(len),
-                )
-                    .into_par_iter()
-                    .enumerate()
-                    .for_each(|(c, (pres, vol, snd, roc2))| {
-                        for k in 0..pres.len() {
-                            let i = c * len + k;
-                            if matches!(kind[i], Kind::Fluid | Kind::Outflow) {
-                                pres[k] = eos.pressure(rho[i]);
-                                (vol[k], snd[k], roc2[k]) = derived(rho[i], mass[i]);
-                            }
+        let p = &self.p;
+        self.pool.install(|| {
+            (
+                self.pres.par_chunks_mut(len),
+                self.vol.par_chunks_mut(len),
+                self.snd.par_chunks_mut(len),
+                self.roc2.par_chunks_mut(len),
+            )
+                .into_par_iter()
+                .enumerate()
+                .map(|(c, (pres, vol, snd, roc2))| {
+                    let mut umax2: f64 = 0.0;
+                    for k in 0..pres.len() {
+                        let i = c * len + k;
+                        if matches!(p.kind[i], Kind::Fluid | Kind::Outflow) {
+                            (pres[k], vol[k], snd[k], roc2[k]) = eos.derived(p.rho[i], p.mass[i]);
                         }
-                    })
-            });
-        }
-        let mut wall_p = std::mem::take(&mut self.wall_p);
-        {
-            let v = self.view();
-            let prm = self.prm;
-            self.pool.install(|| {
-                wall_p
-                    .par_chunks_mut(len)
-                    .enumerate()
-                    .for_each(|(c, chunk)| {
-                        for (k, out) in chunk.iter_mut().enumerate() {
-                            let i = c * len + k;
-                            if v.kind[i].is_extrapolated() {
-                                let (num, den) = operators::extrapolated_pressure(&v, &prm, i);
-                                *out = if v.kind[i] == Kind::Inflow {
-                                    // Buffer particles beyond the fluid's reach keep
-                                    // the hydrostatic pressure of the inflow depth.
-                                    if den > 0.05 {
-                                        num / den
-                                    } else {
-                                        f64::NAN
-                                    }
-                                } else if den > 0.0 {
-                                    num / den
-                                } else {
-                                    0.0
-                                };
-                            }
+                        if p.kind[i] == Kind::Fluid {
+                            umax2 = umax2.max(p.u[i] * p.u[i] + p.w[i] * p.w[i]);
                         }
-                    })
-            });
-        }
+                    }
+                    umax2
+                })
+                .reduce(|| 0.0, f64::max)
+        })
+    }
+
+    /// The packed copy the pair loop reads (one parallel pass). Walls and
+    /// inflow-buffer particles get their pressure by extrapolation from the
+    /// fluid (11) and their density from the inverse EOS; it goes into the
+    /// packed copy only, and [`Self::rates_pass`] copies it back.
+    fn pack_pass(&mut self) {
+        let len = chunk_len(self.p.len());
+        let eos = self.eos;
+        let prm = self.prm;
         let inflow_top = self
             .open
             .inflow
             .as_ref()
             .map(|f| f.bed + f.rows as f64 * self.dx)
             .unwrap_or(0.0);
-        let g = self.prm.g;
-        let p = &mut self.p;
-        let wp = &wall_p;
-        self.pool.install(|| {
-            (
-                p.rho.par_chunks_mut(len),
-                self.pres.par_chunks_mut(len),
-                self.vol.par_chunks_mut(len),
-                self.snd.par_chunks_mut(len),
-                self.roc2.par_chunks_mut(len),
-                self.packed.par_chunks_mut(len),
-            )
-                .into_par_iter()
-                .enumerate()
-                .for_each(|(c, (rho, pres, vol, snd, roc2, packed))| {
-                    for k in 0..rho.len() {
+        let mut packed = std::mem::take(&mut self.packed);
+        {
+            let v = self.view();
+            self.pool.install(|| {
+                packed.par_chunks_mut(len).enumerate().for_each(|(c, out)| {
+                    for (k, q) in out.iter_mut().enumerate() {
                         let i = c * len + k;
-                        let kind = p.kind[i];
-                        if kind.is_extrapolated() {
-                            let mut pw = wp[i];
-                            if pw.is_nan() {
-                                pw = eos.rho0 * g * (inflow_top - p.z[i]);
-                            }
-                            rho[k] = eos.density(pw);
-                            pres[k] = pw;
-                            (vol[k], snd[k], roc2[k]) = derived(rho[k], p.mass[i]);
-                        }
-                        packed[k] = Packed {
-                            x: p.x[i],
-                            z: p.z[i],
-                            u: p.u[i],
-                            w: p.w[i],
-                            rho: rho[k],
-                            p: pres[k],
-                            vol: vol[k],
-                            c: snd[k],
-                            roc2: roc2[k],
+                        let kind = v.kind[i];
+                        let (rho, p, vol, snd, roc2) = if kind.is_extrapolated() {
+                            let (num, den) = operators::extrapolated_pressure(&v, &prm, i);
+                            let pw = if kind == Kind::Inflow {
+                                // Buffer particles beyond the fluid's reach keep
+                                // the hydrostatic pressure of the inflow depth.
+                                if den > 0.05 {
+                                    num / den
+                                } else {
+                                    eos.rho0 * prm.g * (inflow_top - v.z[i])
+                                }
+                            } else if den > 0.0 {
+                                num / den
+                            } else {
+                                0.0
+                            };
+                            let rho = eos.density(pw);
+                            let (_, vol, snd, roc2) = eos.derived(rho, v.mass[i]);
+                            (rho, pw, vol, snd, roc2)
+                        } else {
+                            (v.rho[i], v.p[i], v.vol[i], v.c[i], v.roc2[i])
+                        };
+                        *q = Packed {
+                            x: v.x[i],
+                            z: v.z[i],
+                            u: v.u[i],
+                            w: v.w[i],
+                            rho,
+                            p,
+                            vol,
+                            c: snd,
+                            roc2,
                             first: if kind == Kind::WallFirst { 1.0 } else { 0.0 },
                         };
                     }
                 })
-        });
-        self.wall_p = wall_p;
-    }
-
-    /// Evaluates the rates of every fluid particle; returns the pair count.
-    fn evaluate(&mut self) -> u64 {
-        self.derive();
-        let len = chunk_len(self.p.len());
-        let mut rates = std::mem::take(&mut self.rates);
-        {
-            let v = self.view();
-            let prm = self.prm;
-            self.pool.install(|| {
-                rates
-                    .par_chunks_mut(len)
-                    .enumerate()
-                    .for_each(|(c, chunk)| operators::fluid_rates_block(&v, &prm, c * len, chunk))
             });
         }
-        let pairs = rates.iter().map(|r| r.pairs as u64).sum();
-        self.rates = rates;
-        pairs
+        self.packed = packed;
+    }
+
+    /// One parallel pass: the rates of every fluid particle from the packed
+    /// copy; the extrapolated density and pressure copied into the arrays;
+    /// and, given a stage, that stage applied to each moving particle (with
+    /// the EOS of its new density, unless it is the last stage). Returns the
+    /// ordered pairs evaluated and max |a|² over the fluid. Without
+    /// `compute`, the rates of the last pass are applied again.
+    fn rates_pass(&mut self, compute: bool, stage: Option<rk4::Stage>) -> (u64, f64) {
+        let len = chunk_len(self.p.len());
+        let eos = self.eos;
+        let prm = self.prm;
+        let Particles {
+            x,
+            z,
+            u,
+            w,
+            rho,
+            mass,
+            kind,
+            ..
+        } = &mut self.p;
+        let (kind, mass) = (&*kind, &*mass);
+        let pv = operators::PairView {
+            nbrs: &self.nbrs,
+            kind,
+            mass,
+            packed: &self.packed,
+        };
+        let y0 = &self.y0;
+        let [ax, az, au, aw, ar] = &mut self.acc;
+        self.pool.install(|| {
+            (
+                (
+                    self.rates.par_chunks_mut(len),
+                    x.par_chunks_mut(len),
+                    z.par_chunks_mut(len),
+                    u.par_chunks_mut(len),
+                    w.par_chunks_mut(len),
+                    rho.par_chunks_mut(len),
+                ),
+                (
+                    self.pres.par_chunks_mut(len),
+                    self.vol.par_chunks_mut(len),
+                    self.snd.par_chunks_mut(len),
+                    self.roc2.par_chunks_mut(len),
+                ),
+                (
+                    ax.par_chunks_mut(len),
+                    az.par_chunks_mut(len),
+                    au.par_chunks_mut(len),
+                    aw.par_chunks_mut(len),
+                    ar.par_chunks_mut(len),
+                ),
+            )
+                .into_par_iter()
+                .enumerate()
+                .map(
+                    |(c, ((rates, x, z, u, w, rho), (pres, vol, snd, roc2), acc))| {
+                        let first = c * len;
+                        if compute {
+                            operators::fluid_rates_block(&pv, &prm, first, rates);
+                        }
+                        let (ax, az, au, aw, ar) = acc;
+                        let mut pairs = 0u64;
+                        let mut amax2: f64 = 0.0;
+                        for k in 0..rates.len() {
+                            let i = first + k;
+                            let r = &rates[k];
+                            pairs += if compute { r.pairs as u64 } else { 0 };
+                            if kind[i] == Kind::Fluid {
+                                amax2 = amax2.max(r.du * r.du + r.dw * r.dw);
+                            }
+                            if kind[i].is_extrapolated() {
+                                let q = &pv.packed[i];
+                                (rho[k], pres[k], vol[k], snd[k], roc2[k]) =
+                                    (q.rho, q.p, q.vol, q.c, q.roc2);
+                            }
+                            let Some(st) = stage else { continue };
+                            if !kind[i].moves() {
+                                continue;
+                            }
+                            let s0 = [y0[0][i], y0[1][i], y0[2][i], y0[3][i], y0[4][i]];
+                            st.apply(
+                                [&mut x[k], &mut z[k], &mut u[k], &mut w[k], &mut rho[k]],
+                                [&mut ax[k], &mut az[k], &mut au[k], &mut aw[k], &mut ar[k]],
+                                s0,
+                                r,
+                            );
+                            if !st.is_last() && matches!(kind[i], Kind::Fluid | Kind::Outflow) {
+                                (pres[k], vol[k], snd[k], roc2[k]) = eos.derived(rho[k], mass[i]);
+                            }
+                        }
+                        (pairs, amax2)
+                    },
+                )
+                .reduce(|| (0, 0.0), |a, b| (a.0 + b.0, a.1.max(b.1)))
+        })
     }
 
     /// Advances one classic RK4 step, not beyond `t_limit`. Returns the step info.
@@ -655,17 +729,10 @@ impl Simulation {
         let n = self.p.len();
         self.sort()?;
         self.ensure_buffers(n);
-        let mut pairs = self.evaluate();
-        // Time step from the stage-1 state and rates.
-        let mut umax2: f64 = 0.0;
-        let mut amax2: f64 = 0.0;
-        for i in 0..n {
-            if self.p.kind[i] == Kind::Fluid {
-                umax2 = umax2.max(self.p.u[i] * self.p.u[i] + self.p.w[i] * self.p.w[i]);
-                let r = &self.rates[i];
-                amax2 = amax2.max(r.du * r.du + r.dw * r.dw);
-            }
-        }
+        // Stage 1: derived fields, packed copy, rates; the time step from them.
+        let umax2 = self.eos_pass();
+        self.pack_pass();
+        let (mut pairs, amax2) = self.rates_pass(true, None);
         let umax = umax2.sqrt();
         let amax = amax2.sqrt();
         let s = &self.scene.scheme;
@@ -706,21 +773,13 @@ impl Simulation {
         for a in self.acc.iter_mut() {
             a.iter_mut().for_each(|v| *v = 0.0);
         }
-        for stage in 0..4 {
-            if stage > 0 {
-                pairs += self.evaluate();
-            }
-            rk4::stage(
-                &self.pool,
-                &mut self.p,
-                &self.rates,
-                &self.y0,
-                &mut self.acc,
-                stage,
-                dt,
-            );
+        // Stage 1 applied; then each of stages 2–4 as a packing pass and a
+        // pass that computes its rates and applies them.
+        self.rates_pass(false, Some(rk4::Stage::new(0, dt)));
+        for stage in 1..4 {
+            self.pack_pass();
+            pairs += self.rates_pass(true, Some(rk4::Stage::new(stage, dt))).0;
         }
-        rk4::finish(&self.pool, &mut self.p, &self.y0, &self.acc, dt);
         self.time = if dt == remaining {
             t_limit
         } else {
@@ -901,13 +960,7 @@ impl Simulation {
         for v in self.y0.iter_mut().chain(self.acc.iter_mut()) {
             v.resize(n, 0.0);
         }
-        for v in [
-            &mut self.pres,
-            &mut self.vol,
-            &mut self.snd,
-            &mut self.roc2,
-            &mut self.wall_p,
-        ] {
+        for v in [&mut self.pres, &mut self.vol, &mut self.snd, &mut self.roc2] {
             v.resize(n, 0.0);
         }
         self.rates.resize(n, Rates::default());
