@@ -63,6 +63,35 @@ pub fn exp_neg_lanes(x: [f64; LANES]) -> [f64; LANES] {
     out
 }
 
+/// [`exp_neg_lanes`] in single precision, for the pair loop: x = n ln2 + r
+/// with |r| ≤ ln2/2, exp(r) by a degree-7 Taylor polynomial in Estrin form
+/// (relative error ≲ 2e-7, the rounding of f32), 2ⁿ from the exponent
+/// bits. Inputs below −80 are clamped (the result is then ≈ 2e-35, not 0).
+#[inline(always)]
+pub fn exp_neg_lanes_f32(x: [f32; LANES]) -> [f32; LANES] {
+    const MAGIC: f32 = 12_582_912.0; // 1.5 · 2²³: adding it rounds to an integer
+    const LN2_HI: f32 = 0.693_359_4; // ln 2 to 12 bits, so n·LN2_HI is exact
+    const LN2_LO: f32 = -2.121_944_4e-4;
+    let mut out = [0.0; LANES];
+    for l in 0..LANES {
+        let xl = if x[l] > -80.0 { x[l] } else { -80.0 };
+        let big = xl * std::f32::consts::LOG2_E + MAGIC;
+        let n = big - MAGIC;
+        let r = (xl - n * LN2_HI) - n * LN2_LO;
+        let ni = (big.to_bits() as i32).wrapping_sub(MAGIC.to_bits() as i32);
+        let scale = f32::from_bits(((ni + 127) as u32) << 23);
+        let r2 = r * r;
+        let r4 = r2 * r2;
+        let a0 = 1.0 + r;
+        let a1 = 0.5 + r * (1.0 / 6.0);
+        let a2 = 1.0 / 24.0 + r * (1.0 / 120.0);
+        let a3 = 1.0 / 720.0 + r * (1.0 / 5_040.0);
+        let p = (a0 + a1 * r2) + (a2 + a3 * r2) * r4;
+        out[l] = p * scale;
+    }
+    out
+}
+
 /// Entries of the exp(−k/64) table: covers x ≥ −16.
 const EXP_TABLE_LEN: usize = 1025;
 
@@ -189,6 +218,24 @@ mod tests {
         assert_eq!(exp_neg_lanes([0.0; LANES]), [1.0; LANES]);
         let tiny = exp_neg_lanes([-1e6; LANES]);
         assert!(tiny[0] >= 0.0 && tiny[0] < 1e-300, "{}", tiny[0]);
+    }
+
+    #[test]
+    fn single_precision_lane_exp_matches_libm() {
+        let mut worst: f64 = 0.0;
+        for i in 0..=100_000 / LANES {
+            let x: [f32; LANES] =
+                std::array::from_fn(|l| -12.0 * (i * LANES + l) as f32 / 100_000.0);
+            let e = exp_neg_lanes_f32(x);
+            for l in 0..LANES {
+                let exact = (x[l] as f64).exp();
+                worst = worst.max((e[l] as f64 - exact).abs() / exact);
+            }
+        }
+        assert!(worst < 3e-7, "{worst}");
+        assert_eq!(exp_neg_lanes_f32([0.0; LANES]), [1.0; LANES]);
+        let tiny = exp_neg_lanes_f32([-1e6; LANES]);
+        assert!(tiny[0] > 0.0 && tiny[0] < 1e-34, "{}", tiny[0]);
     }
 
     #[test]

@@ -53,6 +53,12 @@ impl Eos {
         }
     }
 
+    /// Whether γ = 7 (the powers are then products).
+    #[inline(always)]
+    pub fn is_seven(&self) -> bool {
+        self.seven
+    }
+
     /// (p, V = m/ρ, c, ρ/c²) of a particle of mass m at density ρ.
     #[inline(always)]
     pub fn derived(&self, rho: f64, m: f64) -> (f64, f64, f64, f64) {
@@ -66,6 +72,67 @@ impl Eos {
     pub fn density(&self, p: f64) -> f64 {
         let a = (1.0 + p / self.b).max(1e-14);
         (self.rho0 * a.powf(1.0 / self.gamma)).max(0.01 * self.rho0)
+    }
+}
+
+/// The EOS in single precision on the density deviation ε ρ0 = ρ − ρ0,
+/// for the pair loop, which derives p, c and ρ/c² of a neighbour from its
+/// density instead of loading them. With γ = 7, (1 + ε)^7 − 1 is expanded
+/// in powers of ε, so p keeps its relative precision near the free
+/// surface, where ε is small.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EosF32 {
+    rho0: f32,
+    inv_rho0: f32,
+    b: f32,
+    c0: f32,
+    gamma: f32,
+}
+
+impl EosF32 {
+    /// From the double-precision EOS.
+    pub fn new(e: &Eos) -> EosF32 {
+        EosF32 {
+            rho0: e.rho0 as f32,
+            inv_rho0: (1.0 / e.rho0) as f32,
+            b: e.b as f32,
+            c0: e.c0 as f32,
+            gamma: e.gamma as f32,
+        }
+    }
+
+    /// (ρ, p, ρ/c²) from the deviation ρ − ρ0; `SEVEN` selects γ = 7.
+    #[inline(always)]
+    pub fn fields<const SEVEN: bool>(&self, dev: f32) -> (f32, f32, f32) {
+        let eps = dev * self.inv_rho0;
+        let a = 1.0 + eps;
+        let rho = self.rho0 + dev;
+        if SEVEN {
+            let p = self.b
+                * eps
+                * (7.0
+                    + eps
+                        * (21.0 + eps * (35.0 + eps * (35.0 + eps * (21.0 + eps * (7.0 + eps))))));
+            let a2 = a * a;
+            let c = self.c0 * a2 * a;
+            (rho, p, rho / (c * c))
+        } else {
+            let l = eps.ln_1p();
+            let p = self.b * (self.gamma * l).exp_m1();
+            let c = self.c0 * (0.5 * (self.gamma - 1.0) * l).exp();
+            (rho, p, rho / (c * c))
+        }
+    }
+
+    /// max(c_i, c_j) from the two deviations (c grows with ρ).
+    #[inline(always)]
+    pub fn max_sound_speed<const SEVEN: bool>(&self, dev_i: f32, dev_j: f32) -> f32 {
+        let a = 1.0 + (if dev_i > dev_j { dev_i } else { dev_j }) * self.inv_rho0;
+        if SEVEN {
+            self.c0 * a * a * a
+        } else {
+            self.c0 * a.powf(0.5 * (self.gamma - 1.0))
+        }
     }
 }
 
@@ -89,5 +156,39 @@ mod tests {
         let h = 1e-4;
         let dpdrho = (e.pressure(rho + h) - e.pressure(rho - h)) / (2.0 * h);
         assert!((dpdrho.sqrt() - e.sound_speed(rho)).abs() < 1e-6);
+    }
+
+    /// The single-precision form agrees with the double-precision EOS to
+    /// f32 rounding, also for the small deviations near a free surface.
+    #[test]
+    fn single_precision_fields_match() {
+        for gamma in [7.0, 7.5] {
+            let e = Eos::new(1000.0, 31.9, gamma);
+            let f = EosF32::new(&e);
+            for dev in [-20.0, -0.5, 1e-4, 0.003, 0.7, 12.0, 35.0] {
+                let rho = 1000.0 + dev;
+                let (r, p, roc2) = if gamma == 7.0 {
+                    f.fields::<true>(dev as f32)
+                } else {
+                    f.fields::<false>(dev as f32)
+                };
+                let c = e.sound_speed(rho);
+                let tol = if gamma == 7.0 { 1e-6 } else { 2e-6 };
+                assert!(((r as f64) - rho).abs() < 1e-6 * rho);
+                let pe = e.pressure(rho);
+                assert!(
+                    ((p as f64) - pe).abs() <= tol * pe.abs(),
+                    "{gamma} {dev}: {p} vs {pe}"
+                );
+                assert!(((roc2 as f64) - rho / (c * c)).abs() < 1e-6 * rho / (c * c));
+                let cm = if gamma == 7.0 {
+                    f.max_sound_speed::<true>(dev as f32, -1.0)
+                } else {
+                    f.max_sound_speed::<false>(dev as f32, -1.0)
+                };
+                let ce = c.max(e.sound_speed(999.0));
+                assert!(((cm as f64) - ce).abs() < 1e-6 * ce);
+            }
+        }
     }
 }

@@ -3,9 +3,10 @@
 //! is written to shared state. The loops and their execution policy live in
 //! [`crate::simulation`].
 
-use crate::colagrossi2003_kernel::{exp_neg_lanes, Kernel, LANES};
+use crate::colagrossi2003_kernel::{exp_neg_lanes_f32, Kernel, LANES};
 #[cfg(test)]
 use crate::mahdavi2015_walls::repulsion;
+use crate::monaghan1994_eos::{Eos, EosF32};
 use crate::neighbours::{CellGrid, NeighbourList};
 use crate::particles::Kind;
 use multiversion::multiversion;
@@ -15,6 +16,8 @@ use multiversion::multiversion;
 pub struct Params {
     /// The kernel.
     pub kernel: Kernel,
+    /// The equation of state.
+    pub eos: Eos,
     /// Gravity (m/s², acting in −z).
     pub g: f64,
     /// Apply Π_ij.
@@ -90,19 +93,10 @@ impl<'a> View<'a> {
     }
 }
 
-/// The per-particle fields a pair interaction reads, packed together so that
-/// a neighbour costs one contiguous load (built once per RK stage).
+/// A particle's derived fields in double precision: density, pressure,
+/// volume, sound speed and ρ/c².
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-#[repr(C)]
-pub struct Packed {
-    /// x.
-    pub x: f64,
-    /// z.
-    pub z: f64,
-    /// u.
-    pub u: f64,
-    /// w.
-    pub w: f64,
+pub struct Derived {
     /// ρ.
     pub rho: f64,
     /// p.
@@ -113,14 +107,68 @@ pub struct Packed {
     pub c: f64,
     /// ρ/c².
     pub roc2: f64,
-    /// 1 for a first-layer wall particle (repulsive), else 0.
-    pub first: f64,
 }
 
-/// Sum of the lanes by pairwise halving (a fixed order).
+/// The per-particle fields a pair interaction reads, packed into 32 bytes
+/// (aligned, so one record is one load from one cache line), rebuilt at
+/// every RK stage.
+///
+/// Mixed precision (measured in `docs/BENCHMARKS.md`: case A's drift and
+/// case D's metrics stay within their tolerances): positions stay in double
+/// precision, so x_ij is exact before it is rounded to single; the density
+/// is stored as its deviation ρ − ρ0, so ρ_i − ρ_j loses nothing to the
+/// large ρ0, and p, c and ρ/c² are derived from it in the pair loop
+/// ([`EosF32`]) rather than loaded: loads, not arithmetic, bound that loop.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C, align(32))]
+pub struct Packed {
+    /// x.
+    pub x: f64,
+    /// z.
+    pub z: f64,
+    /// u.
+    pub u: f32,
+    /// w.
+    pub w: f32,
+    /// ρ − ρ0.
+    pub rho_dev: f32,
+    /// V = m/ρ, negated for a first-layer (repulsive) wall particle.
+    pub vol_signed: f32,
+}
+
+impl Packed {
+    /// Packs position, velocity, density (ρ0 for the deviation) and volume.
+    #[inline(always)]
+    pub fn new(x: [f64; 2], vel: [f64; 2], rho: f64, rho0: f64, vol: f64, first: bool) -> Packed {
+        let v = vol as f32;
+        Packed {
+            x: x[0],
+            z: x[1],
+            u: vel[0] as f32,
+            w: vel[1] as f32,
+            rho_dev: (rho - rho0) as f32,
+            vol_signed: if first { -v } else { v },
+        }
+    }
+
+    /// V = m/ρ.
+    #[inline(always)]
+    pub fn vol(&self) -> f32 {
+        self.vol_signed.abs()
+    }
+
+    /// Whether it is a first-layer wall particle.
+    #[inline(always)]
+    pub fn first(&self) -> bool {
+        self.vol_signed.is_sign_negative()
+    }
+}
+
+/// Sum of the lanes by pairwise halving (a fixed order), in double precision.
 #[inline(always)]
-fn lane_sum(mut a: [f64; LANES]) -> f64 {
+fn lane_sum(a: [f32; LANES]) -> f64 {
     const _: () = assert!(LANES.is_power_of_two());
+    let mut a = a.map(f64::from);
     let mut w = LANES;
     while w > 1 {
         w /= 2;
@@ -136,14 +184,10 @@ fn lane_sum(mut a: [f64; LANES]) -> f64 {
 struct Lanes {
     x: [f64; LANES],
     z: [f64; LANES],
-    u: [f64; LANES],
-    w: [f64; LANES],
-    rho: [f64; LANES],
-    p: [f64; LANES],
-    vol: [f64; LANES],
-    c: [f64; LANES],
-    roc2: [f64; LANES],
-    first: [f64; LANES],
+    u: [f32; LANES],
+    w: [f32; LANES],
+    dev: [f32; LANES],
+    vol: [f32; LANES],
 }
 
 /// Rates of one fluid particle: Dρ/Dt, Du/Dt, Dw/Dt, and the number of
@@ -169,27 +213,31 @@ pub struct Rates {
 /// sums, added in a fixed order at the end. The last chunk is padded with
 /// `i` itself, whose terms are exactly zero (x_ii = 0).
 #[inline(always)]
-pub fn fluid_rates(v: &PairView, prm: &Params, i: usize) -> Rates {
+pub fn fluid_rates<const SEVEN: bool>(v: &PairView, prm: &Params, i: usize) -> Rates {
     let k = &prm.kernel;
+    let eos = EosF32::new(&prm.eos);
     let pi_ = v.packed[i];
     let (xi, zi, ui, wi) = (pi_.x, pi_.z, pi_.u, pi_.w);
-    let (rho_i, p_i, vol_i, c_i, roc2_i) = (pi_.rho, pi_.p, pi_.vol, pi_.c, pi_.roc2);
+    let (dev_i, vol_i) = (pi_.rho_dev, pi_.vol());
+    let (rho_i, p_i, roc2_i) = eos.fields::<SEVEN>(dev_i);
     let corr = if prm.hydrostatic_correction { 1.0 } else { 0.0 };
     let diffusion = if prm.density_diffusion { 1.0 } else { 0.0 };
     let rep = if prm.repulsion { 1.0 } else { 0.0 };
-    let half_g = 0.5 * prm.g * corr;
+    let half_g = (0.5 * prm.g * corr) as f32;
     let vol_i2 = vol_i * vol_i;
-    let f0 = -2.0 * k.phi * k.inv_d2;
-    let (r0, a_rep) = (prm.repulsion_r0, prm.repulsion_a * rep);
-    let r02 = r0 * r0;
-    let inv_r0 = 1.0 / r0;
+    let f0 = (-2.0 * k.phi * k.inv_d2) as f32;
+    let inv_d2 = k.inv_d2 as f32;
+    let support2 = k.support2 as f32;
+    let (r0, a_rep) = (prm.repulsion_r0, (prm.repulsion_a * rep) as f32);
+    let r02 = (r0 * r0) as f32;
+    let inv_r0 = (1.0 / r0) as f32;
     let list = v.nbrs.of(i);
-    let mut div = [0.0; LANES];
-    let mut diff = [0.0; LANES];
-    let mut ax = [0.0; LANES];
-    let mut az = [0.0; LANES];
-    let mut rx = [0.0; LANES];
-    let mut rz = [0.0; LANES];
+    let mut div = [0.0f32; LANES];
+    let mut diff = [0.0f32; LANES];
+    let mut ax = [0.0f32; LANES];
+    let mut az = [0.0f32; LANES];
+    let mut rx = [0.0f32; LANES];
+    let mut rz = [0.0f32; LANES];
     let mut inside_count = [0u32; LANES];
     let mut pads = 0u32;
     let n = list.len();
@@ -210,43 +258,41 @@ pub fn fluid_rates(v: &PairView, prm: &Params, i: usize) -> Rates {
             q.z[l] = p.z;
             q.u[l] = p.u;
             q.w[l] = p.w;
-            q.rho[l] = p.rho;
-            q.p[l] = p.p;
-            q.vol[l] = p.vol;
-            q.c[l] = p.c;
-            q.roc2[l] = p.roc2;
-            q.first[l] = p.first;
+            q.dev[l] = p.rho_dev;
+            q.vol[l] = p.vol_signed;
         }
-        let mut dx = [0.0; LANES];
-        let mut dz = [0.0; LANES];
-        let mut e = [0.0; LANES];
+        let mut dx = [0.0f32; LANES];
+        let mut dz = [0.0f32; LANES];
+        let mut e = [0.0f32; LANES];
         for l in 0..LANES {
-            dx[l] = xi - q.x[l];
-            dz[l] = zi - q.z[l];
-            e[l] = -(dx[l] * dx[l] + dz[l] * dz[l]) * k.inv_d2;
+            dx[l] = (xi - q.x[l]) as f32;
+            dz[l] = (zi - q.z[l]) as f32;
+            e[l] = -(dx[l] * dx[l] + dz[l] * dz[l]) * inv_d2;
         }
-        let ex = exp_neg_lanes(e);
+        let ex = exp_neg_lanes_f32(e);
         for l in 0..LANES {
             let r2 = dx[l] * dx[l] + dz[l] * dz[l];
-            let inside = r2 < k.support2;
+            let inside = r2 < support2;
             inside_count[l] += inside as u32;
             let f = if inside { f0 * ex[l] } else { 0.0 };
-            let vol_j = q.vol[l];
+            let first = q.vol[l].is_sign_negative();
+            let vol_j = q.vol[l].abs();
+            let (rho_j, p_j, roc2_j) = eos.fields::<SEVEN>(q.dev[l]);
             let r = r2.sqrt();
             // Continuity: ρ_i Σ V_j (u_i − u_j)·∇_i W_ij.
             div[l] += vol_j * ((ui - q.u[l]) * dx[l] + (wi - q.w[l]) * dz[l]) * f;
             // Diffusion, n_ij·∇_i W_ij = −F r (n_ij = −x_ij / r), with Π_ij (9)
             // (`ferrari2009_diffusion` has the same terms as small functions).
-            let pi = half_g * (roc2_i + q.roc2[l]) * dz[l];
-            let cmax = if c_i > q.c[l] { c_i } else { q.c[l] };
-            diff[l] += cmax * vol_j * (rho_i - q.rho[l] + pi) * (-f * r);
+            let pi = half_g * (roc2_i + roc2_j) * dz[l];
+            let cmax = eos.max_sound_speed::<SEVEN>(dev_i, q.dev[l]);
+            diff[l] += cmax * vol_j * (dev_i - q.dev[l] + pi) * (-f * r);
             // Hu–Adams (10).
-            let pt = (q.rho[l] * p_i + rho_i * q.p[l]) / (rho_i + q.rho[l]);
+            let pt = (rho_j * p_i + rho_i * p_j) / (rho_i + rho_j);
             let ff = (vol_i2 + vol_j * vol_j) * pt * f;
             ax[l] += ff * dx[l];
             az[l] += ff * dz[l];
             // Repulsion from first-layer wall particles (mahdavi2015_walls::repulsion).
-            let near = q.first[l] != 0.0 && r2 < r02 && r2 > 0.0;
+            let near = first && r2 < r02 && r2 > 0.0;
             let s = 1.0 - r * inv_r0;
             let rs = if r2 > 0.0 { r } else { 1.0 };
             let fr = if near { a_rep * s * s / rs } else { 0.0 };
@@ -258,21 +304,56 @@ pub fn fluid_rates(v: &PairView, prm: &Params, i: usize) -> Rates {
     let pairs = inside_count.iter().sum::<u32>() - pads;
     let inv_m = 1.0 / v.mass[i];
     Rates {
-        drho: rho_i * sum(div) - diffusion * sum(diff),
+        drho: rho_i as f64 * sum(div) - diffusion * sum(diff),
         du: -sum(ax) * inv_m + sum(rx),
         dw: -sum(az) * inv_m + sum(rz) - prm.g,
         pairs,
     }
 }
 
-/// The straightforward one-pair-at-a-time form of [`fluid_rates`], kept as
-/// the reference the lane form is tested against.
+/// A neighbour's packed fields in double precision, for the reference.
+#[cfg(test)]
+struct Reference {
+    x: f64,
+    z: f64,
+    u: f64,
+    w: f64,
+    rho: f64,
+    rho_dev: f64,
+    p: f64,
+    vol: f64,
+    c: f64,
+    roc2: f64,
+    first: bool,
+}
+
+/// The straightforward one-pair-at-a-time form of [`fluid_rates`] in double
+/// precision (from the same packed values), kept as the reference the lane
+/// form is tested against.
 #[cfg(test)]
 fn fluid_rates_reference(v: &PairView, prm: &Params, i: usize) -> Rates {
     let k = &prm.kernel;
-    let pi_ = v.packed[i];
-    let (xi, zi, ui, wi) = (pi_.x, pi_.z, pi_.u, pi_.w);
-    let (rho_i, p_i, vol_i, c_i, roc2_i) = (pi_.rho, pi_.p, pi_.vol, pi_.c, pi_.roc2);
+    let e = &prm.eos;
+    let unpack = |p: &Packed| {
+        let rho = e.rho0 + p.rho_dev as f64;
+        let c = e.sound_speed(rho);
+        Reference {
+            x: p.x,
+            z: p.z,
+            u: p.u as f64,
+            w: p.w as f64,
+            rho,
+            rho_dev: p.rho_dev as f64,
+            p: e.pressure(rho),
+            vol: p.vol() as f64,
+            c,
+            roc2: rho / (c * c),
+            first: p.first(),
+        }
+    };
+    let me = unpack(&v.packed[i]);
+    let (xi, zi, ui, wi) = (me.x, me.z, me.u, me.w);
+    let (rho_i, dev_i, p_i, vol_i, c_i, roc2_i) = (me.rho, me.rho_dev, me.p, me.vol, me.c, me.roc2);
     let corr = if prm.hydrostatic_correction { 1.0 } else { 0.0 };
     let diffusion = if prm.density_diffusion { 1.0 } else { 0.0 };
     let half_g = 0.5 * prm.g * corr;
@@ -285,7 +366,7 @@ fn fluid_rates_reference(v: &PairView, prm: &Params, i: usize) -> Rates {
     let mut rz = 0.0;
     let mut pairs = 0u32;
     for &j in v.nbrs.of(i) {
-        let q = &v.packed[j as usize];
+        let q = unpack(&v.packed[j as usize]);
         let dx = xi - q.x;
         let dz = zi - q.z;
         let r2 = dx * dx + dz * dz;
@@ -293,20 +374,20 @@ fn fluid_rates_reference(v: &PairView, prm: &Params, i: usize) -> Rates {
             continue;
         }
         pairs += 1;
-        let f = k.grad_factor(r2);
+        let gf = k.grad_factor(r2);
         let vol_j = q.vol;
         // Continuity: ρ_i Σ V_j (u_i − u_j)·∇_i W_ij.
-        div += vol_j * ((ui - q.u) * dx + (wi - q.w) * dz) * f;
+        div += vol_j * ((ui - q.u) * dx + (wi - q.w) * dz) * gf;
         // Diffusion, n_ij·∇_i W_ij = −F r (n_ij = −x_ij / r), with Π_ij (9)
         // (`ferrari2009_diffusion` has the same terms as small functions).
         let pi = half_g * (roc2_i + q.roc2) * (zi - q.z);
-        diff += c_i.max(q.c) * vol_j * (rho_i - q.rho + pi) * (-f * r2.sqrt());
+        diff += c_i.max(q.c) * vol_j * (dev_i - q.rho_dev + pi) * (-gf * r2.sqrt());
         // Hu–Adams (10).
         let pt = (q.rho * p_i + rho_i * q.p) / (rho_i + q.rho);
-        let ff = (vol_i2 + vol_j * vol_j) * pt * f;
+        let ff = (vol_i2 + vol_j * vol_j) * pt * gf;
         ax += ff * dx;
         az += ff * dz;
-        if q.first != 0.0 && prm.repulsion {
+        if q.first && prm.repulsion {
             let fr = repulsion(r2, prm.repulsion_r0, prm.repulsion_a);
             rx += fr * dx;
             rz += fr * dz;
@@ -331,12 +412,13 @@ fn fluid_rates_reference(v: &PairView, prm: &Params, i: usize) -> Rates {
     "x86_64+avx"
 ))]
 pub fn fluid_rates_block(v: &PairView, prm: &Params, first: usize, out: &mut [Rates]) {
+    let seven = prm.eos.is_seven();
     for (k, r) in out.iter_mut().enumerate() {
         let i = first + k;
-        *r = if v.kind[i] == Kind::Fluid {
-            fluid_rates(v, prm, i)
-        } else {
-            Rates::default()
+        *r = match (v.kind[i] == Kind::Fluid, seven) {
+            (false, _) => Rates::default(),
+            (true, true) => fluid_rates::<true>(v, prm, i),
+            (true, false) => fluid_rates::<false>(v, prm, i),
         };
     }
 }
@@ -448,11 +530,15 @@ mod tests {
         let p: Vec<f64> = (0..m).map(|k| 5000.0 + b * x[k] + c * z[k]).collect();
         let u: Vec<f64> = x.iter().map(|&v| ux * v).collect();
         let w: Vec<f64> = z.iter().map(|&v| wz * v).collect();
-        let rho = vec![rho0; m];
-        let mass = vec![rho0 * dx * dx; m];
+        // Density from the EOS (the pair loop derives p from ρ), and the mass
+        // that keeps every volume dx².
+        let eos = Eos::new(rho0, 30.0, 7.0);
+        let rho_of = |p: &[f64]| p.iter().map(|&v| eos.density(v)).collect::<Vec<f64>>();
+        let rho = rho_of(&p);
+        let mass: Vec<f64> = rho.iter().map(|r| r * dx * dx).collect();
         let vol = vec![dx * dx; m];
-        let c_s = vec![30.0; m];
-        let roc2 = vec![rho0 / 900.0; m];
+        let c_s: Vec<f64> = rho.iter().map(|&r| eos.sound_speed(r)).collect();
+        let roc2: Vec<f64> = rho.iter().zip(&c_s).map(|(r, c)| r / (c * c)).collect();
         let kind = vec![Kind::Fluid; m];
         let kernel = Kernel::new(dx, 3.0);
         let mut grid = CellGrid::new([-0.05, 0.2], [-0.05, 0.2], kernel.support() + 0.25 * dx);
@@ -460,6 +546,7 @@ mod tests {
         grid.sort(&x, &z, &mut order);
         let perm = |v: &Vec<f64>| order.iter().map(|&k| v[k]).collect::<Vec<f64>>();
         let (x, z, p, u, w) = (perm(&x), perm(&z), perm(&p), perm(&u), perm(&w));
+        let (rho, mass, c_s, roc2) = (perm(&rho), perm(&mass), perm(&c_s), perm(&roc2));
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(1)
             .build()
@@ -468,23 +555,12 @@ mod tests {
         assert!(nbrs
             .build(&pool, &grid, &x, &z, kernel.support() + 0.25 * dx, |_| true)
             .is_none());
-        let pk = |p: &[f64]| {
+        let pk = |rho: &[f64]| {
             (0..m)
-                .map(|k| Packed {
-                    x: x[k],
-                    z: z[k],
-                    u: u[k],
-                    w: w[k],
-                    rho: rho[k],
-                    p: p[k],
-                    vol: vol[k],
-                    c: c_s[k],
-                    roc2: roc2[k],
-                    first: 0.0,
-                })
+                .map(|k| Packed::new([x[k], z[k]], [u[k], w[k]], rho[k], rho0, vol[k], false))
                 .collect::<Vec<_>>()
         };
-        let packed = pk(&p);
+        let packed = pk(&rho);
         let v = View {
             packed: &packed,
             grid: &grid,
@@ -503,6 +579,7 @@ mod tests {
         };
         let prm = Params {
             kernel,
+            eos,
             g: 0.0,
             hydrostatic_correction: false,
             density_diffusion: false,
@@ -513,14 +590,26 @@ mod tests {
         let centre = (0..m)
             .find(|&k| (x[k] - 0.07).abs() < 1e-9 && (z[k] - 0.07).abs() < 1e-9)
             .unwrap();
-        let r = fluid_rates(&v.pairs(), &prm, centre);
-        // The lane form agrees with the one-pair-at-a-time form everywhere,
-        // with gravity, Π, diffusion and repulsion switched on.
+        let r = fluid_rates::<true>(&v.pairs(), &prm, centre);
+        // The single-precision lane form agrees with the double-precision
+        // one-pair-at-a-time form everywhere, with gravity, Π, diffusion and
+        // repulsion switched on, to f32 rounding of the terms: scales
+        // p/(ρ0 dx) for the accelerations and ρ0 · 1/s for Dρ/Dt.
         let mut first = packed.clone();
         for (k, q) in first.iter_mut().enumerate() {
-            q.rho = rho0 * (1.0 + 1e-3 * ((k * 7919) % 13) as f64);
-            q.first = if k % 5 == 0 { 1.0 } else { 0.0 };
-            q.x += 0.2 * dx * (((k * 104729) % 17) as f64 / 17.0 - 0.5);
+            let dev = rho0 * 1e-3 * ((k * 7919) % 13) as f64;
+            let v = q.vol();
+            *q = Packed::new(
+                [
+                    q.x + 0.2 * dx * (((k * 104729) % 17) as f64 / 17.0 - 0.5),
+                    q.z,
+                ],
+                [q.u as f64, q.w as f64],
+                rho0 + dev,
+                rho0,
+                v as f64,
+                k % 5 == 0,
+            );
         }
         let vf = View {
             packed: &first,
@@ -534,32 +623,34 @@ mod tests {
             repulsion_a: 50.0,
             ..prm
         };
+        let (acc_scale, rho_scale) = (5000.0 / (rho0 * dx), rho0);
+        let mut worst: [f64; 2] = [0.0; 2];
         for k in 0..m {
             let (a, b) = (
-                fluid_rates(&vf.pairs(), &full, k),
+                fluid_rates::<true>(&vf.pairs(), &full, k),
                 fluid_rates_reference(&vf.pairs(), &full, k),
             );
             assert_eq!(a.pairs, b.pairs, "particle {k}");
-            for (x, y) in [(a.drho, b.drho), (a.du, b.du), (a.dw, b.dw)] {
-                assert!(
-                    (x - y).abs() <= 1e-9 * (1.0 + y.abs()),
-                    "particle {k}: {x} vs {y}"
-                );
+            worst[0] = worst[0].max((a.drho - b.drho).abs() / rho_scale);
+            for (x, y) in [(a.du, b.du), (a.dw, b.dw)] {
+                worst[1] = worst[1].max((x - y).abs() / acc_scale);
             }
         }
+        assert!(worst[0] < 1e-5 && worst[1] < 2e-6, "{worst:?}");
+        let rho_c = rho[centre];
         assert!(
-            (r.du + b / rho0).abs() < 5e-3 * (b / rho0).abs(),
+            (r.du + b / rho_c).abs() < 5e-3 * (b / rho_c).abs(),
             "du {} vs {}",
             r.du,
-            -b / rho0
+            -b / rho_c
         );
         assert!(
-            (r.dw + c / rho0).abs() < 5e-3 * (c / rho0).abs(),
+            (r.dw + c / rho_c).abs() < 5e-3 * (c / rho_c).abs(),
             "dw {} vs {}",
             r.dw,
-            -c / rho0
+            -c / rho_c
         );
-        let div = -r.drho / rho0;
+        let div = -r.drho / rho_c;
         assert!(
             (div - (ux + wz)).abs() < 5e-3 * (ux + wz).abs(),
             "div {div}"
@@ -567,7 +658,7 @@ mod tests {
         assert!(r.pairs >= 24 && r.pairs <= 32, "{}", r.pairs);
         // A constant field gives no force at all (exact lattice symmetry).
         let pc = vec![5000.0; m];
-        let packed_c = pk(&pc);
+        let packed_c = pk(&rho_of(&pc));
         let vc = View {
             p: &pc,
             packed: &packed_c,
@@ -582,10 +673,11 @@ mod tests {
         assert!((inside - 1.0).abs() < 5e-3, "inside {inside}");
         assert!((surface - 0.5).abs() < 0.05, "surface {surface}");
         assert_eq!(air, 0.0);
-        let rc = fluid_rates(&vc.pairs(), &prm, centre);
+        let rc = fluid_rates::<true>(&vc.pairs(), &prm, centre);
+        // Zero to the f32 rounding of the pair terms.
         let scale = 5000.0 / (rho0 * dx);
         assert!(
-            rc.du.abs() < 1e-10 * scale && rc.dw.abs() < 1e-10 * scale,
+            rc.du.abs() < 1e-6 * scale && rc.dw.abs() < 1e-6 * scale,
             "{} {}",
             rc.du,
             rc.dw

@@ -12,7 +12,7 @@ use crate::mahdavi2015_walls as walls;
 use crate::monaghan1994_eos::Eos;
 use crate::neighbours::{CellGrid, NeighbourList};
 use crate::open_boundaries::{self as ob, InflowState};
-use crate::operators::{self, Packed, Params, Rates, View};
+use crate::operators::{self, Derived, Packed, Params, Rates, View};
 use crate::particles::{Kind, Particles};
 use crate::rk4;
 use crate::scene::Scene;
@@ -109,6 +109,8 @@ pub struct Simulation {
     snd: Vec<f64>,
     roc2: Vec<f64>,
     packed: Vec<Packed>,
+    /// Walls' and inflow buffer's extrapolated fields of the stage (double precision).
+    extrapolated: Vec<Derived>,
     rates: Vec<Rates>,
     // RK4 start-of-step state and accumulators.
     y0: [Vec<f64>; 5],
@@ -179,6 +181,7 @@ impl Simulation {
         let r0 = s.repulsion_radius * dx;
         let prm = Params {
             kernel,
+            eos,
             g: ph.g,
             hydrostatic_correction: s.hydrostatic_correction,
             density_diffusion: s.density_diffusion,
@@ -365,6 +368,7 @@ impl Simulation {
             snd: vec![0.0; n],
             roc2: vec![0.0; n],
             packed: vec![Packed::default(); n],
+            extrapolated: vec![Derived::default(); n],
             rates: vec![Rates::default(); n],
             y0: Default::default(),
             acc: Default::default(),
@@ -506,13 +510,13 @@ impl Simulation {
         self.eos_pass();
         self.pack_pass();
         let p = &mut self.p;
-        for (i, q) in self.packed.iter().enumerate() {
+        for (i, d) in self.extrapolated.iter().enumerate() {
             if p.kind[i].is_extrapolated() {
-                p.rho[i] = q.rho;
-                self.pres[i] = q.p;
-                self.vol[i] = q.vol;
-                self.snd[i] = q.c;
-                self.roc2[i] = q.roc2;
+                p.rho[i] = d.rho;
+                self.pres[i] = d.p;
+                self.vol[i] = d.vol;
+                self.snd[i] = d.c;
+                self.roc2[i] = d.roc2;
             }
         }
     }
@@ -563,51 +567,67 @@ impl Simulation {
             .as_ref()
             .map(|f| f.bed + f.rows as f64 * self.dx)
             .unwrap_or(0.0);
+        let rho0 = eos.rho0;
         let mut packed = std::mem::take(&mut self.packed);
+        let mut extrapolated = std::mem::take(&mut self.extrapolated);
         {
             let v = self.view();
             self.pool.install(|| {
-                packed.par_chunks_mut(len).enumerate().for_each(|(c, out)| {
-                    for (k, q) in out.iter_mut().enumerate() {
-                        let i = c * len + k;
-                        let kind = v.kind[i];
-                        let (rho, p, vol, snd, roc2) = if kind.is_extrapolated() {
-                            let (num, den) = operators::extrapolated_pressure(&v, &prm, i);
-                            let pw = if kind == Kind::Inflow {
-                                // Buffer particles beyond the fluid's reach keep
-                                // the hydrostatic pressure of the inflow depth.
-                                if den > 0.05 {
+                packed
+                    .par_chunks_mut(len)
+                    .zip(extrapolated.par_chunks_mut(len))
+                    .enumerate()
+                    .for_each(|(c, (out, ext))| {
+                        for (k, (q, e)) in out.iter_mut().zip(ext.iter_mut()).enumerate() {
+                            let i = c * len + k;
+                            let kind = v.kind[i];
+                            let d = if kind.is_extrapolated() {
+                                let (num, den) = operators::extrapolated_pressure(&v, &prm, i);
+                                let pw = if kind == Kind::Inflow {
+                                    // Buffer particles beyond the fluid's reach keep
+                                    // the hydrostatic pressure of the inflow depth.
+                                    if den > 0.05 {
+                                        num / den
+                                    } else {
+                                        eos.rho0 * prm.g * (inflow_top - v.z[i])
+                                    }
+                                } else if den > 0.0 {
                                     num / den
                                 } else {
-                                    eos.rho0 * prm.g * (inflow_top - v.z[i])
-                                }
-                            } else if den > 0.0 {
-                                num / den
+                                    0.0
+                                };
+                                let rho = eos.density(pw);
+                                let (_, vol, c, roc2) = eos.derived(rho, v.mass[i]);
+                                *e = Derived {
+                                    rho,
+                                    p: pw,
+                                    vol,
+                                    c,
+                                    roc2,
+                                };
+                                *e
                             } else {
-                                0.0
+                                Derived {
+                                    rho: v.rho[i],
+                                    p: v.p[i],
+                                    vol: v.vol[i],
+                                    c: v.c[i],
+                                    roc2: v.roc2[i],
+                                }
                             };
-                            let rho = eos.density(pw);
-                            let (_, vol, snd, roc2) = eos.derived(rho, v.mass[i]);
-                            (rho, pw, vol, snd, roc2)
-                        } else {
-                            (v.rho[i], v.p[i], v.vol[i], v.c[i], v.roc2[i])
-                        };
-                        *q = Packed {
-                            x: v.x[i],
-                            z: v.z[i],
-                            u: v.u[i],
-                            w: v.w[i],
-                            rho,
-                            p,
-                            vol,
-                            c: snd,
-                            roc2,
-                            first: if kind == Kind::WallFirst { 1.0 } else { 0.0 },
-                        };
-                    }
-                })
+                            *q = Packed::new(
+                                [v.x[i], v.z[i]],
+                                [v.u[i], v.w[i]],
+                                d.rho,
+                                rho0,
+                                d.vol,
+                                kind == Kind::WallFirst,
+                            );
+                        }
+                    })
             });
         }
+        self.extrapolated = extrapolated;
         self.packed = packed;
     }
 
@@ -639,6 +659,7 @@ impl Simulation {
             packed: &self.packed,
         };
         let y0 = &self.y0;
+        let ext = &self.extrapolated;
         let [ax, az, au, aw, ar] = &mut self.acc;
         self.pool.install(|| {
             (
@@ -683,9 +704,9 @@ impl Simulation {
                                 amax2 = amax2.max(r.du * r.du + r.dw * r.dw);
                             }
                             if kind[i].is_extrapolated() {
-                                let q = &pv.packed[i];
+                                let d = &ext[i];
                                 (rho[k], pres[k], vol[k], snd[k], roc2[k]) =
-                                    (q.rho, q.p, q.vol, q.c, q.roc2);
+                                    (d.rho, d.p, d.vol, d.c, d.roc2);
                             }
                             let Some(st) = stage else { continue };
                             if !kind[i].moves() {
@@ -965,6 +986,7 @@ impl Simulation {
         }
         self.rates.resize(n, Rates::default());
         self.packed.resize(n, Packed::default());
+        self.extrapolated.resize(n, Derived::default());
     }
 
     /// Failure detection after a step: non-finite state, density beyond the
