@@ -178,24 +178,23 @@ pub struct NeighbourList {
 }
 
 impl NeighbourList {
-    /// Rebuilds the lists for the particles with `need(i)`, over a grid
-    /// already sorted to the order of `x`, `z`. Returns the index of a particle
-    /// whose list overflowed, if any (its list is truncated).
-    pub fn build<F: Fn(usize) -> bool + Sync>(
+    /// Rebuilds the lists over a grid already sorted to the order of `x`,
+    /// `z`: particle i's list holds every j ≠ i with |x_ij|² < `radius2(i)`
+    /// (which must not exceed the squared cell side). Returns the index of a
+    /// particle whose list overflowed, if any (its list is truncated).
+    pub fn build<F: Fn(usize) -> f64 + Sync>(
         &mut self,
         pool: &rayon::ThreadPool,
         grid: &CellGrid,
         x: &[f64],
         z: &[f64],
-        radius: f64,
-        need: F,
+        radius2: F,
     ) -> Option<usize> {
         use rayon::prelude::*;
         const CH: usize = 256;
         let n = x.len();
         self.idx.resize(n * MAX_NEIGHBOURS, 0);
         self.count.resize(n, 0);
-        let r2max = radius * radius;
         let overflow = pool.install(|| {
             self.idx
                 .par_chunks_mut(CH * MAX_NEIGHBOURS)
@@ -205,10 +204,7 @@ impl NeighbourList {
                     let mut over = None;
                     for (k, count) in cnt.iter_mut().enumerate() {
                         let i = c * CH + k;
-                        *count = 0;
-                        if !need(i) {
-                            continue;
-                        }
+                        let r2max = radius2(i);
                         let list = &mut idx[k * MAX_NEIGHBOURS..(k + 1) * MAX_NEIGHBOURS];
                         // Branch-free compaction: every candidate is written,
                         // the write position only advances for a neighbour;

@@ -553,7 +553,8 @@ mod tests {
             .unwrap();
         let mut nbrs = NeighbourList::default();
         assert!(nbrs
-            .build(&pool, &grid, &x, &z, kernel.support() + 0.25 * dx, |_| true)
+            .build(&pool, &grid, &x, &z, |_| (kernel.support() + 0.25 * dx)
+                .powi(2))
             .is_none());
         let pk = |rho: &[f64]| {
             (0..m)

@@ -116,6 +116,10 @@ pub struct Simulation {
     y0: [Vec<f64>; 5],
     acc: [Vec<f64>; 5],
     order: Vec<usize>,
+    /// Largest speed in each cell (scratch of [`Self::sort`]).
+    cell_speed: Vec<f64>,
+    /// Scratch of [`Self::sort`], one value per cell.
+    scratch_cells: Vec<f64>,
     scratch: Vec<f64>,
     time: f64,
     steps: u64,
@@ -373,6 +377,8 @@ impl Simulation {
             y0: Default::default(),
             acc: Default::default(),
             order: Vec::new(),
+            cell_speed: Vec::new(),
+            scratch_cells: Vec::new(),
             scratch: Vec::new(),
             time: 0.0,
             steps: 0,
@@ -384,7 +390,7 @@ impl Simulation {
             stale: false,
         };
         sim.record_history();
-        sim.sort()?;
+        sim.sort(None)?;
         sim.derive();
         Ok(sim)
     }
@@ -457,19 +463,64 @@ impl Simulation {
     }
 
     /// Sorts the particles by cell and rebuilds the neighbour lists.
-    fn sort(&mut self) -> Result<()> {
+    ///
+    /// Without `reach`, every list reaches support + skin. With `reach`, an
+    /// upper bound of the coming step's dt, particle i's list reaches
+    /// support + 0.05 Δx + reach · (|u_i| + the largest speed in the 3 × 3
+    /// cells around i's): two particles close in by at most (|u_i| + |u_j|) dt
+    /// within the step, and the 0.05 Δx covers their accelerations, as the
+    /// fixed skin does (0.25 Δx ≥ 2 max|u| dt + 0.05 Δx). Slow water gets
+    /// shorter lists, so fewer neighbours beyond the support are visited.
+    fn sort(&mut self, reach: Option<f64>) -> Result<()> {
         self.stale = false;
         self.ensure_buffers(self.p.len());
         let mut order = std::mem::take(&mut self.order);
         self.grid.sort(&self.p.x, &self.p.z, &mut order);
         self.p.permute(&order, &mut self.scratch);
         self.order = order;
-        let radius = self.prm.kernel.support() + self.skin;
-        let over = self
-            .nbrs
-            .build(&self.pool, &self.grid, &self.p.x, &self.p.z, radius, |_| {
-                true
-            });
+        let support = self.prm.kernel.support();
+        let full = support + self.skin;
+        let margin = 0.05 * self.dx;
+        let g = &self.grid;
+        let (x, z, u, w) = (&self.p.x, &self.p.z, &self.p.u, &self.p.w);
+        let speed = |i: usize| (u[i] * u[i] + w[i] * w[i]).sqrt();
+        // The largest speed in each cell, then over the 3 × 3 cells around
+        // each cell (a row pass, then a column pass).
+        const R: usize = 1;
+        let (nx, nz) = (g.nx, g.nz);
+        let mut cell_speed = std::mem::take(&mut self.cell_speed);
+        cell_speed.clear();
+        cell_speed.extend(
+            g.start
+                .windows(2)
+                .map(|r| (r[0]..r[1]).map(speed).fold(0.0, f64::max)),
+        );
+        let mut rows = std::mem::take(&mut self.scratch_cells);
+        rows.clear();
+        rows.extend((0..nx * nz).map(|c| {
+            let (cx, base) = (c % nx, c - c % nx);
+            (cx.saturating_sub(R)..(cx + R + 1).min(nx))
+                .map(|k| cell_speed[base + k])
+                .fold(0.0, f64::max)
+        }));
+        for (c, out) in cell_speed.iter_mut().enumerate() {
+            let (cx, cz) = (c % nx, c / nx);
+            *out = (cz.saturating_sub(R)..(cz + R + 1).min(nz))
+                .map(|k| rows[k * nx + cx])
+                .fold(0.0, f64::max);
+        }
+        self.scratch_cells = rows;
+        let radius2 = |i: usize| match reach {
+            None => full * full,
+            Some(dt) => {
+                let (ix, iz) = g.cell_coords(x[i], z[i]);
+                let fastest = cell_speed[iz * nx + ix];
+                let r = (support + margin + dt * (speed(i) + fastest)).min(full);
+                r * r
+            }
+        };
+        let over = self.nbrs.build(&self.pool, g, x, z, radius2);
+        self.cell_speed = cell_speed;
         if let Some(i) = over {
             return Err(Error::Unstable {
                 t: self.time,
@@ -521,9 +572,8 @@ impl Simulation {
         }
     }
 
-    /// Fluid and outflow-buffer p, V, c, ρ/c² from ρ (one parallel pass);
-    /// returns max |u|² over the fluid.
-    fn eos_pass(&mut self) -> f64 {
+    /// Fluid and outflow-buffer p, V, c, ρ/c² from ρ (one parallel pass).
+    fn eos_pass(&mut self) {
         let len = chunk_len(self.p.len());
         let eos = self.eos;
         let p = &self.p;
@@ -536,20 +586,14 @@ impl Simulation {
             )
                 .into_par_iter()
                 .enumerate()
-                .map(|(c, (pres, vol, snd, roc2))| {
-                    let mut umax2: f64 = 0.0;
+                .for_each(|(c, (pres, vol, snd, roc2))| {
                     for k in 0..pres.len() {
                         let i = c * len + k;
                         if matches!(p.kind[i], Kind::Fluid | Kind::Outflow) {
                             (pres[k], vol[k], snd[k], roc2[k]) = eos.derived(p.rho[i], p.mass[i]);
                         }
-                        if p.kind[i] == Kind::Fluid {
-                            umax2 = umax2.max(p.u[i] * p.u[i] + p.w[i] * p.w[i]);
-                        }
                     }
-                    umax2
                 })
-                .reduce(|| 0.0, f64::max)
         })
     }
 
@@ -748,21 +792,13 @@ impl Simulation {
             )));
         }
         let n = self.p.len();
-        self.sort()?;
-        self.ensure_buffers(n);
-        // Stage 1: derived fields, packed copy, rates; the time step from them.
-        let umax2 = self.eos_pass();
-        self.pack_pass();
-        let (mut pairs, amax2) = self.rates_pass(true, None);
-        let umax = umax2.sqrt();
-        let amax = amax2.sqrt();
         let s = &self.scene.scheme;
+        let umax = (0..n)
+            .filter(|&i| self.p.kind[i] == Kind::Fluid)
+            .map(|i| self.p.u[i] * self.p.u[i] + self.p.w[i] * self.p.w[i])
+            .fold(0.0, f64::max)
+            .sqrt();
         let dt_cfl = s.cfl * self.dx / (self.eos.c0 + umax);
-        let dt_force = if amax > 0.0 {
-            s.force_factor * (self.dx / amax).sqrt()
-        } else {
-            f64::INFINITY
-        };
         // The neighbour lists' skin (0.25 Δx) must cover the relative motion
         // of two particles within the step (≤ 2 max|u| dt = 0.2 Δx here).
         let dt_skin = if umax > 0.0 {
@@ -770,8 +806,21 @@ impl Simulation {
         } else {
             f64::INFINITY
         };
-        let mut dt = dt_cfl.min(dt_force).min(dt_skin);
         let remaining = t_limit - self.time;
+        self.sort(Some(dt_cfl.min(dt_skin).min(remaining)))?;
+        self.ensure_buffers(n);
+        // Stage 1: derived fields, packed copy, rates; the time step from them.
+        self.eos_pass();
+        self.pack_pass();
+        let (mut pairs, amax2) = self.rates_pass(true, None);
+        let amax = amax2.sqrt();
+        let s = &self.scene.scheme;
+        let dt_force = if amax > 0.0 {
+            s.force_factor * (self.dx / amax).sqrt()
+        } else {
+            f64::INFINITY
+        };
+        let mut dt = dt_cfl.min(dt_force).min(dt_skin);
         if remaining < dt * (1.0 + 1e-9) {
             dt = remaining;
         } else if remaining < 2.0 * dt {
@@ -1100,7 +1149,7 @@ impl Simulation {
         }
         let n = self.p.len();
         self.ensure_buffers(n);
-        self.sort()?;
+        self.sort(None)?;
         self.derive();
         Ok(())
     }
@@ -1258,7 +1307,7 @@ impl Simulation {
         self.p = p;
         self.open = o;
         self.ensure_buffers(self.p.len());
-        self.sort()?;
+        self.sort(None)?;
         self.derive();
         Ok(())
     }
@@ -1281,7 +1330,7 @@ impl Simulation {
         op: impl Fn(&View, &Params, f64, f64) -> T,
     ) -> Vec<T> {
         if self.stale {
-            let _ = self.sort();
+            let _ = self.sort(None);
         }
         self.derive();
         let v = self.view();
@@ -1292,7 +1341,7 @@ impl Simulation {
     pub fn diagnostics(&mut self) -> Diagnostics {
         if self.stale {
             // Only fails on clustering, which the next step reports.
-            let _ = self.sort();
+            let _ = self.sort(None);
         }
         self.derive();
         let g = self.prm.g;
