@@ -27,6 +27,15 @@ fn chunk_len(n: usize) -> usize {
     (n / 16).clamp(128, 512)
 }
 
+/// The neighbour lists' largest reach beyond the support, in Δx: it bounds
+/// the step to (SKIN − SKIN_MARGIN) Δx / (2 max|u|), i.e. 0.125 Δx / max|u|,
+/// above the CFL limit 1.35 Δx / (c0 + max|u|) for the case-D scenes
+/// (c0 = 10 u_ref ≥ 10 max|u|).
+const SKIN: f64 = 0.3;
+
+/// The part of [`SKIN`] kept for the particles' accelerations within a step.
+const SKIN_MARGIN: f64 = 0.05;
+
 /// Time-step limits of the last step.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct StepInfo {
@@ -346,7 +355,7 @@ impl Simulation {
                 ));
             }
         }
-        let skin = 0.25 * dx;
+        let skin = SKIN * dx;
         let cell = support + skin;
         let grid = CellGrid::new(
             [domain[0][0] - cell, domain[0][1] + cell],
@@ -468,9 +477,11 @@ impl Simulation {
     /// upper bound of the coming step's dt, particle i's list reaches
     /// support + 0.05 Δx + reach · (|u_i| + the largest speed in the 3 × 3
     /// cells around i's): two particles close in by at most (|u_i| + |u_j|) dt
-    /// within the step, and the 0.05 Δx covers their accelerations, as the
-    /// fixed skin does (0.25 Δx ≥ 2 max|u| dt + 0.05 Δx). Slow water gets
-    /// shorter lists, so fewer neighbours beyond the support are visited.
+    /// within the step, and the 0.05 Δx ([`SKIN_MARGIN`]) covers their
+    /// accelerations, as it does for the fixed skin ([`SKIN`] Δx ≥ 2 max|u|
+    /// dt + 0.05 Δx). Slow water gets shorter lists, so fewer neighbours
+    /// beyond the support are visited (27.5 instead of 34 per fluid particle
+    /// in case D at H/Δx = 20).
     fn sort(&mut self, reach: Option<f64>) -> Result<()> {
         self.stale = false;
         self.ensure_buffers(self.p.len());
@@ -480,7 +491,7 @@ impl Simulation {
         self.order = order;
         let support = self.prm.kernel.support();
         let full = support + self.skin;
-        let margin = 0.05 * self.dx;
+        let margin = SKIN_MARGIN * self.dx;
         let g = &self.grid;
         let (x, z, u, w) = (&self.p.x, &self.p.z, &self.p.u, &self.p.w);
         let speed = |i: usize| (u[i] * u[i] + w[i] * w[i]).sqrt();
@@ -799,10 +810,10 @@ impl Simulation {
             .fold(0.0, f64::max)
             .sqrt();
         let dt_cfl = s.cfl * self.dx / (self.eos.c0 + umax);
-        // The neighbour lists' skin (0.25 Δx) must cover the relative motion
-        // of two particles within the step (≤ 2 max|u| dt = 0.2 Δx here).
+        // The neighbour lists' skin must cover the relative motion of two
+        // particles within the step (≤ 2 max|u| dt), beside the margin.
         let dt_skin = if umax > 0.0 {
-            0.1 * self.dx / umax
+            (SKIN - SKIN_MARGIN) * self.dx / (2.0 * umax)
         } else {
             f64::INFINITY
         };

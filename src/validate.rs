@@ -605,7 +605,7 @@ pub fn weir(opts: &ValidateOptions) -> Result<WeirMetrics> {
         .filter(|&t| t <= t_end)
         .collect();
     marks.dedup();
-    let dt_out = 0.01;
+    let dt_out = scene.time.output_interval.unwrap_or(0.01);
     let (mut acc_level, mut acc_q, mut acc_head, mut cnt) = (0.0, 0.0, 0.0, 0);
     let mut t = 0.0;
     let mut series_t = Vec::new();
