@@ -25,46 +25,47 @@ pub struct Measured {
 /// Measured case-D accuracy by resolution, coarsest first: `weirsph sweep
 /// weir --ladder 10,15,20,30,40` (its `sweep.csv`: `error2` is |Cd error|,
 /// `error` the upper-nappe error, `wall_s`) and `weirsph validate weir
-/// --h-over-dx 80`, run on 2026-12-15 with the landed code on the paper's
-/// domain (CFL 1.2), 2 threads. The Cd error is not monotone in H/Δx below
-/// 30 (2.2 % at 10, 3.6 % at 20): coarse runs can meet a target by luck,
-/// which is why [`pick_from`] asks every finer entry to meet it too.
+/// --h-over-dx 80`, run on 2026-12-15 with the landed code (mixed-precision
+/// pair loop) on the paper's domain (CFL 1.2), 2 threads. The Cd error is
+/// not monotone in H/Δx (2.7 % at 10, 3.6 % at 20, 3.0 % at 40): coarse runs
+/// can meet a target by luck, which is why [`pick_from`] asks every finer
+/// entry to meet it too.
 pub const CASE_D: [Measured; 6] = [
     Measured {
         h_over_dx: 10.0,
-        cd_error: 0.02151,
-        upper_nappe_error: 0.0674,
-        wall_s: 0.88,
+        cd_error: 0.02673,
+        upper_nappe_error: 0.1160,
+        wall_s: 0.53,
     },
     Measured {
         h_over_dx: 15.0,
-        cd_error: 0.03024,
-        upper_nappe_error: 0.0605,
-        wall_s: 2.37,
+        cd_error: 0.02581,
+        upper_nappe_error: 0.0519,
+        wall_s: 1.63,
     },
     Measured {
         h_over_dx: 20.0,
-        cd_error: 0.03581,
-        upper_nappe_error: 0.0461,
-        wall_s: 4.67,
+        cd_error: 0.03555,
+        upper_nappe_error: 0.0538,
+        wall_s: 3.43,
     },
     Measured {
         h_over_dx: 30.0,
-        cd_error: 0.02196,
-        upper_nappe_error: 0.0292,
-        wall_s: 20.2,
+        cd_error: 0.02116,
+        upper_nappe_error: 0.0313,
+        wall_s: 15.3,
     },
     Measured {
         h_over_dx: 40.0,
-        cd_error: 0.02505,
-        upper_nappe_error: 0.0249,
-        wall_s: 30.0,
+        cd_error: 0.03036,
+        upper_nappe_error: 0.0262,
+        wall_s: 26.7,
     },
     Measured {
         h_over_dx: 80.0,
-        cd_error: 0.0224,
-        upper_nappe_error: 0.0172,
-        wall_s: 227.5,
+        cd_error: 0.02206,
+        upper_nappe_error: 0.0202,
+        wall_s: 182.5,
     },
 ];
 
@@ -196,14 +197,15 @@ mod tests {
 
     #[test]
     fn picks_the_coarsest_entry_that_meets_the_target() {
-        // 20 (3.6 %) misses 0.035 although 10 and 15 meet it.
+        // 20 (3.56 %) misses 0.035 although 10 and 15 meet it.
         assert_eq!(pick(0.035).unwrap().h_over_dx, 30.0);
-        assert_eq!(pick(0.03).unwrap().h_over_dx, 30.0);
-        // 40 (2.505 %) misses 0.025 by a hair.
+        // 40 (3.04 %) misses 0.03 by a hair, so 30 does not count either.
+        assert_eq!(pick(0.03).unwrap().h_over_dx, 80.0);
+        assert_eq!(pick(0.0305).unwrap().h_over_dx, 30.0);
         assert_eq!(pick(0.025).unwrap().h_over_dx, 80.0);
         assert_eq!(pick(0.036).unwrap().h_over_dx, 10.0);
         let c = pick(0.5).unwrap();
-        assert_eq!((c.h_over_dx, c.cd_error, c.wall_s), (10.0, 0.02151, 0.88));
+        assert_eq!((c.h_over_dx, c.cd_error, c.wall_s), (10.0, 0.02673, 0.53));
         // A coarse entry that meets the target by luck, with a finer one
         // that does not, is passed over.
         let m = |n: f64, e: f64| Measured {
@@ -221,7 +223,7 @@ mod tests {
         match pick(0.001) {
             Err(Error::Scene { field, reason }) => {
                 assert_eq!(field, "resolution.target_cd_error");
-                assert!(reason.contains("2.24 % from H/Δx = 80 on"), "{reason}");
+                assert!(reason.contains("2.21 % from H/Δx = 80 on"), "{reason}");
             }
             other => panic!("{other:?}"),
         }
@@ -231,11 +233,16 @@ mod tests {
     }
 
     #[test]
-    fn the_table_is_ordered_coarsest_first_with_cost_and_nappe_accuracy_rising() {
+    fn the_table_is_ordered_coarsest_first_with_cost_rising() {
         for w in CASE_D.windows(2) {
             assert!(w[0].h_over_dx < w[1].h_over_dx);
             assert!(w[0].wall_s < w[1].wall_s);
-            assert!(w[0].upper_nappe_error > w[1].upper_nappe_error);
         }
+        // The upper nappe converges (15 and 20 are within 0.002 h0 of each
+        // other; the finest entry is the most accurate).
+        let last = CASE_D[CASE_D.len() - 1].upper_nappe_error;
+        assert!(CASE_D[..CASE_D.len() - 1]
+            .iter()
+            .all(|m| m.upper_nappe_error > last));
     }
 }

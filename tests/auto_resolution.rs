@@ -28,7 +28,8 @@ fn scene_error(text: &str) -> (String, String) {
 #[test]
 fn auto_picks_the_coarsest_measured_resolution_that_meets_the_target() {
     for (target, n) in [
-        ("0.03", 30.0),
+        ("0.03", 80.0),
+        ("0.0305", 30.0),
         ("0.035", 30.0),
         ("0.025", 80.0),
         ("0.04", 10.0),
@@ -48,7 +49,7 @@ fn an_unreachable_target_is_a_scene_error_naming_the_field_and_the_best() {
     let (f, r) = scene_error(&auto("0.001"));
     assert_eq!(f, "resolution.target_cd_error");
     assert!(
-        r.contains("best available is 2.24 % from H/Δx = 80 on"),
+        r.contains("best available is 2.21 % from H/Δx = 80 on"),
         "{r}"
     );
 }

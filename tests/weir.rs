@@ -1,12 +1,13 @@
 //! Coarse weir cases (D and B) with bounds justified from the full runs.
 //!
-//! Case D at H/Δx = 20 (validate weir, paper domain, CFL 1.2, 2026-12-15):
-//! level +0.39 %, Cd from the computed head −3.6 % against (12), upper nappe
-//! 0.046 h0; the trimmed default domain is within 0.1 % of it in head and
-//! discharge (sweep domain). The CI version runs the default scene at
-//! H/Δx = 20 to 2.5 s (means over 2.0–2.5 s: head +1.4 %, Cd −4.1 %, upper
-//! nappe 0.046 h0, the flow still settling); the bounds are about twice the
-//! full run's errors.
+//! Case D at H/Δx = 20 (validate weir, paper domain, CFL 1.2, 2026-12-15,
+//! mixed-precision pair loop): level +0.47 %, Cd from the computed head
+//! −3.6 % against (12), upper nappe 0.054 h0; the trimmed default domain is
+//! within 0.15 % of it in head and 0.02 % in discharge (sweep domain). The
+//! CI version runs the default scene at H/Δx = 20 to 2.5 s (means over
+//! 2.0–2.5 s: head +1.7 %, Cd −4.4 %, upper nappe 0.030 h0, the flow still
+//! settling; with the double-precision loop +1.4 %, −4.1 %, 0.046 h0); the
+//! bounds are about twice the full run's errors.
 
 use weirsph::{scene::rehbock_head, Scene, Simulation};
 
@@ -93,8 +94,10 @@ fn coarse_drain_follows_the_analytic_head_and_stalls_without_correction() {
         (worst, sim.outputs().weir_head / 0.1)
     };
     // Centre-line reading from the discharge-law start: the sweep over
-    // 7.5 s gives 0.19 δ at H/Δx = 15 and 0.14 at 20 (0.076 at 40, 0.055 at
-    // 80); this run (H/Δx = 16, to 3 s) gives 0.134.
+    // 7.5 s gives 0.16 δ at H/Δx = 15 and 0.18 at 20 (0.067 at 40, 0.055 at
+    // 80; the double-precision loop gave 0.19 and 0.14 at 15 and 20: the
+    // maximum falls in the start's sloshing, whose phase a coarse run
+    // carries); this run (H/Δx = 16, to 3 s) gives 0.128.
     let (err, end) = run(true);
     assert!(err < 0.2, "max |h - h_an| / delta = {err}");
     let (_, end_no) = run(false);
