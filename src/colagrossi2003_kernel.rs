@@ -27,46 +27,11 @@ pub fn exp_neg(x: f64) -> f64 {
 /// do not depend on how wide the CPU's vector unit is.
 pub const LANES: usize = 8;
 
-/// exp(x) for x ≤ 0, lane by lane, without a table (so it vectorises):
-/// x = n ln2 + r with |r| ≤ ln2/2, exp(r) by a degree-11 Taylor polynomial
-/// in Estrin form (relative error ≲ 1e-15), 2ⁿ built from the exponent bits.
-/// Inputs below −700 are clamped (the result is then ≈ 1e-304, not 0).
-#[inline(always)]
-pub fn exp_neg_lanes(x: [f64; LANES]) -> [f64; LANES] {
-    const MAGIC: f64 = 6755399441055744.0; // 1.5 · 2⁵²: adding it rounds to an integer
-    const LN2_HI: f64 = 0.693_147_180_369_123_8;
-    const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
-    let mut out = [0.0; LANES];
-    for l in 0..LANES {
-        let xl = if x[l] > -700.0 { x[l] } else { -700.0 };
-        let big = xl * std::f64::consts::LOG2_E + MAGIC;
-        let n = big - MAGIC;
-        let r = (xl - n * LN2_HI) - n * LN2_LO;
-        let ni = (big.to_bits() as i64).wrapping_sub(MAGIC.to_bits() as i64);
-        let scale = f64::from_bits(((ni + 1023) as u64) << 52);
-        // Estrin's scheme: a short dependency chain.
-        let r2 = r * r;
-        let r4 = r2 * r2;
-        let r8 = r4 * r4;
-        let a0 = 1.0 + r;
-        let a1 = 0.5 + r * (1.0 / 6.0);
-        let a2 = 1.0 / 24.0 + r * (1.0 / 120.0);
-        let a3 = 1.0 / 720.0 + r * (1.0 / 5_040.0);
-        let a4 = 1.0 / 40_320.0 + r * (1.0 / 362_880.0);
-        let a5 = 1.0 / 3_628_800.0 + r * (1.0 / 39_916_800.0);
-        let b0 = a0 + a1 * r2;
-        let b1 = a2 + a3 * r2;
-        let b2 = a4 + a5 * r2;
-        let p = (b0 + b1 * r4) + b2 * r8;
-        out[l] = p * scale;
-    }
-    out
-}
-
-/// [`exp_neg_lanes`] in single precision, for the pair loop: x = n ln2 + r
-/// with |r| ≤ ln2/2, exp(r) by a degree-7 Taylor polynomial in Estrin form
-/// (relative error ≲ 2e-7, the rounding of f32), 2ⁿ from the exponent
-/// bits. Inputs below −80 are clamped (the result is then ≈ 2e-35, not 0).
+/// exp(x) for x ≤ 0, lane by lane in single precision, for the pair loop,
+/// without a table (so it vectorises): x = n ln2 + r with |r| ≤ ln2/2,
+/// exp(r) by a degree-7 Taylor polynomial in Estrin form (relative error
+/// ≲ 2e-7, the rounding of f32), 2ⁿ built from the exponent bits. Inputs
+/// below −80 are clamped (the result is then ≈ 2e-35, not 0).
 #[inline(always)]
 pub fn exp_neg_lanes_f32(x: [f32; LANES]) -> [f32; LANES] {
     const MAGIC: f32 = 12_582_912.0; // 1.5 · 2²³: adding it rounds to an integer
@@ -201,23 +166,6 @@ mod tests {
         assert!(worst < 2e-11, "{worst}");
         assert_eq!(exp_neg(0.0), 1.0);
         assert!(exp_neg(-1e6) >= 0.0 && exp_neg(-1e6) < 1e-300);
-    }
-
-    #[test]
-    fn lane_exp_matches_libm() {
-        let mut worst: f64 = 0.0;
-        for i in 0..=100_000 / LANES {
-            let x: [f64; LANES] =
-                std::array::from_fn(|l| -12.0 * (i * LANES + l) as f64 / 100_000.0);
-            let e = exp_neg_lanes(x);
-            for l in 0..LANES {
-                worst = worst.max((e[l] - x[l].exp()).abs() / x[l].exp());
-            }
-        }
-        assert!(worst < 1e-14, "{worst}");
-        assert_eq!(exp_neg_lanes([0.0; LANES]), [1.0; LANES]);
-        let tiny = exp_neg_lanes([-1e6; LANES]);
-        assert!(tiny[0] >= 0.0 && tiny[0] < 1e-300, "{}", tiny[0]);
     }
 
     #[test]

@@ -161,13 +161,14 @@ mod tests {
     }
 }
 
-/// Maximum neighbours kept per particle (a uniform lattice has about 33
-/// within κΔx + skin; more than this means particles have clustered, which
+/// Maximum neighbours kept per particle (a uniform lattice has about 36
+/// within κΔx + the 0.3 Δx skin; more than this means particles have clustered, which
 /// the solver reports as a failure).
 pub const MAX_NEIGHBOURS: usize = 96;
 
 /// Per-particle neighbour lists with a fixed stride, built once per step from
-/// the cell grid with radius `support + skin` and reused by all RK stages.
+/// the cell grid, each with its own radius (at most `support + skin`), and
+/// reused by all RK stages.
 #[derive(Clone, Debug, Default)]
 pub struct NeighbourList {
     /// `idx[i * MAX_NEIGHBOURS .. + count[i]]` are the neighbours of i (excluding i),
