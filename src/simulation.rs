@@ -1421,6 +1421,48 @@ mod tests {
         assert_eq!(a.steps(), b.steps());
     }
 
+    /// The lists cut to each neighbourhood's motion (`sort` with a reach)
+    /// still hold, at the end of every step, every particle within the
+    /// support that the rates (fluid) or the extrapolation (walls, inflow
+    /// buffer: fluid neighbours) read: case D at H/Δx = 10 to 0.6 s, past
+    /// the nappe's landing, where it runs at 2–3 m/s beside a reservoir at
+    /// 0.3 m/s; every step that adds or removes no particle is checked.
+    #[test]
+    fn per_neighbourhood_lists_cover_the_support_through_the_step() {
+        let mut s = Scene::builtin("weir").unwrap();
+        s.set_h_over_dx(10.0).unwrap();
+        let mut sim = Simulation::new(s).unwrap();
+        let support2 = sim.prm.kernel.support2;
+        let mut checked = 0;
+        while sim.time() < 0.6 {
+            sim.step_until(0.6).unwrap();
+            if sim.stale {
+                continue;
+            }
+            let p = &sim.p;
+            for i in 0..p.len() {
+                let reads = |j: usize| match p.kind[i] {
+                    Kind::Fluid => true,
+                    Kind::Outflow => false,
+                    _ => p.kind[j] == Kind::Fluid,
+                };
+                let list = sim.nbrs.of(i);
+                for j in (0..p.len()).filter(|&j| j != i && reads(j)) {
+                    let d2 = (p.x[i] - p.x[j]).powi(2) + (p.z[i] - p.z[j]).powi(2);
+                    assert!(
+                        d2 >= support2 || list.contains(&(j as u32)),
+                        "t = {}: {j} ({:?}) within the support of {i} ({:?}) but not in its list",
+                        sim.time(),
+                        p.kind[j],
+                        p.kind[i]
+                    );
+                }
+            }
+            checked += 1;
+        }
+        assert!(checked > 100, "{checked} steps checked");
+    }
+
     #[test]
     fn state_round_trip_continues_bit_exactly() {
         let mut a = Simulation::new(coarse_tank()).unwrap();
