@@ -174,6 +174,25 @@ pub struct Ledger {
     pub stored: u64,
 }
 
+/// Replaces each value of a row-major `nx × nz` cell array (values ≥ 0) by
+/// the largest over the 3 × 3 cells around it: a row pass into `rows`, then
+/// a column pass.
+fn max_over_3x3(v: &mut [f64], nx: usize, nz: usize, rows: &mut Vec<f64>) {
+    rows.clear();
+    rows.extend((0..nx * nz).map(|c| {
+        let (cx, base) = (c % nx, c - c % nx);
+        (cx.saturating_sub(1)..(cx + 2).min(nx))
+            .map(|k| v[base + k])
+            .fold(0.0, f64::max)
+    }));
+    for (c, out) in v.iter_mut().enumerate() {
+        let (cx, cz) = (c % nx, c / nx);
+        *out = (cz.saturating_sub(1)..(cz + 2).min(nz))
+            .map(|k| rows[k * nx + cx])
+            .fold(0.0, f64::max);
+    }
+}
+
 fn build_pool(threads: usize) -> Result<rayon::ThreadPool> {
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -495,32 +514,18 @@ impl Simulation {
         let g = &self.grid;
         let (x, z, u, w) = (&self.p.x, &self.p.z, &self.p.u, &self.p.w);
         let speed = |i: usize| (u[i] * u[i] + w[i] * w[i]).sqrt();
-        // The largest speed in each cell, then over the 3 × 3 cells around
-        // each cell (a row pass, then a column pass).
-        const R: usize = 1;
+        // The largest speed in each cell, then over the 3 × 3 cells around it.
         let (nx, nz) = (g.nx, g.nz);
         let mut cell_speed = std::mem::take(&mut self.cell_speed);
         cell_speed.clear();
-        cell_speed.extend(
-            g.start
-                .windows(2)
-                .map(|r| (r[0]..r[1]).map(speed).fold(0.0, f64::max)),
-        );
-        let mut rows = std::mem::take(&mut self.scratch_cells);
-        rows.clear();
-        rows.extend((0..nx * nz).map(|c| {
-            let (cx, base) = (c % nx, c - c % nx);
-            (cx.saturating_sub(R)..(cx + R + 1).min(nx))
-                .map(|k| cell_speed[base + k])
-                .fold(0.0, f64::max)
-        }));
-        for (c, out) in cell_speed.iter_mut().enumerate() {
-            let (cx, cz) = (c % nx, c / nx);
-            *out = (cz.saturating_sub(R)..(cz + R + 1).min(nz))
-                .map(|k| rows[k * nx + cx])
-                .fold(0.0, f64::max);
+        if reach.is_some() {
+            cell_speed.extend(
+                g.start
+                    .windows(2)
+                    .map(|r| (r[0]..r[1]).map(speed).fold(0.0, f64::max)),
+            );
+            max_over_3x3(&mut cell_speed, nx, nz, &mut self.scratch_cells);
         }
-        self.scratch_cells = rows;
         let radius2 = |i: usize| match reach {
             None => full * full,
             Some(dt) => {
