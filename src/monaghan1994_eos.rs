@@ -59,11 +59,11 @@ impl Eos {
         self.seven
     }
 
-    /// (p, V = m/ρ, c, ρ/c²) of a particle of mass m at density ρ.
+    /// (p, V = m/ρ) of a particle of mass m at density ρ (the pair loop
+    /// derives c and ρ/c² itself, [`EosF32`]).
     #[inline(always)]
-    pub fn derived(&self, rho: f64, m: f64) -> (f64, f64, f64, f64) {
-        let c = self.sound_speed(rho);
-        (self.pressure(rho), m / rho, c, rho / (c * c))
+    pub fn derived(&self, rho: f64, m: f64) -> (f64, f64) {
+        (self.pressure(rho), m / rho)
     }
 
     /// Density from pressure, the inverse of (4). Pressures below −B (which

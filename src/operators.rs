@@ -33,7 +33,7 @@ pub struct Params {
 }
 
 /// Read-only view of the particle state at one Runge–Kutta stage, with the
-/// derived per-particle fields (pressure, volume, sound speed, ρ/c²).
+/// derived per-particle fields (pressure, volume).
 #[derive(Clone, Copy)]
 pub struct View<'a> {
     /// Cell grid (particles sorted by cell).
@@ -58,10 +58,6 @@ pub struct View<'a> {
     pub p: &'a [f64],
     /// Volume m/ρ.
     pub vol: &'a [f64],
-    /// Sound speed (8).
-    pub c: &'a [f64],
-    /// ρ/c².
-    pub roc2: &'a [f64],
     /// The same fields packed per particle.
     pub packed: &'a [Packed],
 }
@@ -93,8 +89,8 @@ impl<'a> View<'a> {
     }
 }
 
-/// A particle's derived fields in double precision: density, pressure,
-/// volume, sound speed and ρ/c².
+/// A wall's or inflow-buffer particle's extrapolated fields in double
+/// precision: density, pressure and volume.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Derived {
     /// ρ.
@@ -103,10 +99,6 @@ pub struct Derived {
     pub p: f64,
     /// V = m/ρ.
     pub vol: f64,
-    /// c.
-    pub c: f64,
-    /// ρ/c².
-    pub roc2: f64,
 }
 
 /// The per-particle fields a pair interaction reads, packed into 32 bytes
@@ -537,8 +529,6 @@ mod tests {
         let rho = rho_of(&p);
         let mass: Vec<f64> = rho.iter().map(|r| r * dx * dx).collect();
         let vol = vec![dx * dx; m];
-        let c_s: Vec<f64> = rho.iter().map(|&r| eos.sound_speed(r)).collect();
-        let roc2: Vec<f64> = rho.iter().zip(&c_s).map(|(r, c)| r / (c * c)).collect();
         let kind = vec![Kind::Fluid; m];
         let kernel = Kernel::new(dx, 3.0);
         let mut grid = CellGrid::new([-0.05, 0.2], [-0.05, 0.2], kernel.support() + 0.25 * dx);
@@ -546,7 +536,7 @@ mod tests {
         grid.sort(&x, &z, &mut order);
         let perm = |v: &Vec<f64>| order.iter().map(|&k| v[k]).collect::<Vec<f64>>();
         let (x, z, p, u, w) = (perm(&x), perm(&z), perm(&p), perm(&u), perm(&w));
-        let (rho, mass, c_s, roc2) = (perm(&rho), perm(&mass), perm(&c_s), perm(&roc2));
+        let (rho, mass) = (perm(&rho), perm(&mass));
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(1)
             .build()
@@ -575,8 +565,6 @@ mod tests {
             kind: &kind,
             p: &p,
             vol: &vol,
-            c: &c_s,
-            roc2: &roc2,
         };
         let prm = Params {
             kernel,

@@ -115,8 +115,6 @@ pub struct Simulation {
     // Derived per-particle fields at the current stage.
     pres: Vec<f64>,
     vol: Vec<f64>,
-    snd: Vec<f64>,
-    roc2: Vec<f64>,
     packed: Vec<Packed>,
     /// Walls' and inflow buffer's extrapolated fields of the stage (double precision).
     extrapolated: Vec<Derived>,
@@ -397,8 +395,6 @@ impl Simulation {
             domain,
             pres: vec![0.0; n],
             vol: vec![0.0; n],
-            snd: vec![0.0; n],
-            roc2: vec![0.0; n],
             packed: vec![Packed::default(); n],
             extrapolated: vec![Derived::default(); n],
             rates: vec![Rates::default(); n],
@@ -564,8 +560,6 @@ impl Simulation {
             kind: &self.p.kind,
             p: &self.pres,
             vol: &self.vol,
-            c: &self.snd,
-            roc2: &self.roc2,
             packed: &self.packed,
         }
     }
@@ -582,31 +576,24 @@ impl Simulation {
                 p.rho[i] = d.rho;
                 self.pres[i] = d.p;
                 self.vol[i] = d.vol;
-                self.snd[i] = d.c;
-                self.roc2[i] = d.roc2;
             }
         }
     }
 
-    /// Fluid and outflow-buffer p, V, c, ρ/c² from ρ (one parallel pass).
+    /// Fluid and outflow-buffer p and V from ρ (one parallel pass).
     fn eos_pass(&mut self) {
         let len = chunk_len(self.p.len());
         let eos = self.eos;
         let p = &self.p;
         self.pool.install(|| {
-            (
-                self.pres.par_chunks_mut(len),
-                self.vol.par_chunks_mut(len),
-                self.snd.par_chunks_mut(len),
-                self.roc2.par_chunks_mut(len),
-            )
+            (self.pres.par_chunks_mut(len), self.vol.par_chunks_mut(len))
                 .into_par_iter()
                 .enumerate()
-                .for_each(|(c, (pres, vol, snd, roc2))| {
+                .for_each(|(c, (pres, vol))| {
                     for k in 0..pres.len() {
                         let i = c * len + k;
                         if matches!(p.kind[i], Kind::Fluid | Kind::Outflow) {
-                            (pres[k], vol[k], snd[k], roc2[k]) = eos.derived(p.rho[i], p.mass[i]);
+                            (pres[k], vol[k]) = eos.derived(p.rho[i], p.mass[i]);
                         }
                     }
                 })
@@ -641,7 +628,7 @@ impl Simulation {
                         for (k, (q, e)) in out.iter_mut().zip(ext.iter_mut()).enumerate() {
                             let i = c * len + k;
                             let kind = v.kind[i];
-                            let d = if kind.is_extrapolated() {
+                            let (rho, vol) = if kind.is_extrapolated() {
                                 let (num, den) = operators::extrapolated_pressure(&v, &prm, i);
                                 let pw = if kind == Kind::Inflow {
                                     // Buffer particles beyond the fluid's reach keep
@@ -657,30 +644,18 @@ impl Simulation {
                                     0.0
                                 };
                                 let rho = eos.density(pw);
-                                let (_, vol, c, roc2) = eos.derived(rho, v.mass[i]);
-                                *e = Derived {
-                                    rho,
-                                    p: pw,
-                                    vol,
-                                    c,
-                                    roc2,
-                                };
-                                *e
+                                let (_, vol) = eos.derived(rho, v.mass[i]);
+                                *e = Derived { rho, p: pw, vol };
+                                (rho, vol)
                             } else {
-                                Derived {
-                                    rho: v.rho[i],
-                                    p: v.p[i],
-                                    vol: v.vol[i],
-                                    c: v.c[i],
-                                    roc2: v.roc2[i],
-                                }
+                                (v.rho[i], v.vol[i])
                             };
                             *q = Packed::new(
                                 [v.x[i], v.z[i]],
                                 [v.u[i], v.w[i]],
-                                d.rho,
+                                rho,
                                 rho0,
-                                d.vol,
+                                vol,
                                 kind == Kind::WallFirst,
                             );
                         }
@@ -731,12 +706,7 @@ impl Simulation {
                     w.par_chunks_mut(len),
                     rho.par_chunks_mut(len),
                 ),
-                (
-                    self.pres.par_chunks_mut(len),
-                    self.vol.par_chunks_mut(len),
-                    self.snd.par_chunks_mut(len),
-                    self.roc2.par_chunks_mut(len),
-                ),
+                (self.pres.par_chunks_mut(len), self.vol.par_chunks_mut(len)),
                 (
                     ax.par_chunks_mut(len),
                     az.par_chunks_mut(len),
@@ -747,45 +717,42 @@ impl Simulation {
             )
                 .into_par_iter()
                 .enumerate()
-                .map(
-                    |(c, ((rates, x, z, u, w, rho), (pres, vol, snd, roc2), acc))| {
-                        let first = c * len;
-                        if compute {
-                            operators::fluid_rates_block(&pv, &prm, first, rates);
+                .map(|(c, ((rates, x, z, u, w, rho), (pres, vol), acc))| {
+                    let first = c * len;
+                    if compute {
+                        operators::fluid_rates_block(&pv, &prm, first, rates);
+                    }
+                    let (ax, az, au, aw, ar) = acc;
+                    let mut pairs = 0u64;
+                    let mut amax2: f64 = 0.0;
+                    for k in 0..rates.len() {
+                        let i = first + k;
+                        let r = &rates[k];
+                        pairs += if compute { r.pairs as u64 } else { 0 };
+                        if kind[i] == Kind::Fluid {
+                            amax2 = amax2.max(r.du * r.du + r.dw * r.dw);
                         }
-                        let (ax, az, au, aw, ar) = acc;
-                        let mut pairs = 0u64;
-                        let mut amax2: f64 = 0.0;
-                        for k in 0..rates.len() {
-                            let i = first + k;
-                            let r = &rates[k];
-                            pairs += if compute { r.pairs as u64 } else { 0 };
-                            if kind[i] == Kind::Fluid {
-                                amax2 = amax2.max(r.du * r.du + r.dw * r.dw);
-                            }
-                            if kind[i].is_extrapolated() {
-                                let d = &ext[i];
-                                (rho[k], pres[k], vol[k], snd[k], roc2[k]) =
-                                    (d.rho, d.p, d.vol, d.c, d.roc2);
-                            }
-                            let Some(st) = stage else { continue };
-                            if !kind[i].moves() {
-                                continue;
-                            }
-                            let s0 = [y0[0][i], y0[1][i], y0[2][i], y0[3][i], y0[4][i]];
-                            st.apply(
-                                [&mut x[k], &mut z[k], &mut u[k], &mut w[k], &mut rho[k]],
-                                [&mut ax[k], &mut az[k], &mut au[k], &mut aw[k], &mut ar[k]],
-                                s0,
-                                r,
-                            );
-                            if !st.is_last() && matches!(kind[i], Kind::Fluid | Kind::Outflow) {
-                                (pres[k], vol[k], snd[k], roc2[k]) = eos.derived(rho[k], mass[i]);
-                            }
+                        if kind[i].is_extrapolated() {
+                            let d = &ext[i];
+                            (rho[k], pres[k], vol[k]) = (d.rho, d.p, d.vol);
                         }
-                        (pairs, amax2)
-                    },
-                )
+                        let Some(st) = stage else { continue };
+                        if !kind[i].moves() {
+                            continue;
+                        }
+                        let s0 = [y0[0][i], y0[1][i], y0[2][i], y0[3][i], y0[4][i]];
+                        st.apply(
+                            [&mut x[k], &mut z[k], &mut u[k], &mut w[k], &mut rho[k]],
+                            [&mut ax[k], &mut az[k], &mut au[k], &mut aw[k], &mut ar[k]],
+                            s0,
+                            r,
+                        );
+                        if !st.is_last() && matches!(kind[i], Kind::Fluid | Kind::Outflow) {
+                            (pres[k], vol[k]) = eos.derived(rho[k], mass[i]);
+                        }
+                    }
+                    (pairs, amax2)
+                })
                 .reduce(|| (0, 0.0), |a, b| (a.0 + b.0, a.1.max(b.1)))
         })
     }
@@ -1046,7 +1013,7 @@ impl Simulation {
         for v in self.y0.iter_mut().chain(self.acc.iter_mut()) {
             v.resize(n, 0.0);
         }
-        for v in [&mut self.pres, &mut self.vol, &mut self.snd, &mut self.roc2] {
+        for v in [&mut self.pres, &mut self.vol] {
             v.resize(n, 0.0);
         }
         self.rates.resize(n, Rates::default());
