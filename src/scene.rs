@@ -98,6 +98,26 @@ fn default_start() -> String {
     "discharge_law".to_string()
 }
 
+impl Weir {
+    /// The foot of the weir's discharge gauge (m): the vertical line x =
+    /// `crest_x` counts the whole flux over the plate, so it runs from
+    /// above down the plate's upstream face to the foot of the wall block
+    /// whose face carries the crest (the bed for a plate standing on it; the
+    /// top of a gate opening under the plate). A particle's cell crosses
+    /// the line gradually, over Δx of travel: a line starting at the crest
+    /// dropped the part of each crossing made below the crest, and read
+    /// 1–3 % low at steady state. Without such a block, the bed.
+    pub fn gauge_foot(&self, walls: &[WallBlock]) -> f64 {
+        let crest = self.bed_z + self.height;
+        walls
+            .iter()
+            .filter(|b| (b.x[0] - self.crest_x).abs() < 1e-9 && (b.z[1] - crest).abs() < 1e-9)
+            .map(|b| b.z[0])
+            .fold(None, |m: Option<f64>, z| Some(m.map_or(z, |m| m.min(z))))
+            .unwrap_or(self.bed_z)
+    }
+}
+
 /// The inflow buffer (Federico et al. 2012, modified): columns of buffer
 /// particles upstream of `x`, moving at U = q / (rows Δx).
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]

@@ -342,7 +342,7 @@ impl Simulation {
             open.lines.push(Line {
                 name: "weir".into(),
                 x: w.crest_x,
-                z: [w.bed_z + w.height, f64::INFINITY],
+                z: [w.gauge_foot(&scene.wall), f64::INFINITY],
             });
             open.window = w.discharge_window;
         } else {
