@@ -161,6 +161,9 @@ pub fn main(args: &[String]) -> Result<()> {
             let (s, _) = runner::run(scene, &opts)?;
             println!("{}", serde_json::to_string_pretty(&s).unwrap_or_default());
             eprintln!("outputs in {}", out.display());
+            if let Some(w) = &s.weir {
+                eprintln!("{w}");
+            }
             match s.stop {
                 Some(e) => Err(e),
                 None => Ok(()),

@@ -41,6 +41,7 @@ pub mod stability_report;
 pub mod state;
 pub mod sweep;
 pub mod validate;
+pub mod weir_answer;
 
 pub use error::{Error, Result};
 pub use scene::Scene;

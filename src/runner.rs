@@ -5,6 +5,7 @@ use crate::error::{Error, Result};
 use crate::particles::Kind;
 use crate::scene::Scene;
 use crate::simulation::{Diagnostics, Ledger, Outputs, Simulation};
+use crate::weir_answer::WeirAnswer;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -39,6 +40,9 @@ pub struct Summary {
     pub t_end: f64,
     /// t_end in t* = t sqrt(g/H).
     pub t_star_end: f64,
+    /// Weir scenes: head, gauged discharge and Cd over the last window, and
+    /// whether the flow had settled there (null without a weir).
+    pub weir: Option<crate::weir_answer::WeirAnswer>,
     /// [E_pot(end) − E_pot(0)] / E_pot(0).
     pub e_pot_drift: f64,
     /// max over the run of max |ρ − ρ0|/ρ0 over the fluid (sampled at outputs).
@@ -216,10 +220,98 @@ impl Progress {
     }
 }
 
-/// The charts of a run: E_pot drift against t* (the paper's Fig. 3) and the
-/// final particles coloured by p/(ρ0 g H).
-fn write_run_charts(scene: &Scene, sim: &Simulation, series: &[Sample], dir: &Path) -> Result<()> {
+/// The weir chart of a run: head and gauged discharge against time, with
+/// the inflow and (12)'s head for it marked, and the answer's window.
+fn write_weir_chart(
+    scene: &Scene,
+    series: &[Sample],
+    answer: &WeirAnswer,
+    path: &Path,
+) -> Result<()> {
     use crate::io::plot::{Chart, Series, Style, PALETTE};
+    let Some(w) = &scene.weir else { return Ok(()) };
+    let t: Vec<f64> = series.iter().map(|s| s.d.t).collect();
+    let t_end = t.last().copied().unwrap_or(0.0);
+    let mut c = Chart::new(
+        &format!(
+            "{}: head and discharge, Cd {:+.1} % vs (12)",
+            scene.name,
+            100.0 * answer.cd_error,
+        ),
+        "t (s)",
+        "head (m), discharge per width (m2/s)",
+    );
+    let col = |f: fn(&Sample) -> f64| series.iter().map(f).collect::<Vec<f64>>();
+    c.add(Series::new(
+        "weir head",
+        t.clone(),
+        col(|s| s.o.weir_head),
+        PALETTE[0],
+        Style::Line { width: 2 },
+    ));
+    c.add(Series::new(
+        "weir discharge (gauge)",
+        t.clone(),
+        col(|s| s.o.weir_discharge),
+        PALETTE[1],
+        Style::Line { width: 2 },
+    ));
+    if let Some(f) = &scene.inflow {
+        let h_law = crate::scene::rehbock_head(scene.physics.g, w.height, f.q);
+        c.add(Series::new(
+            &format!("head of (12) for the inflow: {h_law:.4} m"),
+            vec![0.0, t_end],
+            vec![h_law; 2],
+            PALETTE[0],
+            Style::Dashed { width: 1 },
+        ));
+        c.add(Series::new(
+            &format!("inflow q = {:.4} m2/s", f.q),
+            vec![0.0, t_end],
+            vec![f.q; 2],
+            PALETTE[1],
+            Style::Dashed { width: 1 },
+        ));
+    }
+    c.add(Series::new(
+        "answer: window means",
+        answer.window.to_vec(),
+        vec![answer.head; 2],
+        PALETTE[2],
+        Style::LineMarkers {
+            width: 3,
+            radius: 3,
+        },
+    ));
+    c.add(Series::new(
+        "",
+        answer.window.to_vec(),
+        vec![answer.discharge; 2],
+        PALETTE[2],
+        Style::LineMarkers {
+            width: 3,
+            radius: 3,
+        },
+    ));
+    c.save_png(path)
+        .map_err(|e| Error::Io(format!("{}: {e}", path.display())))
+}
+
+/// The charts of a run: for a weir scene its head and discharge against
+/// time ([`write_weir_chart`]), otherwise the E_pot drift against t* (the
+/// paper's Fig. 3); and the final particles coloured by p/(ρ0 g H).
+fn write_run_charts(
+    scene: &Scene,
+    sim: &Simulation,
+    series: &[Sample],
+    answer: Option<&WeirAnswer>,
+    dir: &Path,
+) -> Result<()> {
+    use crate::io::plot::{Chart, Series, Style, PALETTE};
+    if let Some(a) = answer {
+        write_weir_chart(scene, series, a, &dir.join("weir_head_discharge.png"))?;
+        return particles_chart(scene, sim, dir);
+    }
     let e0 = series.first().map(|d| d.d.e_pot).unwrap_or(1.0);
     let (x, y): (Vec<f64>, Vec<f64>) = series
         .iter()
@@ -240,6 +332,11 @@ fn write_run_charts(scene: &Scene, sim: &Simulation, series: &[Sample], dir: &Pa
     let path = dir.join("e_pot_drift.png");
     c.save_png(&path)
         .map_err(|e| Error::Io(format!("{}: {e}", path.display())))?;
+    particles_chart(scene, sim, dir)
+}
+
+/// The final particles coloured by p/(ρ0 g H).
+fn particles_chart(scene: &Scene, sim: &Simulation, dir: &Path) -> Result<()> {
     let p = sim.particles();
     let rho_g_h = scene.physics.rho0 * scene.physics.g * scene.resolution.reference_depth;
     let (mut xs, mut zs, mut vs) = (Vec::new(), Vec::new(), Vec::new());
@@ -369,8 +466,18 @@ pub fn run(scene: Scene, opts: &RunOptions) -> Result<(Summary, Vec<Sample>)> {
     let n_all = sim.particles().len();
     let steps = sim.steps().max(1);
     let fluid = sim.particles().count(Kind::Fluid);
+    let weir = scene.weir.as_ref().map(|w| {
+        crate::weir_answer::answer(
+            &series,
+            crate::weir_answer::SETTLE_WINDOW,
+            w.height,
+            scene.physics.g,
+            scene.outflow.is_some(),
+        )
+    });
     let summary = Summary {
         scene: scene.name.clone(),
+        weir,
         h_over_dx: scene.resolution.reference_depth / sim.dx(),
         dx: sim.dx(),
         hydrostatic_correction: scene.scheme.hydrostatic_correction,
@@ -399,7 +506,7 @@ pub fn run(scene: Scene, opts: &RunOptions) -> Result<(Summary, Vec<Sample>)> {
         stop: error,
     };
     if let Some(dir) = &opts.out {
-        write_run_charts(&scene, &sim, &series, dir)?;
+        write_run_charts(&scene, &sim, &series, summary.weir.as_ref(), dir)?;
         let json = serde_json::to_string_pretty(&summary).map_err(|e| Error::Io(e.to_string()))?;
         std::fs::write(dir.join("summary.json"), json)?;
     }
