@@ -10,6 +10,8 @@ const USAGE: &str = "usage: weirsph <verb> [args]
                         [--no-density-diffusion] [--cfl C] [--threads N] [--snapshots] [--quiet]
   bench [--steps N] [--cases tank@60,weir@40,…] [--threads N] [--out DIR]
   sweep <tank|drain|weir> [--ladder 10,15,20] [--t-end S] [--out DIR]
+  sweep heads [--heads 0.1,0.2,0.33,0.5,0.73,1.0] [--ladder 10,20,40] [--t-end MAX] [--threads N] [--out DIR]
+                          the rating curve: each run until settled (default t-end 20 s at most)
   sweep domain [--h-over-dx 20] [--t-end 5] [--out DIR]   case D on trimmed domains (means over the last 1 s)
   sweep stability [--quick] [--t-end S] [--threads N] [--out DIR]   (default 1 thread, target/sweep/stability)
   fmu [--out PATH]        build the FMI 2.0 co-simulation FMU (default target/fmu/weirsph.fmu)
@@ -31,6 +33,7 @@ struct Flags {
     steps: Option<u64>,
     cases: Option<String>,
     ladder: Option<String>,
+    heads: Option<String>,
     cfl: Option<f64>,
     quick: bool,
 }
@@ -67,6 +70,15 @@ fn parse(args: &[String]) -> Result<Flags> {
                     it.next()
                         .ok_or_else(|| {
                             Error::Input("--ladder needs H/dx values, e.g. 10,20,40".into())
+                        })?
+                        .clone(),
+                )
+            }
+            "--heads" => {
+                f.heads = Some(
+                    it.next()
+                        .ok_or_else(|| {
+                            Error::Input("--heads needs h/w values, e.g. 0.2,0.5".into())
                         })?
                         .clone(),
                 )
@@ -125,6 +137,56 @@ fn stability(f: &Flags) -> Result<()> {
         println!("{g}: {n}");
     }
     eprintln!("stability outputs in {}", o.out.display());
+    Ok(())
+}
+
+/// A comma-separated list of positive numbers.
+fn list(flag: &str, v: &str) -> Result<Vec<f64>> {
+    v.split(',')
+        .map(|x| {
+            x.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite() && *x > 0.0)
+                .ok_or_else(|| Error::Input(format!("{flag}: `{x}` is not a positive number")))
+        })
+        .collect()
+}
+
+/// `sweep heads`: the rating curve.
+fn heads(f: &Flags, ladder: Vec<f64>) -> Result<()> {
+    let o = crate::rating_curve::HeadsOptions {
+        heads: match &f.heads {
+            Some(h) => list("--heads", h)?,
+            None => crate::rating_curve::DEFAULT_HEADS.to_vec(),
+        },
+        ladder,
+        t_max: f.t_end.unwrap_or(20.0),
+        out: f
+            .out
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("out/sweep-heads")),
+        threads: f.threads,
+        progress: !f.quiet,
+    };
+    let rows = crate::rating_curve::run(&o)?;
+    for r in &rows {
+        println!(
+            "h/w={} H/dx={} head={:.4} q={:.4} Cd={:.4} (12)={:.4} err={:+.2}% settled={} t={:.1}s wall={:.1}s {}",
+            r.h_over_w,
+            r.h_over_dx,
+            r.answer.head,
+            r.answer.discharge,
+            r.answer.cd,
+            r.answer.cd_law,
+            100.0 * r.answer.cd_error,
+            r.answer.settled,
+            r.t_end,
+            r.wall_s,
+            r.failure.clone().unwrap_or_default()
+        );
+    }
+    eprintln!("sweep outputs in {}", o.out.display());
     Ok(())
 }
 
@@ -251,15 +313,13 @@ pub fn main(args: &[String]) -> Result<()> {
                 return stability(&f);
             }
             let ladder = match &f.ladder {
-                Some(l) => l
-                    .split(',')
-                    .map(|v| {
-                        v.parse::<f64>()
-                            .map_err(|_| Error::Input(format!("--ladder: bad H/dx `{v}`")))
-                    })
-                    .collect::<Result<Vec<f64>>>()?,
+                Some(l) => list("--ladder", l)?,
+                None if case == "heads" => crate::rating_curve::DEFAULT_LADDER.to_vec(),
                 None => crate::sweep::default_ladder(&case),
             };
+            if case == "heads" {
+                return heads(&f, ladder);
+            }
             let o = crate::sweep::SweepOptions {
                 out: f
                     .out

@@ -31,6 +31,7 @@ pub mod neighbours;
 pub mod open_boundaries;
 pub mod operators;
 pub mod particles;
+pub mod rating_curve;
 pub mod reference;
 pub mod rk4;
 pub mod runner;
