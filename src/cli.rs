@@ -12,6 +12,8 @@ const USAGE: &str = "usage: weirsph <verb> [args]
   sweep <tank|drain|weir> [--ladder 10,15,20] [--t-end S] [--out DIR]
   sweep heads [--heads 0.1,0.2,0.33,0.5,0.73,1.0] [--ladder 10,20,40] [--t-end MAX] [--threads N] [--out DIR]
                           the rating curve: each run until settled (default t-end 20 s at most)
+  sweep envelope [--heads 0.1,0.2,0.33,0.5,0.73,1.0] [--ladder 10,15,20,40] [--t-end 30] [--steady-only]
+                          robustness: steady runs and a flood wave, a step, dry-and-rewet through set_inflow
   sweep domain [--h-over-dx 20] [--t-end 5] [--out DIR]   case D on trimmed domains (means over the last 1 s)
   sweep stability [--quick] [--t-end S] [--threads N] [--out DIR]   (default 1 thread, target/sweep/stability)
   fmu [--out PATH]        build the FMI 2.0 co-simulation FMU (default target/fmu/weirsph.fmu)
@@ -36,6 +38,7 @@ struct Flags {
     heads: Option<String>,
     cfl: Option<f64>,
     quick: bool,
+    steady_only: bool,
 }
 
 fn parse(args: &[String]) -> Result<Flags> {
@@ -65,6 +68,7 @@ fn parse(args: &[String]) -> Result<Flags> {
             "--snapshots" => f.snapshots = true,
             "--quiet" => f.quiet = true,
             "--quick" => f.quick = true,
+            "--steady-only" => f.steady_only = true,
             "--ladder" => {
                 f.ladder = Some(
                     it.next()
@@ -151,6 +155,34 @@ fn list(flag: &str, v: &str) -> Result<Vec<f64>> {
                 .ok_or_else(|| Error::Input(format!("{flag}: `{x}` is not a positive number")))
         })
         .collect()
+}
+
+/// `sweep envelope`: the robustness matrix.
+fn envelope(f: &Flags) -> Result<()> {
+    let o = crate::envelope::EnvelopeOptions {
+        heads: match &f.heads {
+            Some(h) => list("--heads", h)?,
+            None => crate::rating_curve::DEFAULT_HEADS.to_vec(),
+        },
+        ladder: match &f.ladder {
+            Some(l) => list("--ladder", l)?,
+            None => vec![10.0, 15.0, 20.0, 40.0],
+        },
+        t_steady: f.t_end.unwrap_or(30.0),
+        unsteady: !f.steady_only,
+        out: f
+            .out
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("out/sweep-envelope")),
+        threads: f.threads,
+        progress: !f.quiet,
+    };
+    let rows = crate::envelope::run(&o)?;
+    let stopped = rows.iter().filter(|r| r.failure.is_some()).count();
+    println!("{} runs, {} stopped", rows.len(), stopped);
+    print!("{}", crate::envelope::table(&rows, &o));
+    eprintln!("sweep outputs in {}", o.out.display());
+    Ok(())
 }
 
 /// `sweep heads`: the rating curve.
@@ -319,6 +351,9 @@ pub fn main(args: &[String]) -> Result<()> {
             };
             if case == "heads" {
                 return heads(&f, ladder);
+            }
+            if case == "envelope" {
+                return envelope(&f);
             }
             let o = crate::sweep::SweepOptions {
                 out: f

@@ -18,6 +18,7 @@ pub mod bench;
 pub mod cli;
 pub mod colagrossi2003_kernel;
 pub mod domain_study;
+pub mod envelope;
 pub mod error;
 pub mod ferrari2009_diffusion;
 pub mod ffi;

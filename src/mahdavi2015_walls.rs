@@ -70,6 +70,9 @@ pub struct WallNode {
     /// ½ on a face, ¾ or ¼ at corners): its mass is `weight · ρ0 Δx²`, so
     /// fluid cells and dummy cells tile the plane without overlap.
     pub weight: f64,
+    /// Outward unit normal of a first-layer node, the direction of its
+    /// repulsion (zero for the inner layers).
+    pub normal: [f64; 2],
 }
 
 /// Fraction of the cell of side `dx` centred at (x, z) inside the solids (4 × 4 samples).
@@ -190,6 +193,11 @@ pub fn generate(walls: &[WallBlock], dx: f64, layers: usize, offset: f64) -> Vec
                     z,
                     first: k == 1,
                     weight: cell_fraction(walls, x, z, dx),
+                    normal: if k == 1 {
+                        outward_normal(&outside, x, z, dx)
+                    } else {
+                        [0.0, 0.0]
+                    },
                 });
             }
         }
@@ -198,17 +206,39 @@ pub fn generate(walls: &[WallBlock], dx: f64, layers: usize, offset: f64) -> Vec
 }
 
 /// Soft repulsion of a first-layer node on a fluid particle at squared
-/// distance `r2`: returns the factor `f` such that the acceleration is
-/// `f · x_ij` (x_ij from the wall node to the particle), with magnitude
-/// `a_max (1 − r/r0)²` for r < r0 and zero beyond.
+/// distance `r2`: the magnitude `a_max (1 − r/r0)²` for r < r0, zero beyond.
+/// It acts along the node's outward wall normal ([`WallNode::normal`]), not
+/// along x_ij: a particle that has got behind a node (an impact into a
+/// concave corner, at coarse resolution) is pushed back out of the wall,
+/// where a radial push would drive it deeper.
 #[inline(always)]
 pub fn repulsion(r2: f64, r0: f64, a_max: f64) -> f64 {
     if r2 >= r0 * r0 || r2 <= 0.0 {
         return 0.0;
     }
-    let r = r2.sqrt();
-    let q = 1.0 - r / r0;
-    a_max * q * q / r
+    let q = 1.0 - r2.sqrt() / r0;
+    a_max * q * q
+}
+
+/// The outward normal of a first-layer node at (x, z): the normalised sum
+/// of the lattice directions whose first step leaves the solid (on a face,
+/// the face's normal; at a corner, the diagonal; under a 45° bevel, the
+/// bevel's).
+fn outward_normal(outside: &dyn Fn(f64, f64) -> bool, x: f64, z: f64, dx: f64) -> [f64; 2] {
+    let (mut nx, mut nz) = (0.0, 0.0);
+    for (ux, uz) in DIRS {
+        if outside(x + ux * dx, z + uz * dx) {
+            let l = (ux * ux + uz * uz).sqrt();
+            nx += ux / l;
+            nz += uz / l;
+        }
+    }
+    let l = (nx * nx + nz * nz).sqrt();
+    if l > 0.0 {
+        [nx / l, nz / l]
+    } else {
+        [0.0, 0.0]
+    }
 }
 
 #[cfg(test)]
@@ -316,9 +346,76 @@ mod tests {
 
     #[test]
     fn repulsion_is_compact_and_grows_toward_the_wall() {
-        assert_eq!(repulsion(1.0, 0.5, 10.0), 0.0);
-        let a = repulsion(0.1f64.powi(2), 0.5, 10.0) * 0.1;
-        let b = repulsion(0.3f64.powi(2), 0.5, 10.0) * 0.3;
+        assert_eq!(repulsion(0.25, 0.5, 10.0), 0.0);
+        let a = repulsion(0.1f64.powi(2), 0.5, 10.0);
+        let b = repulsion(0.3f64.powi(2), 0.5, 10.0);
         assert!(a > b && b > 0.0);
+        assert!((repulsion(1e-12, 0.5, 10.0) - 10.0).abs() < 1e-4);
+    }
+
+    #[test]
+    fn first_layer_normals_point_out_of_the_solid() {
+        // A bed with a plate standing on it (a concave corner at (1, 0))
+        // and a bevelled crest.
+        let walls = vec![
+            WallBlock {
+                x: [-1.0, 3.0],
+                z: [-1.0, 0.0],
+                anchor: None,
+                bevel: false,
+            },
+            WallBlock {
+                x: [1.0, 1.2],
+                z: [0.0, 0.5],
+                anchor: Some([1.0, 0.5]),
+                bevel: true,
+            },
+        ];
+        let dx = 0.05;
+        let nodes = generate(&walls, dx, 3, 0.5);
+        let first: Vec<&WallNode> = nodes.iter().filter(|n| n.first).collect();
+        assert!(first.len() > 50);
+        for n in &first {
+            let l = (n.normal[0].powi(2) + n.normal[1].powi(2)).sqrt();
+            assert!((l - 1.0).abs() < 1e-12, "{n:?}");
+            // One step along the normal leaves the solid.
+            assert!(
+                !inside_any(&walls, n.x + n.normal[0] * dx, n.z + n.normal[1] * dx, 0.0),
+                "{n:?}"
+            );
+        }
+        let near = |x: f64, z: f64| {
+            first
+                .iter()
+                .min_by(|a, b| {
+                    let da = (a.x - x).powi(2) + (a.z - z).powi(2);
+                    let db = (b.x - x).powi(2) + (b.z - z).powi(2);
+                    da.partial_cmp(&db).unwrap()
+                })
+                .unwrap()
+                .normal
+        };
+        let bed = near(0.5, 0.0);
+        assert!(bed[0].abs() < 1e-12 && bed[1] == 1.0, "{bed:?}");
+        let upstream_face = near(1.0, 0.25);
+        assert!(upstream_face[0] == -1.0 && upstream_face[1].abs() < 1e-12);
+        let downstream_face = near(1.2, 0.1);
+        assert!(downstream_face[0] == 1.0, "{downstream_face:?}");
+        // The concave foot of the downstream face: out along the diagonal.
+        let foot = near(1.2 - 0.5 * dx, -0.5 * dx);
+        let d = std::f64::consts::FRAC_1_SQRT_2;
+        assert!(
+            (foot[0] - d).abs() < 1e-12 && (foot[1] - d).abs() < 1e-12,
+            "{foot:?}"
+        );
+        // Its neighbours on the face and on the bed lean towards it.
+        let above = near(1.2 - 0.5 * dx, 0.5 * dx);
+        let beside = near(1.2 + 0.5 * dx, -0.5 * dx);
+        assert!(above[0] > 0.9 && above[1] > 0.3, "{above:?}");
+        assert!(beside[1] > 0.9 && beside[0] > 0.3, "{beside:?}");
+        assert!(nodes
+            .iter()
+            .filter(|n| !n.first)
+            .all(|n| n.normal == [0.0, 0.0]));
     }
 }

@@ -238,6 +238,23 @@ pub fn outflow_after_step(
     (entered, removed)
 }
 
+/// Backflow through the inflow boundary: fluid upstream of the buffer's
+/// inlet edge `edge` has left the model there and is marked for removal;
+/// returns how many. It happens when the reservoir stands above the
+/// requested inflow depth (a master lowering h_in with q faster than the
+/// reservoir drains): the water above the buffer then runs back over it,
+/// and before this it ran out of the domain and stopped the run.
+pub fn backflow_after_step(p: &Particles, edge: f64, keep: &mut [bool]) -> usize {
+    let mut removed = 0;
+    for i in 0..p.len() {
+        if keep[i] && p.kind[i] == Kind::Fluid && p.x[i] < edge {
+            keep[i] = false;
+            removed += 1;
+        }
+    }
+    removed
+}
+
 /// Marks fluid and outflow particles inside any sink rectangle; returns how many.
 pub fn sinks_after_step(p: &Particles, sinks: &[crate::scene::Sink], keep: &mut [bool]) -> usize {
     let mut removed = 0;
@@ -268,6 +285,18 @@ mod tests {
             depth: 0.5,
             columns: 4,
         }
+    }
+
+    #[test]
+    fn fluid_upstream_of_the_inlet_edge_leaves_and_nothing_else() {
+        let mut p = Particles::default();
+        p.push(0.05, 0.4, -0.1, 0.0, 1000.0, 0.1, Kind::Fluid, 0);
+        p.push(0.15, 0.4, -0.1, 0.0, 1000.0, 0.1, Kind::Fluid, 1);
+        p.push(0.05, 0.1, 0.2, 0.0, 1000.0, 0.1, Kind::Inflow, 2);
+        p.push(0.05, -0.1, 0.0, 0.0, 1000.0, 0.1, Kind::Wall, 3);
+        let mut keep = vec![true; 4];
+        assert_eq!(backflow_after_step(&p, 0.1, &mut keep), 1);
+        assert_eq!(keep, [false, true, true, true]);
     }
 
     #[test]

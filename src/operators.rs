@@ -268,11 +268,14 @@ pub fn fluid_rates<const SEVEN: bool>(v: &PairView, prm: &Params, i: usize) -> R
             inside_count[l] += inside as u32;
             let f = if inside { f0 * ex[l] } else { 0.0 };
             let first = q.vol[l].is_sign_negative();
+            // A first-layer wall particle carries its outward normal in the
+            // velocity slots (walls are at rest).
+            let (uj, wj) = if first { (0.0, 0.0) } else { (q.u[l], q.w[l]) };
             let vol_j = q.vol[l].abs();
             let (rho_j, p_j, roc2_j) = eos.fields::<SEVEN>(q.dev[l]);
             let r = r2.sqrt();
             // Continuity: ρ_i Σ V_j (u_i − u_j)·∇_i W_ij.
-            div[l] += vol_j * ((ui - q.u[l]) * dx[l] + (wi - q.w[l]) * dz[l]) * f;
+            div[l] += vol_j * ((ui - uj) * dx[l] + (wi - wj) * dz[l]) * f;
             // Diffusion, n_ij·∇_i W_ij = −F r (n_ij = −x_ij / r), with Π_ij (9)
             // (`ferrari2009_diffusion` has the same terms as small functions).
             let pi = half_g * (roc2_i + roc2_j) * dz[l];
@@ -283,13 +286,13 @@ pub fn fluid_rates<const SEVEN: bool>(v: &PairView, prm: &Params, i: usize) -> R
             let ff = (vol_i2 + vol_j * vol_j) * pt * f;
             ax[l] += ff * dx[l];
             az[l] += ff * dz[l];
-            // Repulsion from first-layer wall particles (mahdavi2015_walls::repulsion).
+            // Repulsion from first-layer wall particles along their outward
+            // normal (mahdavi2015_walls::repulsion).
             let near = first && r2 < r02 && r2 > 0.0;
             let s = 1.0 - r * inv_r0;
-            let rs = if r2 > 0.0 { r } else { 1.0 };
-            let fr = if near { a_rep * s * s / rs } else { 0.0 };
-            rx[l] += fr * dx[l];
-            rz[l] += fr * dz[l];
+            let fr = if near { a_rep * s * s } else { 0.0 };
+            rx[l] += fr * q.u[l];
+            rz[l] += fr * q.w[l];
         }
     }
     let sum = lane_sum;
@@ -368,8 +371,10 @@ fn fluid_rates_reference(v: &PairView, prm: &Params, i: usize) -> Rates {
         pairs += 1;
         let gf = k.grad_factor(r2);
         let vol_j = q.vol;
-        // Continuity: ρ_i Σ V_j (u_i − u_j)·∇_i W_ij.
-        div += vol_j * ((ui - q.u) * dx + (wi - q.w) * dz) * gf;
+        // Continuity: ρ_i Σ V_j (u_i − u_j)·∇_i W_ij (a first-layer wall
+        // particle is at rest; its velocity slots hold its normal).
+        let (uj, wj) = if q.first { (0.0, 0.0) } else { (q.u, q.w) };
+        div += vol_j * ((ui - uj) * dx + (wi - wj) * dz) * gf;
         // Diffusion, n_ij·∇_i W_ij = −F r (n_ij = −x_ij / r), with Π_ij (9)
         // (`ferrari2009_diffusion` has the same terms as small functions).
         let pi = half_g * (roc2_i + q.roc2) * (zi - q.z);
@@ -381,8 +386,8 @@ fn fluid_rates_reference(v: &PairView, prm: &Params, i: usize) -> Rates {
         az += ff * dz;
         if q.first && prm.repulsion {
             let fr = repulsion(r2, prm.repulsion_r0, prm.repulsion_a);
-            rx += fr * dx;
-            rz += fr * dz;
+            rx += fr * q.u;
+            rz += fr * q.w;
         }
     }
     let inv_m = 1.0 / v.mass[i];

@@ -50,30 +50,41 @@ pub fn cd_law(h: f64, w: f64) -> f64 {
 /// crest) stays 0.42 m from the inflow; the outflow lies max(0.38 m, 1.75 h)
 /// past the plate, so that the nappe lands before it. No probes.
 pub fn scene_for_head(h_over_w: f64, h_over_dx: f64) -> Result<Scene> {
-    if !(h_over_w.is_finite() && h_over_w > 0.0 && h_over_w <= 2.0) {
-        return Err(Error::Input(format!(
-            "h/w must lie in (0, 2], got {h_over_w}"
-        )));
+    flume(h_over_w, h_over_w, h_over_dx)
+}
+
+/// The flume of [`scene_for_head`] laid out for the head `geometry_h_over_w`
+/// (crest and outflow positions, H = w + that head), started at the head
+/// `start_h_over_w` (its q from (12), depth and discharge-law start): the
+/// scene of an unsteady run whose heads reach `geometry_h_over_w`.
+pub fn flume(start_h_over_w: f64, geometry_h_over_w: f64, h_over_dx: f64) -> Result<Scene> {
+    for r in [start_h_over_w, geometry_h_over_w] {
+        if !(r.is_finite() && r > 0.0 && r <= 2.0) {
+            return Err(Error::Input(format!("h/w must lie in (0, 2], got {r}")));
+        }
     }
     let mut s = Scene::builtin("weir")?;
     let g = s.physics.g;
-    let h = h_over_w * W;
-    let q = rehbock_discharge(g, W, h);
+    let hg = geometry_h_over_w * W;
+    let h = start_h_over_w * W;
     let x_in = s.inflow.as_ref().map_or(0.2, |f| f.x);
-    let crest = (x_in + INFLOW_TO_GAUGE + 4.0 * h).max(1.5);
+    let crest = (x_in + INFLOW_TO_GAUGE + 4.0 * hg).max(1.5);
     if let Some(f) = &mut s.inflow {
-        f.q = q;
+        f.q = rehbock_discharge(g, W, h);
     }
-    s.name = format!("weir-h{h_over_w}");
-    s.description = format!("Sharp-crested weir, h/w = {h_over_w} (h = {h:.4} m, w = {W} m)");
+    s.name = format!("weir-h{start_h_over_w}");
+    s.description = format!("Sharp-crested weir, h/w = {start_h_over_w} (h = {h:.4} m, w = {W} m)");
     s.probe.clear();
     s.set_weir(W, crest)?;
-    let thick = 0.12;
-    s.set_flume_length(crest + thick + (1.75 * h).max(0.38) - x_in)?;
-    if let Some(d) = &mut s.domain {
-        d.z[1] = d.z[1].max(W + h + 0.3);
+    if let Some(wr) = &mut s.weir {
+        wr.head_gauge_x = Some(crest - 4.0 * hg);
     }
-    s.resolution.reference_depth = W + h;
+    let thick = 0.12;
+    s.set_flume_length(crest + thick + (1.75 * hg).max(0.38) - x_in)?;
+    if let Some(d) = &mut s.domain {
+        d.z[1] = d.z[1].max(W + hg + 0.3);
+    }
+    s.resolution.reference_depth = W + hg;
     s.set_h_over_dx(h_over_dx)?;
     s.time.snapshot_interval = None;
     s.validate()?;

@@ -134,6 +134,9 @@ pub struct Simulation {
     total_pairs: u64,
     threads: usize,
     pool: std::sync::Arc<rayon::ThreadPool>,
+    /// Outward normal of each wall particle by id (ids 0.. are the walls):
+    /// the direction of the first layer's repulsion.
+    wall_normal: Vec<[f64; 2]>,
     open: Open,
     /// Particles were added or removed since the last sort.
     stale: bool,
@@ -237,6 +240,8 @@ impl Simulation {
         let mut p = Particles::default();
         let mass = ph.rho0 * dx * dx;
         let mut id = 0u64;
+        // Wall ids are 0.. in generation order: the repulsion normals by id.
+        let mut wall_normal: Vec<[f64; 2]> = Vec::new();
         // Wall nodes farther than the support from the domain never meet fluid.
         let reach = support + dx;
         for n in walls::generate(&scene.wall, dx, s.wall_layers, s.wall_offset) {
@@ -249,6 +254,7 @@ impl Simulation {
             }
             let kind = if n.first { Kind::WallFirst } else { Kind::Wall };
             p.push(n.x, n.z, 0.0, 0.0, ph.rho0, n.weight * mass, kind, id);
+            wall_normal.push(n.normal);
             id += 1;
         }
         let q_law = scene
@@ -410,6 +416,7 @@ impl Simulation {
             total_pairs: 0,
             threads,
             pool: std::sync::Arc::new(build_pool(threads)?),
+            wall_normal,
             open,
             stale: false,
         };
@@ -619,6 +626,7 @@ impl Simulation {
         let mut extrapolated = std::mem::take(&mut self.extrapolated);
         {
             let v = self.view();
+            let (normals, ids) = (&self.wall_normal, &self.p.id);
             self.pool.install(|| {
                 packed
                     .par_chunks_mut(len)
@@ -650,9 +658,16 @@ impl Simulation {
                             } else {
                                 (v.rho[i], v.vol[i])
                             };
+                            // A first-layer wall particle (at rest) carries
+                            // its repulsion's direction in the velocity slots.
+                            let vel = if kind == Kind::WallFirst {
+                                normals.get(ids[i] as usize).copied().unwrap_or([0.0; 2])
+                            } else {
+                                [v.u[i], v.w[i]]
+                            };
                             *q = Packed::new(
                                 [v.x[i], v.z[i]],
-                                [v.u[i], v.w[i]],
+                                vel,
                                 rho,
                                 rho0,
                                 vol,
@@ -926,6 +941,9 @@ impl Simulation {
             removed += rem;
         }
         removed += ob::sinks_after_step(&self.p, &self.scene.sink, &mut keep);
+        if let Some(inf) = &self.open.inflow {
+            removed += ob::backflow_after_step(&self.p, inf.edge(), &mut keep);
+        }
         if removed > 0 {
             self.p.retain(&keep);
             self.open.removed += removed as u64;
