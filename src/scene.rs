@@ -264,6 +264,20 @@ pub struct Scheme {
     pub repulsion_strength: f64,
     /// Stop the run if |ρ − ρ0|/ρ0 exceeds this anywhere in the fluid.
     pub max_density_deviation: f64,
+    /// Particle budget: a simulation whose estimated particle count at the
+    /// start ([`Scene::estimated_particles`]: fluid blocks, inflow buffer
+    /// and wall layers, from the geometry alone) exceeds it is refused
+    /// before anything is allocated, with an error on
+    /// `resolution.h_over_dx` (or `resolution.dx`) naming the estimate and
+    /// the finest H/Δx within the budget. Measured about 0.7 kB per
+    /// particle (peak RSS of `weir` at H/Δx = 160 and 250, 67 k and 161 k
+    /// particles, 1 and 2 threads), so the default 200 000 holds one
+    /// simulation near 150 MB at the start and within about 300 MB as the
+    /// flume downstream fills (case D: +25 % particles) and the particle
+    /// arrays grow; a step then takes about 0.1 s on 2 cores. The finest
+    /// resolution it allows for `weir` is H/Δx = 275 (the FMU's declared
+    /// maximum of `h_over_dx`).
+    pub max_particles: usize,
 }
 
 impl Default for Scheme {
@@ -280,9 +294,16 @@ impl Default for Scheme {
             repulsion_radius: 1.0,
             repulsion_strength: 0.05,
             max_density_deviation: 0.1,
+            max_particles: DEFAULT_MAX_PARTICLES,
         }
     }
 }
+
+/// Default particle budget `scheme.max_particles` (see there).
+pub const DEFAULT_MAX_PARTICLES: usize = 200_000;
+
+/// The coarsest resolution a scene accepts, H/Δx ≥ 2.
+pub const MIN_H_OVER_DX: f64 = 2.0;
 
 /// Time control.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -661,10 +682,12 @@ impl Scene {
         }
         if let Some(HOverDx::Value(n)) = r.h_over_dx {
             pos(n, "resolution.h_over_dx")?;
-            if !(2.0..=2000.0).contains(&n) {
+            if n < MIN_H_OVER_DX {
                 return Err(scene_err(
                     "resolution.h_over_dx",
-                    format!("must be within 2..2000, got {n}"),
+                    format!(
+                        "must be ≥ {MIN_H_OVER_DX} (the finest is bounded by scheme.max_particles), got {n}"
+                    ),
                 ));
             }
         }
@@ -720,6 +743,9 @@ impl Scene {
             return Err(scene_err("scheme.repulsion_strength", "must be ≥ 0"));
         }
         pos(s.max_density_deviation, "scheme.max_density_deviation")?;
+        if s.max_particles == 0 {
+            return Err(scene_err("scheme.max_particles", "must be ≥ 1"));
+        }
         let t = &self.time;
         match (t.t_end, t.t_star_end) {
             (Some(v), _) => pos(v, "time.t_end")?,
@@ -841,19 +867,142 @@ impl Scene {
                 ));
             }
         }
-        let dx = self.dx();
-        let extent = self
+        Ok(())
+    }
+
+    /// The computation box [[x0, x1], [z0, z1]] (m): `domain`, or else the
+    /// fluid blocks' bounds widened by (wall_layers + κ) Δx at the sides
+    /// and the bottom and by the reference depth H at the top.
+    pub fn domain_box(&self) -> [[f64; 2]; 2] {
+        self.domain_box_at(self.dx())
+    }
+
+    fn domain_box_at(&self, dx: f64) -> [[f64; 2]; 2] {
+        if let Some(d) = &self.domain {
+            return [d.x, d.z];
+        }
+        let m = (self.scheme.wall_layers as f64 + self.scheme.kappa) * dx;
+        let f = &self.fluid;
+        let x0 = f.iter().map(|f| f.x[0]).fold(f64::MAX, f64::min);
+        let x1 = f.iter().map(|f| f.x[1]).fold(f64::MIN, f64::max);
+        let z0 = f.iter().map(|f| f.z[0]).fold(f64::MAX, f64::min);
+        let z1 = f.iter().map(|f| f.z[1]).fold(f64::MIN, f64::max);
+        [
+            [x0 - m, x1 + m],
+            [z0 - m, z1 + self.resolution.reference_depth],
+        ]
+    }
+
+    /// An upper estimate of the particles [`crate::Simulation::new`] makes,
+    /// from the geometry alone (nothing is allocated): the fluid blocks'
+    /// lattices, the inflow buffer, and for each wall block `wall_layers`
+    /// rows along the perimeter of its part near the domain (or its whole
+    /// lattice, if smaller). Within a few % for `weir` (+2.4 % at
+    /// H/Δx = 250: 165 k against 161 k). Infinite for a Δx so small that
+    /// the counts overflow.
+    pub fn estimated_particles(&self) -> f64 {
+        self.particles_at(self.dx())
+    }
+
+    fn particles_at(&self, dx: f64) -> f64 {
+        let cells = |len: f64| (len / dx + 1e-9).floor().max(0.0);
+        let fluid: f64 = self
             .fluid
             .iter()
-            .map(|f| ((f.x[1] - f.x[0]) / dx) * ((f.z[1] - f.z[0]) / dx))
-            .sum::<f64>();
-        if extent > 5.0e7 {
-            return Err(scene_err(
-                "resolution",
-                format!("would make about {extent:.0} fluid particles (limit 5e7)"),
-            ));
+            .map(|f| cells(f.x[1] - f.x[0]) * cells(f.z[1] - f.z[0]))
+            .sum();
+        let inflow = self
+            .inflow
+            .as_ref()
+            .map_or(0.0, |f| (f.depth / dx).round().max(1.0) * f.columns as f64);
+        let d = self.domain_box_at(dx);
+        let reach = (self.scheme.kappa + 1.0) * dx;
+        let layers = self.scheme.wall_layers as f64;
+        let walls: f64 = self
+            .wall
+            .iter()
+            .map(|b| {
+                let w = b.x[1].min(d[0][1] + reach) - b.x[0].max(d[0][0] - reach);
+                let h = b.z[1].min(d[1][1] + reach) - b.z[0].max(d[1][0] - reach);
+                if w <= 0.0 || h <= 0.0 {
+                    return 0.0;
+                }
+                let lattice = (w / dx + 2.0) * (h / dx + 2.0);
+                let band = 2.0 * (w + h) / dx * layers + 4.0 * layers * layers;
+                lattice.min(band)
+            })
+            .sum();
+        let n = fluid + inflow + walls;
+        if n.is_finite() {
+            n
+        } else {
+            f64::INFINITY
         }
-        Ok(())
+    }
+
+    /// The finest H/Δx whose [`Scene::estimated_particles`] stays within
+    /// `scheme.max_particles` (None if not even H/Δx = 2 does).
+    pub fn finest_h_over_dx(&self) -> Option<f64> {
+        let budget = self.scheme.max_particles as f64;
+        let h = self.resolution.reference_depth;
+        let fits = |n: f64| self.particles_at(h / n) <= budget;
+        if !fits(MIN_H_OVER_DX) {
+            return None;
+        }
+        let (mut lo, mut hi) = (MIN_H_OVER_DX, 2.0 * MIN_H_OVER_DX);
+        while fits(hi) {
+            lo = hi;
+            hi *= 2.0;
+            if hi > 1e12 {
+                return Some(lo);
+            }
+        }
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if fits(mid) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        Some(lo)
+    }
+
+    /// Refuses a resolution whose [`Scene::estimated_particles`] exceeds
+    /// `scheme.max_particles`, before anything is allocated (called first by
+    /// [`crate::Simulation::new`]). The error is on `resolution.h_over_dx`
+    /// (`resolution.dx` if Δx is given) and names the estimate, the budget
+    /// and the finest H/Δx within it.
+    pub fn check_particle_budget(&self) -> Result<()> {
+        let n = self.estimated_particles();
+        let budget = self.scheme.max_particles;
+        if n <= budget as f64 {
+            return Ok(());
+        }
+        let (field, what) = match self.resolution.dx {
+            Some(dx) => ("resolution.dx", format!("Δx = {dx} m")),
+            None => (
+                "resolution.h_over_dx",
+                format!(
+                    "H/Δx = {}",
+                    self.h_over_dx()
+                        .unwrap_or(self.resolution.reference_depth / self.dx())
+                ),
+            ),
+        };
+        let finest = match self.finest_h_over_dx() {
+            Some(f) => format!(
+                "the finest within it for this scene is H/Δx = {}",
+                f.floor()
+            ),
+            None => "not even H/Δx = 2 fits in it".to_string(),
+        };
+        Err(scene_err(
+            field,
+            format!(
+                "{what} would make about {n:.0} particles (fluid, inflow buffer, wall layers), over the particle budget scheme.max_particles = {budget} (about 0.7 kB of memory each); {finest}"
+            ),
+        ))
     }
 }
 

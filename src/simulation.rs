@@ -199,9 +199,13 @@ fn build_pool(threads: usize) -> Result<rayon::ThreadPool> {
 }
 
 impl Simulation {
-    /// Builds the particles of a scene (already validated by the parser; validated again here).
+    /// Builds the particles of a scene (already validated by the parser;
+    /// validated again here). A scene over its particle budget
+    /// (`scheme.max_particles`, [`Scene::check_particle_budget`]) is
+    /// refused before anything is allocated.
     pub fn new(scene: Scene) -> Result<Simulation> {
         scene.validate()?;
+        scene.check_particle_budget()?;
         let dx = scene.dx();
         let s = &scene.scheme;
         let ph = &scene.physics;
@@ -220,20 +224,7 @@ impl Simulation {
             repulsion_a: s.repulsion_strength * c0 * c0 / r0,
         };
         let support = kernel.support();
-        let domain = match &scene.domain {
-            Some(d) => [d.x, d.z],
-            None => {
-                let m = (s.wall_layers as f64 + s.kappa) * dx;
-                let x0 = scene.fluid.iter().map(|f| f.x[0]).fold(f64::MAX, f64::min);
-                let x1 = scene.fluid.iter().map(|f| f.x[1]).fold(f64::MIN, f64::max);
-                let z0 = scene.fluid.iter().map(|f| f.z[0]).fold(f64::MAX, f64::min);
-                let z1 = scene.fluid.iter().map(|f| f.z[1]).fold(f64::MIN, f64::max);
-                [
-                    [x0 - m, x1 + m],
-                    [z0 - m, z1 + scene.resolution.reference_depth],
-                ]
-            }
-        };
+        let domain = scene.domain_box();
         let mut p = Particles::default();
         let mass = ph.rho0 * dx * dx;
         let mut id = 0u64;
