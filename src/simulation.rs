@@ -1088,14 +1088,27 @@ impl Simulation {
     }
 
     /// Sets the inflow discharge `q` (m²/s per unit width) and depth `h_in` (m).
-    /// Unphysical requests return an error and change nothing.
+    /// Requests the scene does not accept return an [`Error::Input`] naming
+    /// the value, the bound and why, and change nothing: non-finite values,
+    /// q < 0, h_in ≤ 0, and everything [`Scene::check_inflow`] refuses
+    /// (h_in within [crest, domain top less headroom], q up to the
+    /// discharge that keeps the reservoir that low and the inflow below
+    /// c0/10, and the inflow's top row at most Δx under the reservoir's
+    /// level by (12) and under the water standing at the inflow now).
     pub fn set_inflow(&mut self, q: f64, h_in: f64) -> Result<()> {
+        let level = self.open.inflow.as_ref().map(|inf| {
+            // The water just downstream of the threshold, over the buffer's
+            // width; the lowest column, so that a splash does not count.
+            let cols = inf.columns.max(1);
+            (1..=cols)
+                .map(|k| {
+                    let x = inf.x + k as f64 * self.dx;
+                    gauges::water_level(&self.p, x, self.dx, inf.bed) - inf.bed
+                })
+                .fold(f64::INFINITY, f64::min)
+        });
+        self.scene.check_inflow(q, h_in, self.dx, level)?;
         let Some(inf) = &mut self.open.inflow else {
-            if !(q.is_finite() && q >= 0.0 && h_in.is_finite() && h_in > 0.0) {
-                return Err(Error::Input(format!(
-                    "inflow must be finite with q ≥ 0 and h_in > 0, got q = {q}, h_in = {h_in}"
-                )));
-            }
             return Err(Error::Input(format!(
                 "scene `{}` has no inflow boundary",
                 self.scene.name
