@@ -5,6 +5,10 @@
 //! checks against the scene in use. Everything coarse (H/Δx = 10).
 
 use std::time::{Duration, Instant};
+use weirsph::ffi::model::Model;
+use weirsph::ffi::model_description::model_description_xml;
+use weirsph::ffi::variables::{Value, VARIABLES};
+use weirsph::ffi::{default_scene, default_scene_name};
 use weirsph::scene::{InflowLimits, DEFAULT_MAX_PARTICLES, MIN_H_OVER_DX};
 use weirsph::{Error, Scene, Simulation};
 
@@ -227,4 +231,143 @@ fn scenes_without_inflow_refuse_and_check_finiteness_first() {
     let mut sim = Simulation::new(Scene::builtin("tank").unwrap()).unwrap();
     assert!(input_error(sim.set_inflow(0.2, 0.5)).contains("no inflow boundary"));
     assert!(input_error(sim.set_inflow(f64::NAN, 0.5)).contains("finite"));
+}
+
+// ---------------------------------------------------------------- the FMU model
+
+fn idx(name: &str) -> usize {
+    VARIABLES.iter().position(|v| v.name == name).unwrap()
+}
+
+fn declared(name: &str) -> (f64, f64) {
+    let (lo, hi) = VARIABLES[idx(name)].range(&default_scene().unwrap());
+    (lo.unwrap(), hi.unwrap())
+}
+
+fn model() -> Model {
+    let mut m = Model::new(None).unwrap();
+    m.set(idx("h_over_dx"), Value::Real(10.0), false).unwrap();
+    m.setup(0.0).unwrap();
+    m
+}
+
+#[test]
+fn the_declared_ranges_come_from_the_default_scene() {
+    assert_eq!(default_scene_name(), "weir");
+    assert_eq!(declared("q_in"), (0.0, 0.68));
+    assert_eq!(declared("h_in"), (0.3, 0.765));
+    assert_eq!(declared("h_over_dx"), (MIN_H_OVER_DX, 275.0));
+    let xml = model_description_xml().unwrap();
+    for (name, lo, hi) in [
+        ("q_in", "0.0", "0.68"),
+        ("h_in", "0.3", "0.765"),
+        ("h_over_dx", "2.0", "275.0"),
+    ] {
+        let at = xml.find(&format!("name=\"{name}\"")).unwrap();
+        let var = &xml[at..at + xml[at..].find("</ScalarVariable>").unwrap()];
+        assert!(var.contains(&format!("min=\"{lo}\"")), "{var}");
+        assert!(var.contains(&format!("max=\"{hi}\"")), "{var}");
+        assert!(var.contains("default scene"), "{var}");
+        assert!(var.contains("fmi2ExitInitializationMode"), "{var}");
+    }
+    // Every declared bound passes the default scene's own run-time checks.
+    let s = default_scene().unwrap();
+    let ((q0, q1), (h0, h1)) = (declared("q_in"), declared("h_in"));
+    for (q, h) in [(q0, h1), (q1, h1), (q0, h0)] {
+        s.check_inflow(q, h, 0.052, None).unwrap();
+    }
+}
+
+#[test]
+fn set_refuses_values_outside_the_declared_range_with_name_value_and_range() {
+    for name in ["q_in", "h_in", "h_over_dx"] {
+        let (lo, hi) = declared(name);
+        let mut m = model();
+        for x in [lo, hi, lo + 1e-6, hi - 1e-6] {
+            m.set(idx(name), Value::Real(x), false)
+                .unwrap_or_else(|e| panic!("{name} = {x}: {e}"));
+        }
+        for x in [lo - 1e-6, hi + 1e-6] {
+            let e = m.set(idx(name), Value::Real(x), false).unwrap_err();
+            let msg = e.to_string();
+            assert!(matches!(e, Error::Input(_)), "{msg}");
+            for part in [format!("`{name}`"), format!("{x}"), format!("[{lo}, {hi}]")] {
+                assert!(msg.contains(&part), "{msg} lacks {part}");
+            }
+        }
+        for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let msg = m
+                .set(idx(name), Value::Real(x), false)
+                .unwrap_err()
+                .to_string();
+            assert!(msg.contains("finite") && msg.contains(name), "{msg}");
+        }
+        // The inputs are checked the same way between steps.
+        if name != "h_over_dx" {
+            let mut m = model();
+            m.initialize().unwrap();
+            assert!(m.set(idx(name), Value::Real(hi + 1e-6), true).is_err());
+            m.set(idx(name), Value::Real(hi - 1e-6), true).unwrap();
+        }
+    }
+    // 0 no longer means "the scene's own": it is outside [2, 275].
+    let msg = model()
+        .set(idx("h_over_dx"), Value::Real(0.0), false)
+        .unwrap_err();
+    assert!(msg.to_string().contains("[2, 275]"), "{msg}");
+}
+
+#[test]
+fn values_that_depend_on_each_other_are_refused_at_initialization() {
+    let (_, q_max) = declared("q_in");
+    let (_, h_max) = declared("h_in");
+    // q_in at its maximum with the default h_in: the reservoir (12) holds
+    // for it stands far above the inflow.
+    let mut m = model();
+    m.set(idx("q_in"), Value::Real(q_max), false).unwrap();
+    let msg = m.initialize().unwrap_err().to_string();
+    assert!(
+        msg.contains("spill back") && msg.contains("raise h_in"),
+        "{msg}"
+    );
+    // Corrected, the same model initializes and steps.
+    m.set(idx("h_in"), Value::Real(h_max), false).unwrap();
+    m.initialize().unwrap();
+    m.do_step(0.0, 0.01).unwrap();
+    // A step with inputs the scene refuses changes nothing.
+    m.set(idx("h_in"), Value::Real(0.52), true).unwrap();
+    let t = m.time();
+    assert!(m
+        .do_step(t, 0.01)
+        .unwrap_err()
+        .to_string()
+        .contains("spill back"));
+    assert_eq!(m.time(), t);
+    m.set(idx("q_in"), Value::Real(0.203), true).unwrap();
+    m.do_step(t, 0.01).unwrap();
+}
+
+#[test]
+fn another_scenes_particle_budget_is_checked_at_initialization() {
+    // Within the declared maximum (the default scene's 275), beyond the
+    // budget of the larger paper domain (finest 252): refused, quickly.
+    let mut m = model();
+    m.set(idx("scene"), Value::String("weir-paper".into()), false)
+        .unwrap();
+    m.set(idx("h_over_dx"), Value::Real(260.0), false).unwrap();
+    let t = Instant::now();
+    match m.initialize() {
+        Err(Error::Scene { field, reason }) => {
+            assert_eq!(field, "resolution.h_over_dx");
+            assert!(
+                reason.contains("max_particles") && reason.contains("H/Δx = 252"),
+                "{reason}"
+            );
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(t.elapsed() < Duration::from_millis(500));
+    m.set(idx("h_over_dx"), Value::Real(10.0), false).unwrap();
+    m.initialize().unwrap();
+    m.do_step(0.0, 0.01).unwrap();
 }

@@ -8,7 +8,7 @@ default `weir`); coarse resolution and a short horizon keep it fast.
 
     fmu/build.sh
     python3 examples/python/flood_hydrograph.py [--fmu target/fmu/weirsph.fmu]
-        [--stop-time 4] [--h-over-dx 10] [--peak 0.30] [--h-in 0.52] [--scene weir] [--out PREFIX]
+        [--stop-time 4] [--h-over-dx 10] [--peak 0.30] [--h-in 0.6] [--scene weir] [--out PREFIX]
 """
 
 import argparse
@@ -40,7 +40,10 @@ def main():
     ap.add_argument("--h-over-dx", type=float, default=10.0)
     ap.add_argument("--base", type=float, default=0.203, help="design discharge (m2/s)")
     ap.add_argument("--peak", type=float, default=0.30, help="peak discharge (m2/s)")
-    ap.add_argument("--h-in", type=float, default=0.52, help="inflow depth (m)")
+    ap.add_argument("--h-in", type=float, default=0.6,
+                    help="inflow depth (m): at most one particle spacing below the reservoir level that the "
+                         "weir law (12) gives for the peak (0.585 m for 0.30 m2/s over the 0.3 m weir), "
+                         "else the FMU refuses the step (the reservoir would spill back over the inflow)")
     ap.add_argument("--scene", default=None, help="scene parameter (default: the FMU's)")
     ap.add_argument("--out", default="flood_hydrograph", help="output prefix (.png or .csv)")
     args = ap.parse_args()

@@ -293,7 +293,11 @@ unsafe fn transition(c: fmi2Component, name: &str, from: &[Phase], to: Phase) ->
 }
 
 /// Builds the simulation from the parameters, applies the inputs,
-/// computes the outputs and enters Step Mode.
+/// computes the outputs and enters Step Mode. Values the scene in use does
+/// not accept (its particle budget for `h_over_dx`, its inflow limits for
+/// `q_in` and `h_in` together) are refused with fmi2Error and the reason
+/// logged; the instance then stays in Initialization Mode, so that the
+/// importer can correct them and call again.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
     unsafe {
@@ -302,8 +306,9 @@ pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Sta
                 return s;
             }
             let r = inst.model.initialize();
+            let ok = r.is_ok();
             let s = inst.finish("fmi2ExitInitializationMode", r);
-            if inst.phase == Phase::Initialization {
+            if ok && inst.phase == Phase::Initialization {
                 inst.phase = Phase::StepComplete;
                 if let Some(sim) = inst.model.simulation() {
                     let msg = format!(

@@ -129,14 +129,22 @@ impl Instance {
         }
     }
 
+    /// Whether an error of a model call ends the simulation (a solver
+    /// failure, a broken state) rather than refusing the call (an input or
+    /// parameter value, a scene or scene file the model does not accept:
+    /// nothing changed, and the importer may correct it and call again).
+    pub fn is_fatal(e: &Error) -> bool {
+        !matches!(e, Error::Input(_) | Error::Scene { .. } | Error::Io(_))
+    }
+
     /// Result of a model call: OK/Warning, or an error (a solver failure
-    /// moves the instance to the error phase; a rejected call changes nothing).
+    /// moves the instance to the error phase; a refused call changes nothing).
     pub fn finish(&mut self, func: &str, r: crate::Result<()>) -> fmi2Status {
         match r {
             Ok(()) => self.flush(),
             Err(e) => {
                 self.flush();
-                let fatal = !matches!(e, Error::Input(_));
+                let fatal = Instance::is_fatal(&e);
                 if fatal {
                     self.phase = Phase::Error;
                 }

@@ -5,14 +5,19 @@
 //! Safe Rust, independent of the FMI calling convention: [`super::fmi2`]
 //! adds the state machine, the pointers and the logging on top.
 //!
-//! Parameters: `h_over_dx` (> 0) is always applied (its default is coarse
-//! so the FMU runs fast; 0 keeps the scene's); `hydrostatic_correction` and
-//! the probe positions override the scene only when the importer set them;
-//! the geometry parameters move the weir and the outflow (see
-//! [`Model::apply_geometry`]). Inputs are validated when set (finite,
-//! `q_in` ≥ 0, `h_in` > 0, within the table's range) and handed to
-//! [`Simulation::set_inflow`] before the next step; a scene without an
-//! inflow boundary ignores them (one warning).
+//! Parameters: `h_over_dx` is always applied (its default is coarse so the
+//! FMU runs fast); `hydrostatic_correction` and the probe positions
+//! override the scene only when the importer set them; the geometry
+//! parameters move the weir and the outflow (see [`Model::apply_geometry`]).
+//!
+//! Values are checked twice. When set: finite and within the declared
+//! range ([`Var::range`], derived from the FMU's default scene, the same
+//! numbers as `modelDescription.xml`). At initialization (and, for the
+//! inputs, before each step) against the scene actually used: its particle
+//! budget for `h_over_dx` ([`Scene::check_particle_budget`], before
+//! anything is allocated) and its inflow limits for `q_in`, `h_in`
+//! together ([`Simulation::set_inflow`], [`Scene::check_inflow`]). A scene
+//! without an inflow boundary ignores the inputs (one warning).
 
 use super::variables::{
     index_of_role, Causality, Role, Value, Var, Variability, PROBE_SLOTS, VARIABLES,
@@ -53,6 +58,8 @@ pub struct Model {
     inflow: Inflow,
     applied: Option<(f64, f64)>,
     warnings: Vec<String>,
+    /// The declared range of each row of [`VARIABLES`] ([`Var::range`]).
+    ranges: Vec<(Option<f64>, Option<f64>)>,
 }
 
 fn input_err(msg: impl Into<String>) -> Error {
@@ -72,6 +79,11 @@ impl Model {
             .iter()
             .map(|v| v.start(&default, &default_name).unwrap_or_else(|| v.zero()))
             .collect();
+        // The ranges of modelDescription.xml: from the built-in default
+        // scene it was generated from (resources/scene.toml may be edited;
+        // its own limits are checked at initialization).
+        let declared = super::default_scene()?;
+        let ranges = VARIABLES.iter().map(|v| v.range(&declared)).collect();
         Ok(Model {
             values,
             user_set: vec![false; VARIABLES.len()],
@@ -84,6 +96,7 @@ impl Model {
             inflow: Inflow::Unknown,
             applied: None,
             warnings: Vec::new(),
+            ranges,
         })
     }
 
@@ -174,7 +187,7 @@ impl Model {
                 }
             )));
         }
-        check_range(var, &value)?;
+        check_range(var, self.ranges[idx], &value)?;
         if var.role == Role::Threads {
             if let (Some(sim), Value::Integer(n)) = (self.sim.as_mut(), &value) {
                 sim.set_threads(thread_count(*n))?;
@@ -452,7 +465,7 @@ pub(crate) fn thread_count(n: i32) -> usize {
     }
 }
 
-fn check_range(var: &Var, value: &Value) -> Result<()> {
+fn check_range(var: &Var, range: (Option<f64>, Option<f64>), value: &Value) -> Result<()> {
     let x = match value {
         Value::Real(x) => *x,
         Value::Integer(i) => *i as f64,
@@ -467,20 +480,21 @@ fn check_range(var: &Var, value: &Value) -> Result<()> {
     if !x.is_finite() {
         return Err(input_err(format!("`{}` must be finite, got {x}", var.name)));
     }
-    let (lo, hi) = (var.min.unwrap_or(f64::MIN), var.max.unwrap_or(f64::MAX));
+    let (lo, hi) = (range.0.unwrap_or(f64::MIN), range.1.unwrap_or(f64::MAX));
     if !(lo..=hi).contains(&x) {
+        let why = match var.role {
+            Role::QIn | Role::HIn | Role::HOverDx => {
+                " (the default scene's range; see the variable's description)"
+            }
+            _ => "",
+        };
         return Err(input_err(format!(
-            "`{}` = {x} is outside [{lo}, {hi}]",
+            "`{}` = {x} is outside its declared range [{lo}, {hi}]{why}",
             var.name
         )));
     }
     if var.role == Role::HIn && x <= 0.0 {
         return Err(input_err(format!("`h_in` must be > 0, got {x}")));
-    }
-    if var.role == Role::HOverDx && x > 0.0 && x < 2.0 {
-        return Err(input_err(format!(
-            "`h_over_dx` must be 0 or within 2..2000, got {x}"
-        )));
     }
     Ok(())
 }

@@ -121,10 +121,11 @@ fn description_with(guid: &str) -> Result<String> {
                 format!("{f:?}")
             }
         };
-        if let Some(m) = v.min {
+        let (min, max) = v.range(&scene);
+        if let Some(m) = min {
             attrs.push_str(&format!(" min=\"{}\"", num(m)));
         }
-        if let Some(m) = v.max {
+        if let Some(m) = max {
             attrs.push_str(&format!(" max=\"{}\"", num(m)));
         }
         if let Some(s) = v.start(&scene, name) {
@@ -176,20 +177,23 @@ pub fn model_description_xml() -> Result<String> {
 }
 
 /// HTML `<table>` of the variables (name, value reference, causality,
-/// variability, type, unit, start, description), for the documentation.
+/// variability, type, unit, start, min, max, description), for the
+/// documentation.
 pub fn variables_html_table() -> Result<String> {
     let scene = default_scene()?;
     let name = default_scene_name();
     let mut h = String::from(
         "<table>\n<tr><th>Name</th><th>VR</th><th>Causality</th><th>Variability</th>\
-         <th>Type</th><th>Unit</th><th>Start</th><th>Description</th></tr>\n",
+         <th>Type</th><th>Unit</th><th>Start</th><th>Min</th><th>Max</th><th>Description</th></tr>\n",
     );
     for v in VARIABLES {
         let start = v
             .start(&scene, name)
             .map_or("(calculated)".to_string(), |s| s.to_xml());
+        let (min, max) = v.range(&scene);
+        let num = |b: Option<f64>| b.map_or(String::new(), |x| x.to_string());
         h.push_str(&format!(
-            "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+            "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
             v.name,
             v.vr,
             v.causality.as_str(),
@@ -197,6 +201,8 @@ pub fn variables_html_table() -> Result<String> {
             v.ty.as_str(),
             v.unit.unwrap_or(""),
             xml_escape(&start),
+            num(min),
+            num(max),
             xml_escape(v.description)
         ));
     }

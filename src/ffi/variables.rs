@@ -5,7 +5,7 @@
 //! and the FMU documentation). Adding a variable here adds it everywhere;
 //! its meaning is its [`Role`], which the model binds to the simulation.
 
-use crate::scene::Scene;
+use crate::scene::{Scene, MIN_H_OVER_DX};
 
 /// FMI causality.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -144,7 +144,7 @@ pub enum Role {
     OutflowVolume,
     /// Scene: built-in name, path or TOML text.
     Scene,
-    /// Resolution H/Δx (0: the scene's own).
+    /// Resolution H/Δx (applied to the scene).
     HOverDx,
     /// `scheme.hydrostatic_correction`.
     HydrostaticCorrection,
@@ -247,9 +247,9 @@ const PA: Option<&str> = Some("Pa");
 #[rustfmt::skip]
 pub const VARIABLES: &[Var] = &[
     ranged(var(0, "q_in", R::QIn, Real, Input, Continuous, Q,
-        "Inflow discharge per unit width (applied before the next step; ignored by scenes without inflow)"), 0.0, 10.0),
+        "Inflow discharge per unit width (applied before the next step; ignored by scenes without inflow). min/max are the default scene's: max is the discharge whose reservoir level by the weir law (12) stays 15 % of the height below the domain top (and q_in/h_in <= c0/10). Another scene's own limits, and q_in against h_in (q_in/h_in <= c0/10; the reservoir level (12) gives for q_in at most dx above h_in), are checked at fmi2ExitInitializationMode and fmi2DoStep"), 0.0, 10.0),
     ranged(var(1, "h_in", R::HIn, Real, Input, Continuous, M,
-        "Inflow depth (must be > 0; ignored by scenes without inflow)"), 0.0, 10.0),
+        "Inflow depth (ignored by scenes without inflow). min/max are the default scene's: min is the weir crest (a shallower inflow is flooded by the reservoir), max the domain top less 15 % headroom. Another scene's own bounds, and h_in against q_in and the water at the inflow, are checked at fmi2ExitInitializationMode and fmi2DoStep"), 0.0, 10.0),
     var(100, "weir_head", R::WeirHead, Real, Output, Continuous, M,
         "Weir head: level at the head gauge minus the weir height (0 without a weir)"),
     var(101, "weir_discharge", R::WeirDischarge, Real, Output, Continuous, Q,
@@ -276,8 +276,8 @@ pub const VARIABLES: &[Var] = &[
         "Volume per unit width left through the outflow boundary since the start"),
     var(200, "scene", R::Scene, Str, Parameter, Fixed, None,
         "Scene: built-in name, path of a TOML file (relative paths also tried in the FMU resources) or TOML text; the default name loads resources/scene.toml"),
-    ranged(var(201, "h_over_dx", R::HOverDx, Real, Parameter, Fixed, None,
-        "Resolution H/dx (reference depth over particle spacing); 0 keeps the scene's own"), 0.0, 2000.0),
+    var(201, "h_over_dx", R::HOverDx, Real, Parameter, Fixed, None,
+        "Resolution H/dx (reference depth over particle spacing), applied to the scene. min is the coarsest any scene accepts; max the finest within the default scene's particle budget (scheme.max_particles, 200000 by default, estimated before anything is allocated); another scene's budget is checked at fmi2ExitInitializationMode"),
     var(202, "hydrostatic_correction", R::HydrostaticCorrection, Boolean, Parameter, Fixed, None,
         "Hydrostatic correction of the density diffusion (if not set, the scene's own)"),
     ranged(var(203, "threads", R::Threads, Integer, Parameter, Tunable, None,
@@ -328,6 +328,37 @@ pub fn by_name(name: &str) -> Option<&'static Var> {
 }
 
 impl Var {
+    /// The inclusive range [min, max] declared in `modelDescription.xml`
+    /// and enforced by fmi2SetReal: the table's own, except for `q_in` and
+    /// `h_in` ([`Scene::inflow_limits`] of `default_scene`: h_in within
+    /// [crest, domain top less headroom], q_in up to the largest discharge
+    /// it accepts) and `h_over_dx` (from [`MIN_H_OVER_DX`] to the finest
+    /// H/Δx within `default_scene`'s particle budget,
+    /// [`Scene::finest_h_over_dx`]). Rounded inwards (mm, 0.001 m²/s,
+    /// whole H/Δx), so every declared value passes the run-time checks of
+    /// the default scene too.
+    pub fn range(&self, default_scene: &Scene) -> (Option<f64>, Option<f64>) {
+        let down = |x: f64, step: f64| (x / step + 1e-9).floor() * step;
+        let up = |x: f64, step: f64| (x / step - 1e-9).ceil() * step;
+        let round = |x: f64| (x * 1e6).round() / 1e6;
+        let limits = default_scene.inflow_limits();
+        match (self.role, limits) {
+            (R::QIn, Some(l)) => (Some(0.0), Some(round(down(l.q_max, 1e-3)))),
+            (R::HIn, Some(l)) => (
+                Some(round(up(l.depth_min, 1e-3))),
+                Some(round(down(l.depth_max, 1e-3))),
+            ),
+            (R::HOverDx, _) => (
+                Some(MIN_H_OVER_DX),
+                default_scene
+                    .finest_h_over_dx()
+                    .map(f64::floor)
+                    .or(Some(MIN_H_OVER_DX)),
+            ),
+            _ => (self.min, self.max),
+        }
+    }
+
     /// Start value, or None for calculated variables (outputs and
     /// calculated parameters). Probe positions and the hydrostatic
     /// correction start from the default scene.

@@ -180,16 +180,157 @@ def test_bad_inputs_are_rejected_with_a_logged_reason(md, unzipdir):
     inst.step()
     assert all(math.isfinite(x) for x in inst.outputs())
     if HAS_INFLOW:
-        # Valid for the FMI layer, rejected by the scene (above the domain top).
-        inst.set(h_in=5.0)
+        # Within the declared ranges, refused by the scene for the pair: the
+        # reservoir that the weir law (12) gives for q_in floods the inflow.
+        inst.set(q_in=0.5)
         n, t = len(inst.messages), inst.time
         with pytest.raises(FMICallException):
             inst.fmu.doStep(inst.time, STEP)
-        assert errors_in(inst, n, "inflow"), inst.messages[n:]
+        assert errors_in(inst, n, "spill back"), inst.messages[n:]
         assert inst.fmu.getRealStatus(2) == t
-        inst.set(h_in=0.52)
+        inst.set(q_in=0.203)
         inst.step()
     inst.free()
+
+
+# ------------------------------------------------- declared ranges (min/max)
+
+def declared(md, name):
+    """(min, max) of a variable as modelDescription.xml declares them."""
+    v = next(v for v in md.modelVariables if v.name == name)
+    assert v.min is not None and v.max is not None, name
+    return float(v.min), float(v.max)
+
+
+def refused_by_set(inst, name, value, text):
+    n = len(inst.messages)
+    with pytest.raises(FMICallException):
+        inst.set(**{name: value})
+    found = errors_in(inst, n, name)
+    assert found and text in found[0], (name, value, inst.messages[n:])
+
+
+def uninitialized(md, unzipdir, name):
+    inst = Instance(md, unzipdir, name, init=False)
+    inst.fmu.setupExperiment(startTime=0.0)
+    inst.set(h_over_dx=H_OVER_DX)
+    return inst
+
+
+def initialize(inst):
+    inst.fmu.enterInitializationMode()
+    inst.fmu.exitInitializationMode()
+
+
+@needs_inflow
+def test_q_in_range(md, unzipdir):
+    lo, hi = declared(md, "q_in")
+    h_lo, h_hi = declared(md, "h_in")
+    # The default scene's: (12) with the reservoir 15 % below the top (0.68).
+    assert lo == 0.0 and 0.3 < hi < 1.0, (lo, hi)
+    inst = uninitialized(md, unzipdir, "q_range")
+    for x in (hi + 1e-6, lo - 1e-6, 10.0):
+        refused_by_set(inst, "q_in", x, f"outside its declared range [{lo:g}, {hi:g}]")
+    for x in (math.nan, math.inf):
+        refused_by_set(inst, "q_in", x, "finite")
+    # Just inside: the largest discharge with the deepest inflow, which the
+    # reservoir (12) holds for it needs.
+    inst.set(q_in=hi, h_in=h_hi)
+    initialize(inst)
+    inst.step()
+    inst.set(q_in=lo)
+    inst.step()
+    assert all(math.isfinite(x) for x in inst.outputs())
+    refused_by_set(inst, "q_in", hi + 1e-6, "declared range")
+    # Depends on h_in: the largest discharge over the default depth is
+    # refused at the step with the reason, and nothing changes.
+    inst.set(q_in=hi, h_in=0.52)
+    n, t = len(inst.messages), inst.time
+    with pytest.raises(FMICallException):
+        inst.fmu.doStep(inst.time, STEP)
+    assert errors_in(inst, n, "raise h_in"), inst.messages[n:]
+    assert inst.fmu.getRealStatus(2) == t
+    inst.set(q_in=0.203)
+    inst.step()
+    inst.free()
+
+
+def low_reservoir_scene(unzipdir):
+    """The default scene with its reservoir at rest at the weir crest."""
+    text = (pathlib.Path(unzipdir) / "resources" / "scene.toml").read_text()
+    for old, new in [("x = [0.2, 1.5]\nz = [0.0, 0.52]", "x = [0.2, 1.5]\nz = [0.0, 0.3]"),
+                     ('start = "discharge_law"', 'start = "still"'), ("depth = 0.52", "depth = 0.3")]:
+        assert old in text, old
+        text = text.replace(old, new)
+    return text
+
+
+@needs_inflow
+def test_h_in_range(md, unzipdir):
+    lo, hi = declared(md, "h_in")
+    # The default scene's: the weir crest to the domain top less 15 %.
+    assert 0.0 < lo < 0.52 < hi < 0.9, (lo, hi)
+    inst = uninitialized(md, unzipdir, "h_range")
+    for x in (hi + 1e-6, lo - 1e-6, 5e-324, 0.0, 10.0):
+        refused_by_set(inst, "h_in", x, f"outside its declared range [{lo:g}, {hi:g}]")
+    refused_by_set(inst, "h_in", math.nan, "finite")
+    inst.set(h_in=hi)  # just inside: the deepest inflow works
+    initialize(inst)
+    inst.step()
+    # The shallowest is accepted by fmi2SetReal, but depends on q_in and on
+    # the reservoir: with q_in = 0.203 the weir law (12) holds the reservoir
+    # at 0.52 m; with no discharge the water still stands there now. Either
+    # floods it: refused at the step with the reason, nothing changes.
+    for q, reason in [(0.203, "discharge law (12)"), (0.0, "the water at the inflow now")]:
+        inst.set(q_in=q, h_in=lo)
+        n, t = len(inst.messages), inst.time
+        with pytest.raises(FMICallException):
+            inst.fmu.doStep(inst.time, STEP)
+        assert errors_in(inst, n, reason), inst.messages[n:]
+        assert errors_in(inst, n, "spill back"), inst.messages[n:]
+        assert inst.fmu.getRealStatus(2) == t
+    inst.set(q_in=0.203, h_in=0.52)
+    inst.step()
+    inst.free()
+    # With the reservoir at rest at the crest, the crest-deep inflow works.
+    low = Instance(md, unzipdir, "h_low", params={"scene": low_reservoir_scene(unzipdir),
+                                                   "q_in": 0.0, "h_in": lo})
+    low.step()
+    assert all(math.isfinite(x) for x in low.outputs())
+    low.free()
+
+
+def test_h_over_dx_range(md, unzipdir):
+    lo, hi = declared(md, "h_over_dx")
+    # 2 (what a scene accepts) to the finest within the default scene's
+    # particle budget (275 for the weir).
+    assert lo == 2.0 and 100.0 < hi < 1000.0, (lo, hi)
+    inst = uninitialized(md, unzipdir, "res_range")
+    for x in (hi + 1e-6, lo - 1e-6, 0.0, 2000.0):
+        refused_by_set(inst, "h_over_dx", x, f"outside its declared range [{lo:g}, {hi:g}]")
+    refused_by_set(inst, "h_over_dx", math.inf, "finite")
+    inst.set(h_over_dx=hi)  # just inside: accepted (not built here: about 200 000 particles)
+    inst.set(h_over_dx=lo)  # the coarsest: builds and steps
+    initialize(inst)
+    inst.step()
+    assert inst.get("dx") == pytest.approx(0.52 / lo)
+    inst.free()
+    # Another scene's budget is checked at fmi2ExitInitializationMode: the
+    # paper's longer domain reaches it before the declared maximum. Refused
+    # with the reason, before anything is allocated; the instance stays in
+    # Initialization Mode and takes a corrected value.
+    paper = uninitialized(md, unzipdir, "res_budget")
+    paper.set(scene="weir-paper", h_over_dx=hi)
+    paper.fmu.enterInitializationMode()
+    n = len(paper.messages)
+    with pytest.raises(FMICallException):
+        paper.fmu.exitInitializationMode()
+    assert errors_in(paper, n, "max_particles"), paper.messages[n:]
+    assert errors_in(paper, n, "resolution.h_over_dx"), paper.messages[n:]
+    paper.set(h_over_dx=H_OVER_DX)
+    paper.fmu.exitInitializationMode()
+    paper.step()
+    paper.free()
 
 
 def test_wrong_call_orders_return_errors(md, unzipdir):
