@@ -306,3 +306,47 @@ fn two_handles_in_two_threads_do_not_interfere() {
     assert_eq!(a, b);
     assert_eq!(a, run(1));
 }
+
+#[test]
+fn set_inflow_refuses_what_the_scene_does_not_accept_and_the_budget_is_an_error() {
+    let sim = create("weir");
+    // Just inside: the default scene's bounds (h_in 0.3..0.765 m, q up to
+    // 0.68 m²/s with the reservoir that (12) gives for it below h_in + Δx).
+    assert_eq!(unsafe { weirsph_set_inflow(sim, 0.68, 0.765) }, WEIRSPH_OK);
+    assert_eq!(unsafe { weirsph_set_inflow(sim, 0.0, 0.765) }, WEIRSPH_OK);
+    assert_eq!(unsafe { weirsph_set_inflow(sim, 0.203, 0.52) }, WEIRSPH_OK);
+    for (q, h, text) in [
+        (0.203, 0.766, "above 0.7650"),
+        (0.203, 0.299, "below the weir crest"),
+        (0.682, 0.765, "above 0.6810"),
+        (10.0, 0.52, "q = 10"),
+        (0.203, 5e-324, "below the weir crest"),
+        (0.68, 0.52, "spill back"),
+        (f64::NAN, 0.52, "finite"),
+        (0.203, f64::INFINITY, "finite"),
+    ] {
+        assert_eq!(
+            unsafe { weirsph_set_inflow(sim, q, h) },
+            WEIRSPH_INVALID_ARGUMENT,
+            "q = {q}, h_in = {h}"
+        );
+        assert!(last_error(sim).contains(text), "{}", last_error(sim));
+    }
+    assert_eq!(unsafe { weirsph_advance_to(sim, 0.01) }, WEIRSPH_OK);
+    unsafe { weirsph_free(sim) };
+
+    // Over the particle budget: an error status, at once, nothing allocated.
+    let name = CString::new("weir").unwrap();
+    let mut out = ptr::null_mut();
+    let mut err = [0 as c_char; 512];
+    let t = std::time::Instant::now();
+    let s = unsafe { weirsph_create(name.as_ptr(), 2000.0, &mut out, err.as_mut_ptr(), err.len()) };
+    assert!(t.elapsed() < std::time::Duration::from_millis(500));
+    assert_eq!(s, WEIRSPH_SCENE_ERROR);
+    assert!(out.is_null());
+    let msg = unsafe { CStr::from_ptr(err.as_ptr()) }.to_string_lossy();
+    assert!(
+        msg.contains("resolution.h_over_dx") && msg.contains("max_particles = 200000"),
+        "{msg}"
+    );
+}

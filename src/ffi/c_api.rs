@@ -29,7 +29,8 @@ pub enum WeirsphStatus {
     /// the domain or through a wall). The handle refuses to advance until a
     /// state is restored.
     WEIRSPH_UNSTABLE = 2,
-    /// The scene (name, file or TOML text) is invalid.
+    /// The scene (name, file or TOML text) is invalid, or its resolution
+    /// is over its particle budget (`scheme.max_particles`).
     WEIRSPH_SCENE_ERROR = 3,
     /// A saved state could not be restored.
     WEIRSPH_STATE_ERROR = 4,
@@ -232,7 +233,11 @@ pub extern "C" fn weirsph_status_name(status: c_int) -> *const c_char {
 
 /// Creates a simulation of a scene given by built-in name (e.g. `"tank"`)
 /// or TOML file path. `h_over_dx` > 0 sets the resolution H/Δx (≥ 2;
-/// 10 is coarse and fast), 0 keeps the scene's. On success `*out` is the
+/// 10 is coarse and fast), 0 keeps the scene's. A resolution whose
+/// estimated particle count exceeds the scene's `scheme.max_particles`
+/// (default 200 000, about 0.7 kB each; H/Δx ≤ 275 for `"weir"`) returns
+/// `WEIRSPH_SCENE_ERROR` with the estimate and the finest H/Δx within the
+/// budget, before anything is allocated. On success `*out` is the
 /// new handle (free it with [`weirsph_free`]); on failure `*out` is NULL
 /// and, if `err` is not NULL, the reason is written to `err[err_len]`
 /// (NUL-terminated, truncated) — thread-safe, no global error state.
@@ -320,8 +325,17 @@ pub unsafe extern "C" fn weirsph_set_threads(sim: *mut WeirsphSim, threads: u32)
 }
 
 /// Sets the inflow discharge `q` (m²/s per unit width, ≥ 0) and depth
-/// `h_in` (m, > 0) from now on. `WEIRSPH_INVALID_ARGUMENT` (nothing
-/// changes) for unphysical values or a scene without inflow boundary.
+/// `h_in` (m, > 0) from now on. Returns `WEIRSPH_INVALID_ARGUMENT`
+/// (nothing changes; [`weirsph_last_error`] names the value, the bound and
+/// why) for a scene without inflow boundary, a NaN or infinite value, and
+/// what the scene does not accept: `h_in` below the weir crest or above
+/// the domain top less 15 % headroom (for `"weir"`: 0.3..0.765 m); `q`
+/// above the discharge whose head by the weir law (12) keeps the
+/// reservoir that low (0.68 m²/s for `"weir"`); an inflow speed
+/// `q / h_in` above c0/10; and `h_in` more than one particle spacing
+/// below the reservoir level (12) gives for `q`, or below the water
+/// standing at the inflow now (the reservoir would spill back over the
+/// inflow).
 #[no_mangle]
 pub unsafe extern "C" fn weirsph_set_inflow(
     sim: *mut WeirsphSim,
