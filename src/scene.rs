@@ -1050,13 +1050,14 @@ impl Scene {
     /// together: the inflow speed q/(rows Δx) ≤ c0/10 (rows =
     /// max(1, round(h_in/Δx)), the buffer's rows); with a weir, the
     /// reservoir level that (12) gives for q at most Δx above the buffer's
-    /// top; and `level_now` (m above the inflow bed: the water standing
-    /// at the inflow now, if known) at most Δx above it too. A buffer under
-    /// the reservoir's surface by more has the reservoir spill back over it
-    /// and out of the domain (measured on `weir`, 3 s: 1.25 Δx under ran,
-    /// 2 Δx under stopped, at H/Δx 10 and 20). An error names the value,
-    /// the bound and why.
-    pub fn check_inflow(&self, q: f64, h_in: f64, dx: f64, level_now: Option<f64>) -> Result<()> {
+    /// top. A buffer under the reservoir's surface by more has the
+    /// reservoir spill back over it and out of the domain (measured on
+    /// `weir`, 3 s: 1.25 Δx under ran, 2 Δx under stopped, at H/Δx 10 and
+    /// 20). Only the inputs are checked, not the water standing at the
+    /// inflow now: a master lowering h_in with q faster than the reservoir
+    /// drains puts the buffer under it for a while. An error names the
+    /// value, the bound and why.
+    pub fn check_inflow(&self, q: f64, h_in: f64, dx: f64) -> Result<()> {
         // Bounds rounded for display (modelDescription.xml) pass.
         const SLACK: f64 = 1e-9;
         let bad = |m: String| Err(Error::Input(m));
@@ -1114,22 +1115,13 @@ impl Scene {
                 l.speed_max
             ));
         }
-        let spill = |level: f64, what: String| {
-            bad(format!(
-                "{what} stands {level:.4} m above the inflow bed, more than Δx = {dx:.5} m over the inflow's top row at {depth:.4} m (h_in = {h_in} m): the reservoir would spill back over the inflow buffer; raise h_in to at least {level:.4} m"
-            ))
-        };
         if let (Some(crest), Some(w)) = (l.crest, &self.weir) {
             let level = crest + rehbock_head(self.physics.g, w.height, q);
             if level > depth + dx + SLACK {
-                return spill(
-                    level,
-                    format!("the reservoir that q = {q} m²/s holds by the discharge law (12)"),
-                );
+                return bad(format!(
+                    "the reservoir that q = {q} m²/s holds by the discharge law (12) stands {level:.4} m above the inflow bed, more than Δx = {dx:.5} m over the inflow's top row at {depth:.4} m (h_in = {h_in} m): the reservoir would spill back over the inflow buffer; raise h_in to at least {level:.4} m or lower q"
+                ));
             }
-        }
-        if let Some(level) = level_now.filter(|&v| v > depth + dx + SLACK) {
-            return spill(level, "the water at the inflow now".to_string());
         }
         Ok(())
     }

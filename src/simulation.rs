@@ -1094,20 +1094,9 @@ impl Simulation {
     /// (h_in within [crest, domain top less headroom], q up to the
     /// discharge that keeps the reservoir that low and the inflow below
     /// c0/10, and the inflow's top row at most Δx under the reservoir's
-    /// level by (12) and under the water standing at the inflow now).
+    /// level by (12)).
     pub fn set_inflow(&mut self, q: f64, h_in: f64) -> Result<()> {
-        let level = self.open.inflow.as_ref().map(|inf| {
-            // The water just downstream of the threshold, over the buffer's
-            // width; the lowest column, so that a splash does not count.
-            let cols = inf.columns.max(1);
-            (1..=cols)
-                .map(|k| {
-                    let x = inf.x + k as f64 * self.dx;
-                    gauges::water_level(&self.p, x, self.dx, inf.bed) - inf.bed
-                })
-                .fold(f64::INFINITY, f64::min)
-        });
-        self.scene.check_inflow(q, h_in, self.dx, level)?;
+        self.scene.check_inflow(q, h_in, self.dx)?;
         let Some(inf) = &mut self.open.inflow else {
             return Err(Error::Input(format!(
                 "scene `{}` has no inflow boundary",

@@ -195,11 +195,8 @@ fn the_inflow_may_lie_at_most_one_spacing_under_the_reservoir() {
     sim.set_inflow(0.2, 0.52 - dx).unwrap();
     let m = input_error(sim.set_inflow(0.2, 0.52 - 2.0 * dx));
     assert!(m.contains("spill back over the inflow"), "{m}");
-    // At rest at 0.52 m, the reservoir floods a crest-deep inflow even with
-    // no discharge (it would drain only over seconds): refused now ...
-    let m = input_error(sim.set_inflow(0.0, 0.3));
-    assert!(m.contains("the water at the inflow now"), "{m}");
-    // ... and accepted once the water stands at the crest.
+    // With no discharge the reservoir (12) holds stands at the crest: a
+    // crest-deep inflow is accepted (from a reservoir at rest there).
     let mut low = Scene::builtin("weir").unwrap();
     low.set_h_over_dx(10.0).unwrap();
     low.fluid[0].z[1] = 0.3;
@@ -274,7 +271,7 @@ fn the_declared_ranges_come_from_the_default_scene() {
     let s = default_scene().unwrap();
     let ((q0, q1), (h0, h1)) = (declared("q_in"), declared("h_in"));
     for (q, h) in [(q0, h1), (q1, h1), (q0, h0)] {
-        s.check_inflow(q, h, 0.052, None).unwrap();
+        s.check_inflow(q, h, 0.052).unwrap();
     }
 }
 

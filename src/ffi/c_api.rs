@@ -333,9 +333,8 @@ pub unsafe extern "C" fn weirsph_set_threads(sim: *mut WeirsphSim, threads: u32)
 /// above the discharge whose head by the weir law (12) keeps the
 /// reservoir that low (0.68 m²/s for `"weir"`); an inflow speed
 /// `q / h_in` above c0/10; and `h_in` more than one particle spacing
-/// below the reservoir level (12) gives for `q`, or below the water
-/// standing at the inflow now (the reservoir would spill back over the
-/// inflow).
+/// below the reservoir level (12) gives for `q` (the reservoir would
+/// spill back over the inflow).
 #[no_mangle]
 pub unsafe extern "C" fn weirsph_set_inflow(
     sim: *mut WeirsphSim,

@@ -249,7 +249,7 @@ pub const VARIABLES: &[Var] = &[
     ranged(var(0, "q_in", R::QIn, Real, Input, Continuous, Q,
         "Inflow discharge per unit width (applied before the next step; ignored by scenes without inflow). min/max are the default scene's: max is the discharge whose reservoir level by the weir law (12) stays 15 % of the height below the domain top (and q_in/h_in <= c0/10). Another scene's own limits, and q_in against h_in (q_in/h_in <= c0/10; the reservoir level (12) gives for q_in at most dx above h_in), are checked at fmi2ExitInitializationMode and fmi2DoStep"), 0.0, 10.0),
     ranged(var(1, "h_in", R::HIn, Real, Input, Continuous, M,
-        "Inflow depth (ignored by scenes without inflow). min/max are the default scene's: min is the weir crest (a shallower inflow is flooded by the reservoir), max the domain top less 15 % headroom. Another scene's own bounds, and h_in against q_in and the water at the inflow, are checked at fmi2ExitInitializationMode and fmi2DoStep"), 0.0, 10.0),
+        "Inflow depth (ignored by scenes without inflow). min/max are the default scene's: min is the weir crest (a shallower inflow is flooded by the reservoir), max the domain top less 15 % headroom. Another scene's own bounds, and h_in against q_in (the reservoir level the weir law (12) gives for q_in at most dx above h_in), are checked at fmi2ExitInitializationMode and fmi2DoStep"), 0.0, 10.0),
     var(100, "weir_head", R::WeirHead, Real, Output, Continuous, M,
         "Weir head: level at the head gauge minus the weir height (0 without a weir)"),
     var(101, "weir_discharge", R::WeirDischarge, Real, Output, Continuous, Q,

@@ -277,19 +277,17 @@ def test_h_in_range(md, unzipdir):
     inst.set(h_in=hi)  # just inside: the deepest inflow works
     initialize(inst)
     inst.step()
-    # The shallowest is accepted by fmi2SetReal, but depends on q_in and on
-    # the reservoir: with q_in = 0.203 the weir law (12) holds the reservoir
-    # at 0.52 m; with no discharge the water still stands there now. Either
+    # The shallowest is accepted by fmi2SetReal, but depends on q_in: with
+    # q_in = 0.203 the weir law (12) holds the reservoir at 0.52 m, which
     # floods it: refused at the step with the reason, nothing changes.
-    for q, reason in [(0.203, "discharge law (12)"), (0.0, "the water at the inflow now")]:
-        inst.set(q_in=q, h_in=lo)
-        n, t = len(inst.messages), inst.time
-        with pytest.raises(FMICallException):
-            inst.fmu.doStep(inst.time, STEP)
-        assert errors_in(inst, n, reason), inst.messages[n:]
-        assert errors_in(inst, n, "spill back"), inst.messages[n:]
-        assert inst.fmu.getRealStatus(2) == t
-    inst.set(q_in=0.203, h_in=0.52)
+    inst.set(h_in=lo)
+    n, t = len(inst.messages), inst.time
+    with pytest.raises(FMICallException):
+        inst.fmu.doStep(inst.time, STEP)
+    assert errors_in(inst, n, "discharge law (12)"), inst.messages[n:]
+    assert errors_in(inst, n, "spill back"), inst.messages[n:]
+    assert inst.fmu.getRealStatus(2) == t
+    inst.set(h_in=0.52)
     inst.step()
     inst.free()
     # With the reservoir at rest at the crest, the crest-deep inflow works.
