@@ -202,9 +202,13 @@ fn build_pool(threads: usize) -> Result<rayon::ThreadPool> {
 }
 
 impl Simulation {
-    /// Builds the particles of a scene (already validated by the parser; validated again here).
+    /// Builds the particles of a scene (already validated by the parser;
+    /// validated again here). A scene over its particle budget
+    /// (`scheme.max_particles`, [`Scene::check_particle_budget`]) is
+    /// refused before anything is allocated.
     pub fn new(scene: Scene) -> Result<Simulation> {
         scene.validate()?;
+        scene.check_particle_budget()?;
         let dx = scene.dx();
         let s = &scene.scheme;
         let ph = &scene.physics;
@@ -223,20 +227,7 @@ impl Simulation {
             repulsion_a: s.repulsion_strength * c0 * c0 / r0,
         };
         let support = kernel.support();
-        let domain = match &scene.domain {
-            Some(d) => [d.x, d.z],
-            None => {
-                let m = (s.wall_layers as f64 + s.kappa) * dx;
-                let x0 = scene.fluid.iter().map(|f| f.x[0]).fold(f64::MAX, f64::min);
-                let x1 = scene.fluid.iter().map(|f| f.x[1]).fold(f64::MIN, f64::max);
-                let z0 = scene.fluid.iter().map(|f| f.z[0]).fold(f64::MAX, f64::min);
-                let z1 = scene.fluid.iter().map(|f| f.z[1]).fold(f64::MIN, f64::max);
-                [
-                    [x0 - m, x1 + m],
-                    [z0 - m, z1 + scene.resolution.reference_depth],
-                ]
-            }
-        };
+        let domain = scene.domain_box();
         let mut p = Particles::default();
         let mass = ph.rho0 * dx * dx;
         let mut id = 0u64;
@@ -1118,14 +1109,16 @@ impl Simulation {
     }
 
     /// Sets the inflow discharge `q` (m²/s per unit width) and depth `h_in` (m).
-    /// Unphysical requests return an error and change nothing.
+    /// Requests the scene does not accept return an [`Error::Input`] naming
+    /// the value, the bound and why, and change nothing: non-finite values,
+    /// q < 0, h_in ≤ 0, and everything [`Scene::check_inflow`] refuses
+    /// (h_in within [crest, domain top less headroom], q up to the
+    /// discharge that keeps the reservoir that low and the inflow below
+    /// c0/10, and the inflow's top row at most Δx under the reservoir's
+    /// level by (12)).
     pub fn set_inflow(&mut self, q: f64, h_in: f64) -> Result<()> {
+        self.scene.check_inflow(q, h_in, self.dx)?;
         let Some(inf) = &mut self.open.inflow else {
-            if !(q.is_finite() && q >= 0.0 && h_in.is_finite() && h_in > 0.0) {
-                return Err(Error::Input(format!(
-                    "inflow must be finite with q ≥ 0 and h_in > 0, got q = {q}, h_in = {h_in}"
-                )));
-            }
             return Err(Error::Input(format!(
                 "scene `{}` has no inflow boundary",
                 self.scene.name
