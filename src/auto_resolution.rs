@@ -1,6 +1,7 @@
 //! `[resolution] h_over_dx = "auto"`: the coarsest measured H/Δx that meets
 //! an accuracy target (`target_cd_error`, the discharge coefficient's
-//! relative error against (12)), from a table of measured case-D runs.
+//! relative error against (12)) at the scene's head, from the weir's
+//! measured rating curve ([`RATING`], `weirsph sweep heads`).
 //!
 //! The field `resolution.h_over_dx` is a [`HOverDx`]: a number, as before,
 //! or the string `"auto"`.
@@ -69,6 +70,83 @@ pub const CASE_D: [Measured; 6] = [
     },
 ];
 
+/// The heads h/w of the rating-curve study (`weirsph sweep heads`).
+pub const RATING_HEADS: [f64; 6] = [0.1, 0.2, 0.33, 0.5, 0.73, 1.0];
+
+/// One resolution of the rating curve: |Cd error| against (12) and the wall
+/// seconds of each point (1 thread), at [`RATING_HEADS`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RatingRow {
+    /// H/Δx (H = w + h, the upstream depth).
+    pub h_over_dx: f64,
+    /// |Cd error| at each head.
+    pub cd_error: [f64; 6],
+    /// Wall seconds of each point's run to settled (1 thread).
+    pub wall_s: [f64; 6],
+}
+
+/// The rating curve measured by `weirsph sweep heads --ladder 10,20,40
+/// --threads 1` on 2026-12-15 with the landed code (normal-directed wall
+/// repulsion, the gauge from the plate's foot): each point run until
+/// settled or 20 s (`docs/VALIDATION.md`, "Operating envelope"). At H/Δx 10 the heads below h/w 0.5 are under 4 Δx and
+/// far off; the low heads converge slowly (h/w 0.1 at 40: +19 %).
+pub const RATING: [RatingRow; 3] = [
+    RatingRow {
+        h_over_dx: 10.0,
+        cd_error: [0.4799, 1.2890, 0.5939, 0.1056, 0.0356, 0.0018],
+        wall_s: [15.7, 22.6, 17.6, 9.9, 5.4, 4.0],
+    },
+    RatingRow {
+        h_over_dx: 20.0,
+        cd_error: [0.6957, 0.2413, 0.0447, 0.0069, 0.0115, 0.0428],
+        wall_s: [170.5, 161.7, 101.2, 21.9, 12.3, 12.8],
+    },
+    RatingRow {
+        h_over_dx: 40.0,
+        cd_error: [0.1907, 0.0152, 0.0268, 0.0170, 0.0166, 0.0464],
+        wall_s: [477.3, 94.2, 127.7, 142.0, 55.7, 74.8],
+    },
+];
+
+/// The table of [`pick_from`] at head `h_over_w`: per resolution the worse
+/// of the two measured heads around it (the nearest one outside the
+/// measured range), so that a point between two measured ones is not
+/// credited with the better of them.
+pub fn table_at(h_over_w: f64) -> Vec<Measured> {
+    let hs = RATING_HEADS;
+    // A head within 0.01 of a measured one is taken as that one (the
+    // default scene's 0.22/0.3 = 0.733 as 0.73).
+    let (a, b) = match hs.iter().position(|&h| (h - h_over_w).abs() <= 0.01) {
+        Some(k) => (k, k),
+        None => {
+            let k = hs
+                .iter()
+                .position(|&h| h > h_over_w)
+                .unwrap_or(hs.len() - 1);
+            if k == 0 || h_over_w > hs[hs.len() - 1] {
+                (k, k)
+            } else {
+                (k - 1, k)
+            }
+        }
+    };
+    RATING
+        .iter()
+        .map(|r| {
+            let nappe = CASE_D
+                .iter()
+                .find(|m| m.h_over_dx == r.h_over_dx)
+                .map_or(0.0, |m| m.upper_nappe_error);
+            Measured {
+                h_over_dx: r.h_over_dx,
+                cd_error: r.cd_error[a].max(r.cd_error[b]),
+                upper_nappe_error: nappe,
+                wall_s: r.wall_s[a].max(r.wall_s[b]),
+            }
+        })
+        .collect()
+}
+
 /// The resolution picked for a target (reported in `summary.json` as `auto_resolution`).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Choice {
@@ -131,9 +209,20 @@ pub fn pick_from(table: &[Measured], target: f64) -> Result<Choice> {
     ))
 }
 
-/// [`pick_from`] on the measured case-D table [`CASE_D`].
+/// [`pick_from`] on the rating curve at head `h_over_w` ([`table_at`]).
+pub fn pick_for(target: f64, h_over_w: f64) -> Result<Choice> {
+    if !(h_over_w.is_finite() && h_over_w > 0.0) {
+        return Err(scene_err(
+            "weir.design_head",
+            format!("\"auto\" needs a positive head over the weir height, got h/w = {h_over_w}"),
+        ));
+    }
+    pick_from(&table_at(h_over_w), target)
+}
+
+/// [`pick_for`] at the default scene's head, h/w = 0.22/0.3.
 pub fn pick(target: f64) -> Result<Choice> {
-    pick_from(&CASE_D, target)
+    pick_for(target, 0.22 / 0.3)
 }
 
 /// `resolution.h_over_dx`: a number or `"auto"`.
@@ -197,15 +286,28 @@ mod tests {
 
     #[test]
     fn picks_the_coarsest_entry_that_meets_the_target() {
-        // 20 (3.56 %) misses 0.035 although 10 and 15 meet it.
-        assert_eq!(pick(0.035).unwrap().h_over_dx, 30.0);
-        // 40 (3.04 %) misses 0.03 by a hair, so 30 does not count either.
-        assert_eq!(pick(0.03).unwrap().h_over_dx, 80.0);
-        assert_eq!(pick(0.0305).unwrap().h_over_dx, 30.0);
-        assert_eq!(pick(0.025).unwrap().h_over_dx, 80.0);
+        // At the default scene's head (h/w 0.733, taken as 0.73): 10 → 3.56 %,
+        // 20 → 1.15 %, 40 → 1.66 %.
+        assert_eq!(pick(0.035).unwrap().h_over_dx, 20.0);
+        // The old case-D table flipped between 80 and 30 here (0.03 and
+        // 0.0305): the rating curve's neighbours agree.
+        assert_eq!(pick(0.03).unwrap().h_over_dx, 20.0);
+        assert_eq!(pick(0.0305).unwrap().h_over_dx, 20.0);
+        assert_eq!(pick(0.0166).unwrap().h_over_dx, 20.0);
         assert_eq!(pick(0.036).unwrap().h_over_dx, 10.0);
         let c = pick(0.5).unwrap();
-        assert_eq!((c.h_over_dx, c.cd_error, c.wall_s), (10.0, 0.02673, 0.53));
+        assert_eq!((c.h_over_dx, c.cd_error, c.wall_s), (10.0, 0.0356, 5.4));
+        // Between measured heads the worse neighbour counts: at h/w 0.6
+        // H/Δx 10 carries 0.5's 10.6 %, 20 carries 0.73's 1.15 %.
+        let t = table_at(0.6);
+        assert_eq!(
+            (t[0].cd_error, t[1].cd_error, t[2].cd_error),
+            (0.1056, 0.0115, 0.0170)
+        );
+        // Small heads need fine resolution: h/w 0.2 within 3 % only at 40.
+        assert_eq!(pick_for(0.03, 0.2).unwrap().h_over_dx, 40.0);
+        assert!(pick_for(0.03, 0.1).is_err());
+        assert!(pick_for(0.03, 0.0).is_err() && pick_for(0.03, f64::NAN).is_err());
         // A coarse entry that meets the target by luck, with a finer one
         // that does not, is passed over.
         let m = |n: f64, e: f64| Measured {
@@ -223,7 +325,7 @@ mod tests {
         match pick(0.001) {
             Err(Error::Scene { field, reason }) => {
                 assert_eq!(field, "resolution.target_cd_error");
-                assert!(reason.contains("2.21 % from H/Δx = 80 on"), "{reason}");
+                assert!(reason.contains("1.66 % from H/Δx = 20 on"), "{reason}");
             }
             other => panic!("{other:?}"),
         }
@@ -233,16 +335,17 @@ mod tests {
     }
 
     #[test]
-    fn the_table_is_ordered_coarsest_first_with_cost_rising() {
+    fn the_tables_are_ordered_coarsest_first() {
         for w in CASE_D.windows(2) {
             assert!(w[0].h_over_dx < w[1].h_over_dx);
             assert!(w[0].wall_s < w[1].wall_s);
         }
-        // The upper nappe converges (15 and 20 are within 0.002 h0 of each
-        // other; the finest entry is the most accurate).
-        let last = CASE_D[CASE_D.len() - 1].upper_nappe_error;
-        assert!(CASE_D[..CASE_D.len() - 1]
-            .iter()
-            .all(|m| m.upper_nappe_error > last));
+        for w in RATING.windows(2) {
+            assert!(w[0].h_over_dx < w[1].h_over_dx);
+        }
+        // The rating curve converges at the heads that are resolved: from
+        // h/w 0.2 on, 40 is within 5 % everywhere, 10 is not below 0.5.
+        assert!(RATING[2].cd_error[1..].iter().all(|&e| e < 0.05));
+        assert!(RATING[0].cd_error[..3].iter().all(|&e| e > 0.3));
     }
 }

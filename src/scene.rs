@@ -527,7 +527,8 @@ impl Scene {
                 "h_over_dx = \"auto\" needs the accepted discharge-coefficient error, e.g. target_cd_error = 0.02",
             )
         })?;
-        crate::auto_resolution::pick(target).map(Some)
+        let w = self.weir.as_ref().expect("checked above");
+        crate::auto_resolution::pick_for(target, w.design_head / w.height).map(Some)
     }
 
     /// Expected maximum speed u_ref (m/s).

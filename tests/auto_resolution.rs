@@ -1,5 +1,6 @@
 //! `[resolution] h_over_dx = "auto"` with `target_cd_error`: parsing, the
-//! pick from the measured case-D table, and clear scene errors.
+//! pick from the weir's measured rating curve at the scene's head, and
+//! clear scene errors.
 
 use weirsph::scene::HOverDx;
 use weirsph::{Error, Scene};
@@ -28,10 +29,10 @@ fn scene_error(text: &str) -> (String, String) {
 #[test]
 fn auto_picks_the_coarsest_measured_resolution_that_meets_the_target() {
     for (target, n) in [
-        ("0.03", 80.0),
-        ("0.0305", 30.0),
-        ("0.035", 30.0),
-        ("0.025", 80.0),
+        ("0.03", 20.0),
+        ("0.0305", 20.0),
+        ("0.035", 20.0),
+        ("0.017", 20.0),
         ("0.04", 10.0),
     ] {
         let s = Scene::from_toml_str(&auto(target)).unwrap();
@@ -49,7 +50,7 @@ fn an_unreachable_target_is_a_scene_error_naming_the_field_and_the_best() {
     let (f, r) = scene_error(&auto("0.001"));
     assert_eq!(f, "resolution.target_cd_error");
     assert!(
-        r.contains("best available is 2.21 % from H/Δx = 80 on"),
+        r.contains("best available is 1.66 % from H/Δx = 20 on"),
         "{r}"
     );
 }

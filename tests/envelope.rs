@@ -42,9 +42,17 @@ fn gauge_at(n: f64) {
     sim.advance_to(4.0).unwrap();
     let (q, qi, q_crest) = means(&mut sim, 4.0, 6.0);
     let e = q / qi - 1.0;
-    assert!(e.abs() < 0.003, "H/dx {n}: gauge {q} vs inflow {qi} ({:+.2} %)", 100.0 * e);
+    assert!(
+        e.abs() < 0.003,
+        "H/dx {n}: gauge {q} vs inflow {qi} ({:+.2} %)",
+        100.0 * e
+    );
     let e_crest = q_crest / qi - 1.0;
-    assert!(e_crest < -0.008, "H/dx {n}: a line from the crest reads {:+.2} %", 100.0 * e_crest);
+    assert!(
+        e_crest < -0.008,
+        "H/dx {n}: a line from the crest reads {:+.2} %",
+        100.0 * e_crest
+    );
 }
 
 #[test]
@@ -83,7 +91,11 @@ fn the_weir_runs_dry_and_rewets() {
     let r = envelope::run_one(Drive::DryRewet, h, h, n, 25.0, None).unwrap();
     assert!(r.failure.is_none(), "{:?}", r.failure);
     let dx = (W + h * W) / n;
-    assert!(r.head_range[0] < dx, "lowest head {} (dx {dx})", r.head_range[0]);
+    assert!(
+        r.head_range[0] < dx,
+        "lowest head {} (dx {dx})",
+        r.head_range[0]
+    );
     let [end, law] = r.head_end;
     assert!((end / law - 1.0).abs() < 0.06, "head {end} vs (12) {law}");
 }
