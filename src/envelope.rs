@@ -288,13 +288,15 @@ pub fn table(rows: &[EnvelopeRow], opts: &EnvelopeOptions) -> String {
     s
 }
 
-fn chart(rows: &[EnvelopeRow], opts: &EnvelopeOptions) -> Result<()> {
+/// Draws `envelope.png`: each run's largest density deviation, runs that
+/// stopped labelled STOP at the fraction of their time they reached.
+pub fn chart(rows: &[EnvelopeRow], opts: &EnvelopeOptions) -> Result<()> {
     let mut c = Chart::new(
-        "Robustness: fraction of the planned time reached (1 = ran to the end)",
-        "h/w (steady runs); unsteady runs at h/w = 1.1, 1.2, 1.3",
-        "t_reached / t_end",
+        "Robustness matrix: largest density deviation per run",
+        "h/w (steady, 30 s); flood, step, dry-rewet at 1.15, 1.3, 1.45",
+        "max |rho - rho0| / rho0 over the run",
     )
-    .y_range(0.0, 1.1);
+    .y_range(0.0, 0.1);
     for (k, &n) in opts.ladder.iter().enumerate() {
         let pts: Vec<(f64, f64, String)> = rows
             .iter()
@@ -302,18 +304,21 @@ fn chart(rows: &[EnvelopeRow], opts: &EnvelopeOptions) -> Result<()> {
             .map(|r| {
                 let x = match r.drive.as_str() {
                     "steady" => r.h_over_w,
-                    "flood 0.1-0.3-0.1" => 1.1,
-                    "step +50 %" => 1.2,
-                    _ => 1.3,
+                    "flood 0.1-0.3-0.1" => 1.15,
+                    "step +50 %" => 1.3,
+                    _ => 1.45,
                 };
-                let label = if r.failure.is_some() { "stop" } else { "" };
-                (x, r.t_reached / r.t_end, label.to_string())
+                let label = match &r.failure {
+                    Some(_) => format!("STOP {:.0}%", 100.0 * r.t_reached / r.t_end),
+                    None => String::new(),
+                };
+                (x, r.max_density_deviation, label)
             })
             .collect();
         c.add(
             Series::new(
                 &format!("H/dx = {n}"),
-                pts.iter().map(|p| p.0 + 0.01 * k as f64).collect(),
+                pts.iter().map(|p| p.0 + 0.015 * k as f64).collect(),
                 pts.iter().map(|p| p.1).collect(),
                 PALETTE[k % PALETTE.len()],
                 Style::Markers { radius: 5 },

@@ -207,10 +207,14 @@ pub fn generate(walls: &[WallBlock], dx: f64, layers: usize, offset: f64) -> Vec
 
 /// Soft repulsion of a first-layer node on a fluid particle at squared
 /// distance `r2`: the magnitude `a_max (1 − r/r0)²` for r < r0, zero beyond.
-/// It acts along the node's outward wall normal ([`WallNode::normal`]), not
-/// along x_ij: a particle that has got behind a node (an impact into a
-/// concave corner, at coarse resolution) is pushed back out of the wall,
-/// where a radial push would drive it deeper.
+/// It acts along x_ij (radially from the node) while the particle is on
+/// the fluid side of the node, x_ij · n ≥ 0, and along the node's outward
+/// normal n ([`WallNode::normal`]) once it has got behind it: an impact into
+/// a concave corner at coarse resolution put particles there, where the
+/// radial push drove them deeper into the wall (h/w 0.1 at H/Δx 40 stopped
+/// at 1.50 s). Along the normal everywhere was tried and dropped: at the
+/// crest the nodes' normals point up and lifted the lower nappe (0.24 h0
+/// from Lodomez at H/Δx 20, against 0.034 radially).
 #[inline(always)]
 pub fn repulsion(r2: f64, r0: f64, a_max: f64) -> f64 {
     if r2 >= r0 * r0 || r2 <= 0.0 {

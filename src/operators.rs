@@ -286,13 +286,17 @@ pub fn fluid_rates<const SEVEN: bool>(v: &PairView, prm: &Params, i: usize) -> R
             let ff = (vol_i2 + vol_j * vol_j) * pt * f;
             ax[l] += ff * dx[l];
             az[l] += ff * dz[l];
-            // Repulsion from first-layer wall particles along their outward
-            // normal (mahdavi2015_walls::repulsion).
+            // Repulsion from first-layer wall particles: radial from the
+            // node, or along its outward normal for a particle behind it
+            // (mahdavi2015_walls::repulsion).
             let near = first && r2 < r02 && r2 > 0.0;
             let s = 1.0 - r * inv_r0;
-            let fr = if near { a_rep * s * s } else { 0.0 };
-            rx[l] += fr * q.u[l];
-            rz[l] += fr * q.w[l];
+            let rs = if r2 > 0.0 { r } else { 1.0 };
+            let mag = if near { a_rep * s * s } else { 0.0 };
+            let fr = if near { a_rep * s * s / rs } else { 0.0 };
+            let behind = dx[l] * q.u[l] + dz[l] * q.w[l] < 0.0;
+            rx[l] += if behind { mag * q.u[l] } else { fr * dx[l] };
+            rz[l] += if behind { mag * q.w[l] } else { fr * dz[l] };
         }
     }
     let sum = lane_sum;
@@ -386,8 +390,14 @@ fn fluid_rates_reference(v: &PairView, prm: &Params, i: usize) -> Rates {
         az += ff * dz;
         if q.first && prm.repulsion {
             let fr = repulsion(r2, prm.repulsion_r0, prm.repulsion_a);
-            rx += fr * q.u;
-            rz += fr * q.w;
+            let r = r2.sqrt();
+            if dx * q.u + dz * q.w < 0.0 {
+                rx += fr * q.u;
+                rz += fr * q.w;
+            } else {
+                rx += fr * dx / r;
+                rz += fr * dz / r;
+            }
         }
     }
     let inv_m = 1.0 / v.mass[i];

@@ -264,12 +264,17 @@ pub fn run(opts: &HeadsOptions) -> Result<Vec<HeadRow>> {
     Ok(rows)
 }
 
-fn charts(rows: &[HeadRow], opts: &HeadsOptions) -> Result<()> {
+/// Draws `heads.png` and `heads_cost.png` from the rows.
+pub fn charts(rows: &[HeadRow], opts: &HeadsOptions) -> Result<()> {
+    // Under-resolved heads are far off; they are drawn at the chart's edge
+    // with their error written beside them.
+    let (lo, hi) = (0.55, 0.75);
     let mut c = Chart::new(
-        &format!("Rating curve of the weir (w = {W} m): Cd against h/w"),
-        "h/w",
+        &format!("Weir rating curve (w = {W} m), labels: wall s"),
+        "h/w (measured head)",
         "Cd = q / ((2/3) sqrt(2g) h^1.5)",
-    );
+    )
+    .y_range(lo, hi);
     let hs: Vec<f64> = (0..=100).map(|i| 0.05 + 1.0 * i as f64 / 100.0).collect();
     let law = |f: fn(f64, f64) -> f64| hs.iter().map(|&r| f(r * W, W)).collect::<Vec<f64>>();
     c.add(Series::new(
@@ -310,11 +315,21 @@ fn charts(rows: &[HeadRow], opts: &HeadsOptions) -> Result<()> {
             Series::new(
                 &format!("SPH H/dx = {n}"),
                 pts.iter().map(|r| r.answer.head / W).collect(),
-                pts.iter().map(|r| r.answer.cd).collect(),
+                pts.iter().map(|r| r.answer.cd.clamp(lo, hi)).collect(),
                 col,
                 Style::Markers { radius: 4 },
             )
-            .with_point_labels(pts.iter().map(|r| format!("{:.0}s", r.wall_s)).collect()),
+            .with_point_labels(
+                pts.iter()
+                    .map(|r| {
+                        if (lo..=hi).contains(&r.answer.cd) {
+                            format!("{:.0}", r.wall_s)
+                        } else {
+                            format!("{:+.0}%", 100.0 * r.answer.cd_error)
+                        }
+                    })
+                    .collect(),
+            ),
         );
         cost.add(
             Series::new(
