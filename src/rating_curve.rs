@@ -22,6 +22,12 @@ pub const W: f64 = 0.3;
 /// Distance from the inflow to the head gauge (m), as in the trimmed
 /// `weir` scene (0.2 → 0.62 m).
 const INFLOW_TO_GAUGE: f64 = 0.42;
+/// Flume length past the plate per head (the outflow lies max(0.38 m,
+/// 5 h) downstream of the plate). Measured at h/w = 1, H/Δx 20: Cd −4.2 %
+/// with 1.75 h (0.525 m), −3.2 % with 1.0 m, −1.1 % with 1.5 m (5 h),
+/// −1.6 % with 2.0 m: a short tail backs the landing nappe up. The trimmed
+/// `weir` scene's 0.38 m was measured at h/w 0.73 (`sweep domain`).
+pub const TAIL_PER_HEAD: f64 = 5.0;
 /// The default heads h/w.
 pub const DEFAULT_HEADS: &[f64] = &[0.1, 0.2, 0.33, 0.5, 0.73, 1.0];
 /// The default ladder of H/Δx (H = w + h, the upstream depth).
@@ -47,8 +53,8 @@ pub fn cd_law(h: f64, w: f64) -> f64 {
 /// The `weir` scene for head `h_over_w`·w at resolution `h_over_dx` (H =
 /// w + h): q from (12) at h, depth w + h, design head h. The plate moves
 /// downstream with the head so that the head gauge (4 h upstream of the
-/// crest) stays 0.42 m from the inflow; the outflow lies max(0.38 m, 1.75 h)
-/// past the plate, so that the nappe lands before it. No probes.
+/// crest) stays 0.42 m from the inflow; the outflow lies max(0.38 m, 5 h)
+/// past the plate ([`TAIL_PER_HEAD`]). No probes.
 pub fn scene_for_head(h_over_w: f64, h_over_dx: f64) -> Result<Scene> {
     flume(h_over_w, h_over_w, h_over_dx)
 }
@@ -80,7 +86,7 @@ pub fn flume(start_h_over_w: f64, geometry_h_over_w: f64, h_over_dx: f64) -> Res
         wr.head_gauge_x = Some(crest - 4.0 * hg);
     }
     let thick = 0.12;
-    s.set_flume_length(crest + thick + (1.75 * hg).max(0.38) - x_in)?;
+    s.set_flume_length(crest + thick + (TAIL_PER_HEAD * hg).max(0.38) - x_in)?;
     if let Some(d) = &mut s.domain {
         d.z[1] = d.z[1].max(W + hg + 0.3);
     }

@@ -612,3 +612,20 @@ def test_volume_balance(md, unzipdir):
     assert abs(fed - entered) < 0.01 * fed, (fed, entered)
     residual = fed - left - stored
     assert abs(residual) < 0.01 * fed, (fed, left, stored, residual)
+
+
+def test_the_readme_fmpy_example_runs_and_raises_the_head(fmu_path, tmp_path):
+    """The README's five-line fmpy example, run as written (against the FMU
+    under test): q_in steps from 0.203 to 0.30 m²/s over the first second,
+    so after 3 s the weir head has risen from (12)'s 0.22 m towards 0.286 m
+    and the weir passes more than the old inflow (at the FMU's default
+    H/Δx 10)."""
+    readme = (HERE.parents[1] / "README.md").read_text()
+    code = readme.split("```python\n", 1)[1].split("```", 1)[0]
+    code = code.replace('"target/fmu/weirsph.fmu"', repr(str(fmu_path)))
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         cwd=tmp_path, timeout=300)
+    assert out.returncode == 0, out.stderr
+    head, discharge = (float(v) for v in out.stdout.split())
+    assert 0.23 < head < 1.1 * 0.286, head
+    assert discharge > 0.203, discharge
