@@ -93,18 +93,18 @@ pub struct RatingRow {
 pub const RATING: [RatingRow; 3] = [
     RatingRow {
         h_over_dx: 10.0,
-        cd_error: [0.4799, 1.2890, 0.5939, 0.1056, 0.0356, 0.0018],
-        wall_s: [15.7, 22.6, 17.6, 9.9, 5.4, 4.0],
+        cd_error: [0.4293, 0.6059, 0.1877, 0.0736, 0.0186, 0.0447],
+        wall_s: [7.2, 6.4, 6.0, 1.2, 1.6, 1.7],
     },
     RatingRow {
         h_over_dx: 20.0,
-        cd_error: [0.6957, 0.2413, 0.0447, 0.0069, 0.0115, 0.0428],
-        wall_s: [170.5, 161.7, 101.2, 21.9, 12.3, 12.8],
+        cd_error: [0.5211, 0.0770, 0.0085, 0.0205, 0.0158, 0.0112],
+        wall_s: [50.8, 17.5, 18.7, 10.8, 8.9, 10.0],
     },
     RatingRow {
         h_over_dx: 40.0,
-        cd_error: [0.1907, 0.0152, 0.0268, 0.0170, 0.0166, 0.0464],
-        wall_s: [477.3, 94.2, 127.7, 142.0, 55.7, 74.8],
+        cd_error: [0.0996, 0.0185, 0.0022, 0.0119, 0.0135, 0.0126],
+        wall_s: [392.5, 85.1, 146.1, 86.3, 63.2, 74.0],
     },
 ];
 
@@ -286,24 +286,21 @@ mod tests {
 
     #[test]
     fn picks_the_coarsest_entry_that_meets_the_target() {
-        // At the default scene's head (h/w 0.733, taken as 0.73): 10 → 3.56 %,
-        // 20 → 1.15 %, 40 → 1.66 %.
-        assert_eq!(pick(0.035).unwrap().h_over_dx, 20.0);
+        // At the default scene's head (h/w 0.733, taken as 0.73): 10 → 1.86 %,
+        // 20 → 1.58 %, 40 → 1.35 %.
+        assert_eq!(pick(0.035).unwrap().h_over_dx, 10.0);
         // The old case-D table flipped between 80 and 30 here (0.03 and
         // 0.0305): the rating curve's neighbours agree.
-        assert_eq!(pick(0.03).unwrap().h_over_dx, 20.0);
-        assert_eq!(pick(0.0305).unwrap().h_over_dx, 20.0);
-        assert_eq!(pick(0.0166).unwrap().h_over_dx, 20.0);
-        assert_eq!(pick(0.036).unwrap().h_over_dx, 10.0);
+        assert_eq!(pick(0.03).unwrap().h_over_dx, 10.0);
+        assert_eq!(pick(0.0305).unwrap().h_over_dx, 10.0);
+        assert_eq!(pick(0.018).unwrap().h_over_dx, 20.0);
+        assert_eq!(pick(0.015).unwrap().h_over_dx, 40.0);
         let c = pick(0.5).unwrap();
-        assert_eq!((c.h_over_dx, c.cd_error, c.wall_s), (10.0, 0.0356, 5.4));
+        assert_eq!((c.h_over_dx, c.cd_error, c.wall_s), (10.0, 0.0186, 1.6));
         // Between measured heads the worse neighbour counts: at h/w 0.6
-        // H/Δx 10 carries 0.5's 10.6 %, 20 carries 0.73's 1.15 %.
+        // H/Δx 10 carries 0.5's 7.4 %, 40 carries 0.73's 1.35 %.
         let t = table_at(0.6);
-        assert_eq!(
-            (t[0].cd_error, t[1].cd_error, t[2].cd_error),
-            (0.1056, 0.0115, 0.0170)
-        );
+        assert_eq!((t[0].cd_error, t[1].cd_error, t[2].cd_error), (0.0736, 0.0205, 0.0135));
         // Small heads need fine resolution: h/w 0.2 within 3 % only at 40.
         assert_eq!(pick_for(0.03, 0.2).unwrap().h_over_dx, 40.0);
         assert!(pick_for(0.03, 0.1).is_err());
@@ -325,7 +322,7 @@ mod tests {
         match pick(0.001) {
             Err(Error::Scene { field, reason }) => {
                 assert_eq!(field, "resolution.target_cd_error");
-                assert!(reason.contains("1.66 % from H/Δx = 20 on"), "{reason}");
+                assert!(reason.contains("1.35 % from H/Δx = 40 on"), "{reason}");
             }
             other => panic!("{other:?}"),
         }
@@ -344,8 +341,8 @@ mod tests {
             assert!(w[0].h_over_dx < w[1].h_over_dx);
         }
         // The rating curve converges at the heads that are resolved: from
-        // h/w 0.2 on, 40 is within 5 % everywhere, 10 is not below 0.5.
-        assert!(RATING[2].cd_error[1..].iter().all(|&e| e < 0.05));
-        assert!(RATING[0].cd_error[..3].iter().all(|&e| e > 0.3));
+        // h/w 0.2 on, 40 is within 2 % everywhere; 10 is not below 0.5.
+        assert!(RATING[2].cd_error[1..].iter().all(|&e| e < 0.02));
+        assert!(RATING[0].cd_error[..3].iter().all(|&e| e > 0.15));
     }
 }

@@ -292,7 +292,7 @@ pub fn table(rows: &[EnvelopeRow], opts: &EnvelopeOptions) -> String {
 /// stopped labelled STOP at the fraction of their time they reached.
 pub fn chart(rows: &[EnvelopeRow], opts: &EnvelopeOptions) -> Result<()> {
     let mut c = Chart::new(
-        "Robustness matrix: largest density deviation per run",
+        "Robustness: max density deviation",
         "h/w (steady, 30 s); flood, step, dry-rewet at 1.15, 1.3, 1.45",
         "max |rho - rho0| / rho0 over the run",
     )

@@ -305,7 +305,7 @@ pub fn charts(rows: &[HeadRow], opts: &HeadsOptions) -> Result<()> {
         Style::Dashed { width: 1 },
     ));
     let mut cost = Chart::new(
-        "Rating curve: |Cd error| against (12) and wall time per point",
+        "Rating curve: |Cd error| vs wall time",
         "wall time per run (s)",
         "|Cd error| against (12)",
     )

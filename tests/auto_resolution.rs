@@ -29,11 +29,11 @@ fn scene_error(text: &str) -> (String, String) {
 #[test]
 fn auto_picks_the_coarsest_measured_resolution_that_meets_the_target() {
     for (target, n) in [
-        ("0.03", 20.0),
-        ("0.0305", 20.0),
-        ("0.035", 20.0),
-        ("0.017", 20.0),
-        ("0.04", 10.0),
+        ("0.03", 10.0),
+        ("0.0305", 10.0),
+        ("0.018", 20.0),
+        ("0.016", 20.0),
+        ("0.015", 40.0),
     ] {
         let s = Scene::from_toml_str(&auto(target)).unwrap();
         assert_eq!(s.resolution.h_over_dx, Some(HOverDx::Auto));
@@ -50,7 +50,7 @@ fn an_unreachable_target_is_a_scene_error_naming_the_field_and_the_best() {
     let (f, r) = scene_error(&auto("0.001"));
     assert_eq!(f, "resolution.target_cd_error");
     assert!(
-        r.contains("best available is 1.66 % from H/Δx = 20 on"),
+        r.contains("best available is 1.35 % from H/Δx = 40 on"),
         "{r}"
     );
 }

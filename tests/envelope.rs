@@ -5,31 +5,35 @@
 use weirsph::envelope::{self, Drive};
 use weirsph::rating_curve::{self, W};
 use weirsph::scene::{rehbock_head, DischargeLine};
+use weirsph::particles::Kind;
 use weirsph::{Scene, Simulation};
 
-/// Mean over t ∈ (t0, t1] of the weir gauge, the inflow and an extra line.
-fn means(sim: &mut Simulation, t0: f64, t1: f64) -> (f64, f64, f64) {
-    let (mut q, mut qi, mut ql, mut k) = (0.0, 0.0, 0.0, 0);
-    let mut t = t0;
-    while t < t1 - 1e-9 {
-        t += 0.025;
-        sim.advance_to(t).unwrap();
-        let o = sim.outputs();
-        q += o.weir_discharge;
-        qi += o.inflow_discharge;
-        ql += o.line_discharges.last().copied().unwrap_or(0.0);
-        k += 1;
-    }
-    let k = k as f64;
-    (q / k, qi / k, ql / k)
+/// Volume per unit width stored between the inflow threshold and the weir
+/// line, each particle's cell counted by the fraction of it between them,
+/// as the gauges count crossings (`gauges::crossings`).
+fn stored_upstream(sim: &Simulation, x_in: f64, crest: f64) -> f64 {
+    let p = sim.particles();
+    let dx = sim.dx();
+    let past = |x: f64, line: f64| ((x - line) / dx + 0.5).clamp(0.0, 1.0);
+    (0..p.len())
+        .filter(|&i| matches!(p.kind[i], Kind::Fluid | Kind::Inflow))
+        .map(|i| p.mass[i] / 1000.0 * (past(p.x[i], x_in) - past(p.x[i], crest)))
+        .sum()
 }
 
-/// At steady state the weir gauge reads the inflow: mean over the last 2 s
-/// of a 6 s run within 0.3 % (the bound; measured −0.04 % and
-/// +0.25 % at H/Δx 20 and 40 with the normal repulsion). A line starting at
-/// the crest — the gauge before — reads 1.1–2.6 % low: it drops the part of
-/// each gradual crossing made below the crest. Its reading is asserted too,
-/// so the test shows what it guards against.
+/// The weir gauge over the last 2 s of a 6 s run of the default scene.
+///
+/// 1. Volume balance, exact: what entered minus what the gauge counted
+///    over the plate equals the change of the water stored between them,
+///    to 1e-6 of the volume passed. A gauge that misses part of the flux
+///    fails it: the line from the crest (the gauge before), counted in the
+///    same run, is off by more than 0.8 % of the volume passed.
+/// 2. Steady state: the gauge's mean discharge is the inflow's within
+///    0.3 % once the storage change is taken out (that is 1. again, as a
+///    rate), and within 0.5 % raw. The raw 2 s mean carries the
+///    reservoir's sloshing (period about 1 s): measured +0.39 % at H/Δx 20
+///    and +0.05 % at 40 with the landed code, so 0.5 % is the bound that
+///    the storage allows.
 fn gauge_at(n: f64) {
     let mut s = Scene::builtin("weir").unwrap();
     s.set_h_over_dx(n).unwrap();
@@ -38,21 +42,24 @@ fn gauge_at(n: f64) {
         x: 1.5,
         z: [0.3, 10.0],
     });
+    let x_in = s.inflow.as_ref().unwrap().x;
     let mut sim = Simulation::new(s).unwrap();
     sim.advance_to(4.0).unwrap();
-    let (q, qi, q_crest) = means(&mut sim, 4.0, 6.0);
-    let e = q / qi - 1.0;
-    assert!(
-        e.abs() < 0.003,
-        "H/dx {n}: gauge {q} vs inflow {qi} ({:+.2} %)",
-        100.0 * e
-    );
-    let e_crest = q_crest / qi - 1.0;
-    assert!(
-        e_crest < -0.008,
-        "H/dx {n}: a line from the crest reads {:+.2} %",
-        100.0 * e_crest
-    );
+    let (in0, _, l0) = sim.cumulative_volumes();
+    let st0 = stored_upstream(&sim, x_in, 1.5);
+    sim.advance_to(6.0).unwrap();
+    let (in1, _, l1) = sim.cumulative_volumes();
+    let st1 = stored_upstream(&sim, x_in, 1.5);
+    let (v_in, v_weir, v_crest) = (in1 - in0, l1[0] - l0[0], l1[1] - l0[1]);
+    let ds = st1 - st0;
+    let balance = (v_in - v_weir - ds) / v_in;
+    assert!(balance.abs() < 1e-6, "H/dx {n}: in {v_in}, weir {v_weir}, stored {ds}: {balance:e}");
+    let crest_balance = (v_in - v_crest - ds) / v_in;
+    assert!(crest_balance > 0.008, "H/dx {n}: the crest line misses {:+.2} %", 100.0 * crest_balance);
+    let q_steady = (v_in - ds) / 2.0;
+    assert!((v_weir / 2.0 / q_steady - 1.0).abs() < 0.003, "H/dx {n}");
+    let raw = v_weir / v_in - 1.0;
+    assert!(raw.abs() < 0.005, "H/dx {n}: gauge {:+.2} % off the inflow over 4–6 s", 100.0 * raw);
 }
 
 #[test]
