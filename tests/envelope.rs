@@ -31,9 +31,9 @@ fn stored_upstream(sim: &Simulation, x_in: f64, crest: f64) -> f64 {
 /// 2. Steady state: the gauge's mean discharge is the inflow's within
 ///    0.3 % once the storage change is taken out (that is 1. again, as a
 ///    rate), and within 0.5 % raw. The raw 2 s mean carries the
-///    reservoir's sloshing (period about 1 s): measured +0.39 % at H/Δx 20
-///    and +0.05 % at 40 with the landed code, so 0.5 % is the bound that
-///    the storage allows.
+///    reservoir's sloshing (period about 1 s; 1 s means scatter by ±0.7 %):
+///    measured +0.28 % at H/Δx 20 and +0.17 % at 40 with the landed code,
+///    the line from the crest −2.34 % and −1.40 %.
 fn gauge_at(n: f64) {
     let mut s = Scene::builtin("weir").unwrap();
     s.set_h_over_dx(n).unwrap();
