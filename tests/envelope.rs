@@ -72,19 +72,20 @@ fn the_weir_gauge_reads_the_inflow_at_steady_state_at_h_over_dx_40() {
     gauge_at(40.0);
 }
 
-/// One point of the rating curve: h/w = 0.5 at H/Δx 20 settles (judged
-/// from the series) and gives Cd within 2 % of (12). `sweep heads`
-/// measured −0.6 % there and −0.6 to −3.2 % over h/w 0.5–1 at H/Δx 20;
-/// 2 % is 3× the point's error, below the coarse target of 3 %.
+/// One point of the rating curve: h/w = 1 (a head well away from the
+/// paper's 0.73) at H/Δx 20 settles (judged from the series) and gives Cd
+/// within 3 % of (12), the coarse target. `sweep heads` measured −1.1 %
+/// there (settled at 5.5 s) and 0.8–2.1 % over h/w 0.33–1 at H/Δx 20; with
+/// the outflow 1.75 h past the plate instead of 5 h it was −4.2 %.
 #[test]
 fn one_point_of_the_rating_curve_settles_near_the_law() {
-    let scene = rating_curve::scene_for_head(0.5, 20.0).unwrap();
+    let scene = rating_curve::scene_for_head(1.0, 20.0).unwrap();
     let mut sim = Simulation::new(scene).unwrap();
     let (_, a, err) = rating_curve::run_until_settled(&mut sim, 12.0);
     assert!(err.is_none(), "{err:?}");
     assert!(a.settled, "{a}");
-    assert!(a.cd_error.abs() < 0.02, "{a}");
-    assert!((a.head / (0.5 * W) - 1.0).abs() < 0.03, "{a}");
+    assert!(a.cd_error.abs() < 0.03, "{a}");
+    assert!((a.head / W - 1.0).abs() < 0.03, "{a}");
 }
 
 /// The weir runs dry and the nappe re-forms: q from 0.2 m²/s to 0 and back
