@@ -300,7 +300,10 @@ mod tests {
         // Between measured heads the worse neighbour counts: at h/w 0.6
         // H/Δx 10 carries 0.5's 7.4 %, 40 carries 0.73's 1.35 %.
         let t = table_at(0.6);
-        assert_eq!((t[0].cd_error, t[1].cd_error, t[2].cd_error), (0.0736, 0.0205, 0.0135));
+        assert_eq!(
+            (t[0].cd_error, t[1].cd_error, t[2].cd_error),
+            (0.0736, 0.0205, 0.0135)
+        );
         // Small heads need fine resolution: h/w 0.2 within 3 % only at 40.
         assert_eq!(pick_for(0.03, 0.2).unwrap().h_over_dx, 40.0);
         assert!(pick_for(0.03, 0.1).is_err());

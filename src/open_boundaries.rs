@@ -246,9 +246,9 @@ pub fn outflow_after_step(
 /// and before this it ran out of the domain and stopped the run.
 pub fn backflow_after_step(p: &Particles, edge: f64, keep: &mut [bool]) -> usize {
     let mut removed = 0;
-    for i in 0..p.len() {
-        if keep[i] && p.kind[i] == Kind::Fluid && p.x[i] < edge {
-            keep[i] = false;
+    for ((k, kind), x) in keep.iter_mut().zip(&p.kind).zip(&p.x) {
+        if *k && *kind == Kind::Fluid && *x < edge {
+            *k = false;
             removed += 1;
         }
     }

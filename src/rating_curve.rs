@@ -283,27 +283,30 @@ pub fn charts(rows: &[HeadRow], opts: &HeadsOptions) -> Result<()> {
     .y_range(lo, hi);
     let hs: Vec<f64> = (0..=100).map(|i| 0.05 + 1.0 * i as f64 / 100.0).collect();
     let law = |f: fn(f64, f64) -> f64| hs.iter().map(|&r| f(r * W, W)).collect::<Vec<f64>>();
-    c.add(Series::new(
-        "(12): 0.611 + 0.075 h/w",
-        hs.clone(),
-        law(cd_law),
-        [0, 0, 0],
-        Style::Line { width: 2 },
-    ));
-    c.add(Series::new(
-        "Rehbock (ISO 1438)",
-        hs.clone(),
-        law(cd_rehbock),
-        [120, 120, 120],
-        Style::Dashed { width: 2 },
-    ));
-    c.add(Series::new(
-        "Kindsvater-Carter",
-        hs.clone(),
-        law(cd_kindsvater_carter),
-        [170, 120, 60],
-        Style::Dashed { width: 1 },
-    ));
+    type Law = (&'static str, fn(f64, f64) -> f64, [u8; 3], Style);
+    let laws: [Law; 3] = [
+        (
+            "(12): 0.611 + 0.075 h/w",
+            cd_law,
+            [0, 0, 0],
+            Style::Line { width: 2 },
+        ),
+        (
+            "Rehbock (ISO 1438)",
+            cd_rehbock,
+            [120, 120, 120],
+            Style::Dashed { width: 2 },
+        ),
+        (
+            "Kindsvater-Carter",
+            cd_kindsvater_carter,
+            [170, 120, 60],
+            Style::Dashed { width: 1 },
+        ),
+    ];
+    for (label, f, color, style) in laws {
+        c.add(Series::new(label, hs.clone(), law(f), color, style));
+    }
     let mut cost = Chart::new(
         "Rating curve: |Cd error| vs wall time",
         "wall time per run (s)",

@@ -273,26 +273,21 @@ fn write_weir_chart(
             Style::Dashed { width: 1 },
         ));
     }
-    c.add(Series::new(
-        "answer: window means",
-        answer.window.to_vec(),
-        vec![answer.head; 2],
-        PALETTE[2],
-        Style::LineMarkers {
-            width: 3,
-            radius: 3,
-        },
-    ));
-    c.add(Series::new(
-        "",
-        answer.window.to_vec(),
-        vec![answer.discharge; 2],
-        PALETTE[2],
-        Style::LineMarkers {
-            width: 3,
-            radius: 3,
-        },
-    ));
+    for (label, v) in [
+        ("answer: window means", answer.head),
+        ("", answer.discharge),
+    ] {
+        c.add(Series::new(
+            label,
+            answer.window.to_vec(),
+            vec![v; 2],
+            PALETTE[2],
+            Style::LineMarkers {
+                width: 3,
+                radius: 3,
+            },
+        ));
+    }
     c.save_png(path)
         .map_err(|e| Error::Io(format!("{}: {e}", path.display())))
 }

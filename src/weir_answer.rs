@@ -55,6 +55,11 @@ pub struct WeirAnswer {
     pub unsettled_because: String,
 }
 
+/// |e| ≤ tol, false for NaN (a missing window is not settled).
+fn within(e: f64, tol: f64) -> bool {
+    e.abs() <= tol
+}
+
 /// Mean of `f` over the samples with t in (t0, t1]; NaN if none.
 fn mean(series: &[Sample], t0: f64, t1: f64, f: impl Fn(&Sample) -> f64) -> f64 {
     let (mut s, mut n) = (0.0, 0usize);
@@ -86,12 +91,12 @@ pub fn answer(series: &[Sample], window: f64, w: f64, g: f64, has_outflow: bool)
     let head_before = mean(series, (t0 - window).max(0.0), t0, |s| s.o.weir_head);
     let (cd, cd_law) = crate::validate::discharge_coefficients(discharge, head, w, g);
     let mut why = Vec::new();
-    if !(t1 > t0) || head.is_nan() {
+    if t1 <= t0 || head.is_nan() {
         why.push("no samples".to_string());
     }
     if inflow > 0.0 {
         let e = discharge / inflow - 1.0;
-        if !(e.abs() <= TOL_WEIR_Q) {
+        if !within(e, TOL_WEIR_Q) {
             why.push(format!(
                 "weir discharge {:+.1} % off the inflow (> {:.1} %)",
                 100.0 * e,
@@ -99,7 +104,7 @@ pub fn answer(series: &[Sample], window: f64, w: f64, g: f64, has_outflow: bool)
             ));
         }
         let e = outflow / inflow - 1.0;
-        if has_outflow && !(e.abs() <= TOL_OUTFLOW_Q) {
+        if has_outflow && !within(e, TOL_OUTFLOW_Q) {
             why.push(format!(
                 "outflow {:+.1} % off the inflow (> {:.1} %)",
                 100.0 * e,
@@ -108,7 +113,7 @@ pub fn answer(series: &[Sample], window: f64, w: f64, g: f64, has_outflow: bool)
         }
     }
     let dh = head / head_before - 1.0;
-    if head > 0.0 && !(dh.abs() <= TOL_HEAD) {
+    if head > 0.0 && !within(dh, TOL_HEAD) {
         why.push(format!(
             "head changed {:+.2} % from the window before (> {:.1} %)",
             100.0 * dh,

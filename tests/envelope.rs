@@ -3,9 +3,9 @@
 //! "Operating envelope").
 
 use weirsph::envelope::{self, Drive};
+use weirsph::particles::Kind;
 use weirsph::rating_curve::{self, W};
 use weirsph::scene::{rehbock_head, DischargeLine};
-use weirsph::particles::Kind;
 use weirsph::{Scene, Simulation};
 
 /// Volume per unit width stored between the inflow threshold and the weir
@@ -53,13 +53,24 @@ fn gauge_at(n: f64) {
     let (v_in, v_weir, v_crest) = (in1 - in0, l1[0] - l0[0], l1[1] - l0[1]);
     let ds = st1 - st0;
     let balance = (v_in - v_weir - ds) / v_in;
-    assert!(balance.abs() < 1e-6, "H/dx {n}: in {v_in}, weir {v_weir}, stored {ds}: {balance:e}");
+    assert!(
+        balance.abs() < 1e-6,
+        "H/dx {n}: in {v_in}, weir {v_weir}, stored {ds}: {balance:e}"
+    );
     let crest_balance = (v_in - v_crest - ds) / v_in;
-    assert!(crest_balance > 0.008, "H/dx {n}: the crest line misses {:+.2} %", 100.0 * crest_balance);
+    assert!(
+        crest_balance > 0.008,
+        "H/dx {n}: the crest line misses {:+.2} %",
+        100.0 * crest_balance
+    );
     let q_steady = (v_in - ds) / 2.0;
     assert!((v_weir / 2.0 / q_steady - 1.0).abs() < 0.003, "H/dx {n}");
     let raw = v_weir / v_in - 1.0;
-    assert!(raw.abs() < 0.005, "H/dx {n}: gauge {:+.2} % off the inflow over 4–6 s", 100.0 * raw);
+    assert!(
+        raw.abs() < 0.005,
+        "H/dx {n}: gauge {:+.2} % off the inflow over 4–6 s",
+        100.0 * raw
+    );
 }
 
 #[test]
