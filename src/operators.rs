@@ -293,7 +293,7 @@ pub fn fluid_rates<const SEVEN: bool>(v: &PairView, prm: &Params, i: usize) -> R
             let s = 1.0 - r * inv_r0;
             let rs = if r2 > 0.0 { r } else { 1.0 };
             let mag = if near { a_rep * s * s } else { 0.0 };
-            let fr = if near { a_rep * s * s / rs } else { 0.0 };
+            let fr = mag / rs;
             let behind = dx[l] * q.u[l] + dz[l] * q.w[l] < 0.0;
             rx[l] += if behind { mag * q.u[l] } else { fr * dx[l] };
             rz[l] += if behind { mag * q.w[l] } else { fr * dz[l] };

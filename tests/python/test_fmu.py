@@ -183,14 +183,20 @@ def test_bad_inputs_are_rejected_with_a_logged_reason(md, unzipdir):
         # Within the declared ranges, refused by the scene for the pair: the
         # reservoir that the weir law (12) gives for q_in floods the inflow.
         inst.set(q_in=0.5)
-        n, t = len(inst.messages), inst.time
-        with pytest.raises(FMICallException):
-            inst.fmu.doStep(inst.time, STEP)
-        assert errors_in(inst, n, "spill back"), inst.messages[n:]
-        assert inst.fmu.getRealStatus(2) == t
-        inst.set(q_in=0.203)
-        inst.step()
+        refused_at_step(inst, "spill back")
     inst.free()
+
+
+def refused_at_step(inst, reason):
+    """The next doStep is refused with `reason` in the log and the time kept;
+    then q_in back to 0.203 m²/s steps again."""
+    n, t = len(inst.messages), inst.time
+    with pytest.raises(FMICallException):
+        inst.fmu.doStep(inst.time, STEP)
+    assert errors_in(inst, n, reason), inst.messages[n:]
+    assert inst.fmu.getRealStatus(2) == t
+    inst.set(q_in=0.203)
+    inst.step()
 
 
 # ------------------------------------------------- declared ranges (min/max)
@@ -245,13 +251,7 @@ def test_q_in_range(md, unzipdir):
     # Depends on h_in: the largest discharge over the default depth is
     # refused at the step with the reason, and nothing changes.
     inst.set(q_in=hi, h_in=0.52)
-    n, t = len(inst.messages), inst.time
-    with pytest.raises(FMICallException):
-        inst.fmu.doStep(inst.time, STEP)
-    assert errors_in(inst, n, "raise h_in"), inst.messages[n:]
-    assert inst.fmu.getRealStatus(2) == t
-    inst.set(q_in=0.203)
-    inst.step()
+    refused_at_step(inst, "raise h_in")
     inst.free()
 
 
