@@ -33,6 +33,7 @@ pub mod open_boundaries;
 pub mod operators;
 pub mod particles;
 pub mod rating_curve;
+pub mod real;
 pub mod reference;
 pub mod rk4;
 pub mod runner;

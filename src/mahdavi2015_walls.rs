@@ -15,6 +15,8 @@
 //! neighbours with the hydrostatic term, `p_w = Σ_f (p_f + ρ_f g (z_f − z_w)) W V_f / Σ_f W V_f`
 //! (zero without fluid neighbours); density from the inverse EOS; mass `weight · ρ0 Δx²` (see [`WallNode::weight`]).
 
+use crate::real::Real;
+
 use crate::scene::WallBlock;
 
 const TOL: f64 = 1e-9;
@@ -220,8 +222,30 @@ pub fn repulsion(r2: f64, r0: f64, a_max: f64) -> f64 {
     if r2 >= r0 * r0 || r2 <= 0.0 {
         return 0.0;
     }
-    let q = 1.0 - r2.sqrt() / r0;
-    a_max * q * q
+    repulsion_magnitude(r2.sqrt(), 1.0 / r0, a_max)
+}
+
+/// The magnitude `a_max (1 − r/r0)²` of [`repulsion`] inside its range
+/// (the caller masks r ≥ r0), with `inv_r0` = 1/r0.
+#[inline(always)]
+pub fn repulsion_magnitude<R: Real>(r: R, inv_r0: R, a_max: R) -> R {
+    let s = R::ONE - r * inv_r0;
+    a_max * s * s
+}
+
+/// The acceleration of magnitude `mag` that a first-layer node with outward
+/// normal `n` exerts on a fluid particle at x_ij = (`dx`, `dz`), |x_ij| =
+/// `r` > 0 (see [`repulsion`]): along x_ij while x_ij · n ≥ 0, along n
+/// once the particle is behind the node. Branch-free selects, so the lane
+/// loop vectorises.
+#[inline(always)]
+pub fn repulsion_acceleration<R: Real>(mag: R, dx: R, dz: R, r: R, n: [R; 2]) -> [R; 2] {
+    let fr = mag / r;
+    let behind = dx * n[0] + dz * n[1] < R::ZERO;
+    [
+        if behind { mag * n[0] } else { fr * dx },
+        if behind { mag * n[1] } else { fr * dz },
+    ]
 }
 
 /// The outward normal of a first-layer node at (x, z): the normalised sum

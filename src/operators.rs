@@ -4,8 +4,9 @@
 //! [`crate::simulation`].
 
 use crate::colagrossi2003_kernel::{exp_neg_lanes_f32, Kernel, LANES};
-#[cfg(test)]
-use crate::mahdavi2015_walls::repulsion;
+use crate::ferrari2009_diffusion::{hydrostatic_correction, pair_term};
+use crate::hu_adams2006_pressure::{pair_force_factor, pair_pressure};
+use crate::mahdavi2015_walls::{repulsion_acceleration, repulsion_magnitude};
 use crate::monaghan1994_eos::{Eos, EosF32};
 use crate::neighbours::{CellGrid, NeighbourList};
 use crate::particles::Kind;
@@ -276,27 +277,27 @@ pub fn fluid_rates<const SEVEN: bool>(v: &PairView, prm: &Params, i: usize) -> R
             let r = r2.sqrt();
             // Continuity: ρ_i Σ V_j (u_i − u_j)·∇_i W_ij.
             div[l] += vol_j * ((ui - uj) * dx[l] + (wi - wj) * dz[l]) * f;
-            // Diffusion, n_ij·∇_i W_ij = −F r (n_ij = −x_ij / r), with Π_ij (9)
-            // (`ferrari2009_diffusion` has the same terms as small functions).
-            let pi = half_g * (roc2_i + roc2_j) * dz[l];
+            // Diffusion, n_ij·∇_i W_ij = −F r (n_ij = −x_ij / r), with Π_ij (9).
+            let pi = hydrostatic_correction(half_g, roc2_i, roc2_j, dz[l]);
             let cmax = eos.max_sound_speed::<SEVEN>(dev_i, q.dev[l]);
-            diff[l] += cmax * vol_j * (dev_i - q.dev[l] + pi) * (-f * r);
+            diff[l] += pair_term(cmax, vol_j, dev_i, q.dev[l], pi, -f * r);
             // Hu–Adams (10).
-            let pt = (rho_j * p_i + rho_i * p_j) / (rho_i + rho_j);
-            let ff = (vol_i2 + vol_j * vol_j) * pt * f;
+            let pt = pair_pressure(rho_i, rho_j, p_i, p_j);
+            let ff = pair_force_factor(vol_i2, vol_j, pt, f);
             ax[l] += ff * dx[l];
             az[l] += ff * dz[l];
             // Repulsion from first-layer wall particles: radial from the
-            // node, or along its outward normal for a particle behind it
-            // (mahdavi2015_walls::repulsion).
+            // node, or along its outward normal for a particle behind it.
             let near = first && r2 < r02 && r2 > 0.0;
-            let s = 1.0 - r * inv_r0;
             let rs = if r2 > 0.0 { r } else { 1.0 };
-            let mag = if near { a_rep * s * s } else { 0.0 };
-            let fr = mag / rs;
-            let behind = dx[l] * q.u[l] + dz[l] * q.w[l] < 0.0;
-            rx[l] += if behind { mag * q.u[l] } else { fr * dx[l] };
-            rz[l] += if behind { mag * q.w[l] } else { fr * dz[l] };
+            let mag = if near {
+                repulsion_magnitude(r, inv_r0, a_rep)
+            } else {
+                0.0
+            };
+            let [ra, rb] = repulsion_acceleration(mag, dx[l], dz[l], rs, [q.u[l], q.w[l]]);
+            rx[l] += ra;
+            rz[l] += rb;
         }
     }
     let sum = lane_sum;
@@ -379,25 +380,21 @@ fn fluid_rates_reference(v: &PairView, prm: &Params, i: usize) -> Rates {
         // particle is at rest; its velocity slots hold its normal).
         let (uj, wj) = if q.first { (0.0, 0.0) } else { (q.u, q.w) };
         div += vol_j * ((ui - uj) * dx + (wi - wj) * dz) * gf;
-        // Diffusion, n_ij·∇_i W_ij = −F r (n_ij = −x_ij / r), with Π_ij (9)
-        // (`ferrari2009_diffusion` has the same terms as small functions).
-        let pi = half_g * (roc2_i + q.roc2) * (zi - q.z);
-        diff += c_i.max(q.c) * vol_j * (dev_i - q.rho_dev + pi) * (-gf * r2.sqrt());
+        // Diffusion, n_ij·∇_i W_ij = −F r (n_ij = −x_ij / r), with Π_ij (9).
+        let r = r2.sqrt();
+        let pi = hydrostatic_correction(half_g, roc2_i, q.roc2, zi - q.z);
+        diff += pair_term(c_i.max(q.c), vol_j, dev_i, q.rho_dev, pi, -gf * r);
         // Hu–Adams (10).
-        let pt = (q.rho * p_i + rho_i * q.p) / (rho_i + q.rho);
-        let ff = (vol_i2 + vol_j * vol_j) * pt * gf;
+        let pt = pair_pressure(rho_i, q.rho, p_i, q.p);
+        let ff = pair_force_factor(vol_i2, vol_j, pt, gf);
         ax += ff * dx;
         az += ff * dz;
-        if q.first && prm.repulsion {
-            let fr = repulsion(r2, prm.repulsion_r0, prm.repulsion_a);
-            let r = r2.sqrt();
-            if dx * q.u + dz * q.w < 0.0 {
-                rx += fr * q.u;
-                rz += fr * q.w;
-            } else {
-                rx += fr * dx / r;
-                rz += fr * dz / r;
-            }
+        let r0 = prm.repulsion_r0;
+        if q.first && prm.repulsion && r2 < r0 * r0 && r2 > 0.0 {
+            let mag = repulsion_magnitude(r, 1.0 / r0, prm.repulsion_a);
+            let [ra, rb] = repulsion_acceleration(mag, dx, dz, r, [q.u, q.w]);
+            rx += ra;
+            rz += rb;
         }
     }
     let inv_m = 1.0 / v.mass[i];
