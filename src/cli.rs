@@ -12,7 +12,7 @@ const USAGE: &str = "usage: weirsph <verb> [args]
   sweep <tank|drain|weir> [--ladder 10,15,20] [--t-end S] [--out DIR]
   sweep heads [--heads 0.1,0.2,0.33,0.5,0.73,1.0] [--ladder 10,20,40] [--t-end MAX] [--threads N] [--out DIR]
                           the rating curve: each run until settled (default t-end 20 s at most)
-  sweep envelope [--heads 0.1,0.2,0.33,0.5,0.73,1.0] [--ladder 10,15,20,40] [--t-end 30] [--steady-only]
+  sweep envelope [--heads 0.1,0.2,0.33,0.5,0.73,1.0] [--ladder 10,15,20,40] [--t-end 30] [--steady-only | --unsteady-only]
                           robustness: steady runs and a flood wave, a step, dry-and-rewet through set_inflow
   sweep domain [--h-over-dx 20] [--t-end 5] [--out DIR]   case D on trimmed domains (means over the last 1 s)
   sweep stability [--quick] [--t-end S] [--threads N] [--out DIR]   (default 1 thread, target/sweep/stability)
@@ -39,6 +39,7 @@ struct Flags {
     cfl: Option<f64>,
     quick: bool,
     steady_only: bool,
+    unsteady_only: bool,
 }
 
 fn parse(args: &[String]) -> Result<Flags> {
@@ -69,6 +70,7 @@ fn parse(args: &[String]) -> Result<Flags> {
             "--quiet" => f.quiet = true,
             "--quick" => f.quick = true,
             "--steady-only" => f.steady_only = true,
+            "--unsteady-only" => f.unsteady_only = true,
             "--ladder" => {
                 f.ladder = Some(
                     it.next()
@@ -159,6 +161,11 @@ fn list(flag: &str, v: &str) -> Result<Vec<f64>> {
 
 /// `sweep envelope`: the robustness matrix.
 fn envelope(f: &Flags) -> Result<()> {
+    if f.steady_only && f.unsteady_only {
+        return Err(Error::Input(
+            "--steady-only and --unsteady-only leave nothing to run".into(),
+        ));
+    }
     let o = crate::envelope::EnvelopeOptions {
         heads: match &f.heads {
             Some(h) => list("--heads", h)?,
@@ -169,6 +176,7 @@ fn envelope(f: &Flags) -> Result<()> {
             None => vec![10.0, 15.0, 20.0, 40.0],
         },
         t_steady: f.t_end.unwrap_or(30.0),
+        steady: !f.unsteady_only,
         unsteady: !f.steady_only,
         out: f
             .out

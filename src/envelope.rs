@@ -97,7 +97,9 @@ pub struct EnvelopeOptions {
     pub ladder: Vec<f64>,
     /// Length of the steady runs (s).
     pub t_steady: f64,
-    /// Run the unsteady drives too.
+    /// Run the steady runs.
+    pub steady: bool,
+    /// Run the unsteady drives.
     pub unsteady: bool,
     /// Output folder.
     pub out: PathBuf,
@@ -189,8 +191,10 @@ pub fn run(opts: &EnvelopeOptions) -> Result<Vec<EnvelopeRow>> {
         .map_err(|e| Error::Io(format!("{}: {e}", opts.out.display())))?;
     let mut jobs: Vec<(Drive, f64, f64, f64, f64)> = Vec::new();
     for &n in &opts.ladder {
-        for &r in &opts.heads {
-            jobs.push((Drive::Steady, r, r, n, opts.t_steady));
+        if opts.steady {
+            for &r in &opts.heads {
+                jobs.push((Drive::Steady, r, r, n, opts.t_steady));
+            }
         }
         if opts.unsteady {
             for (d, s, g, t) in unsteady_runs() {

@@ -59,6 +59,13 @@ impl InflowState {
         self.x - self.columns as f64 * self.dx
     }
 
+    /// Fluid upstream of this x (m) has gone back out through the inflow
+    /// boundary: half a spacing upstream of the threshold, where a fluid
+    /// particle no longer overlaps the fluid side's first column.
+    pub fn backflow_x(&self) -> f64 {
+        self.x - 0.5 * self.dx
+    }
+
     fn row_z(&self, k: usize) -> f64 {
         self.bed + (k as f64 + 0.5) * self.dx
     }
@@ -238,12 +245,16 @@ pub fn outflow_after_step(
     (entered, removed)
 }
 
-/// Backflow through the inflow boundary: fluid upstream of the buffer's
-/// inlet edge `edge` has left the model there and is marked for removal;
-/// returns how many. It happens when the reservoir stands above the
-/// requested inflow depth (a master lowering h_in with q faster than the
-/// reservoir drains): the water above the buffer then runs back over it,
-/// and before this it ran out of the domain and stopped the run.
+/// Backflow through the inflow boundary: fluid upstream of `edge`
+/// ([`InflowState::backflow_x`]) has left the model there and is marked
+/// for removal; returns how many. It happens when the reservoir stands
+/// above the requested inflow depth (a master lowering h_in with q faster
+/// than the reservoir drains): the water above the buffer then runs back
+/// over it. Left in the buffer's region, such a particle sank between the
+/// buffer's rows, which keep their places and velocity, and was crushed
+/// there (the flood wave at H/Δx 40 stopped at 23.70 s with a 66.7 %
+/// density deviation); before that, with no removal at all, it ran out of
+/// the domain and stopped the run.
 pub fn backflow_after_step(p: &Particles, edge: f64, keep: &mut [bool]) -> usize {
     let mut removed = 0;
     for ((k, kind), x) in keep.iter_mut().zip(&p.kind).zip(&p.x) {
@@ -297,6 +308,23 @@ mod tests {
         let mut keep = vec![true; 4];
         assert_eq!(backflow_after_step(&p, 0.1, &mut keep), 1);
         assert_eq!(keep, [false, true, true, true]);
+    }
+
+    #[test]
+    fn fluid_back_among_the_buffer_rows_leaves_at_half_a_spacing() {
+        let dx = 0.05;
+        let s = InflowState::new(&cfg(), dx);
+        assert_eq!(s.backflow_x(), -0.025);
+        let mut p = Particles::default();
+        // Inside the buffer's region (between the inlet edge and the
+        // threshold), upstream of the threshold by less and by more than Δx/2.
+        p.push(-0.10, 0.2, -0.1, 0.0, 1000.0, 0.1, Kind::Fluid, 0);
+        p.push(-0.02, 0.2, -0.1, 0.0, 1000.0, 0.1, Kind::Fluid, 1);
+        p.push(-0.10, 0.175, 0.2, 0.0, 1000.0, 0.1, Kind::Inflow, 2);
+        let mut keep = vec![true; 3];
+        assert!(-0.10 > s.edge());
+        assert_eq!(backflow_after_step(&p, s.backflow_x(), &mut keep), 1);
+        assert_eq!(keep, [false, true, true]);
     }
 
     #[test]

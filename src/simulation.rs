@@ -933,9 +933,9 @@ impl Simulation {
         }
         removed += ob::sinks_after_step(&self.p, &self.scene.sink, &mut keep);
         if let Some(inf) = &self.open.inflow {
-            // At coarse resolution the buffer can reach past the domain's
-            // upstream end: backflow leaves there at the latest.
-            let edge = inf.edge().max(self.domain[0][0] + 0.5 * self.dx);
+            // The domain's upstream end is a bound too, should the
+            // threshold lie within half a spacing of it.
+            let edge = inf.backflow_x().max(self.domain[0][0] + 0.5 * self.dx);
             removed += ob::backflow_after_step(&self.p, edge, &mut keep);
         }
         if removed > 0 {
