@@ -158,6 +158,7 @@ pub fn run_until_settled(
     let w = scene.weir.as_ref().map_or(W, |w| w.height);
     let has_out = scene.outflow.is_some();
     let win = weir_answer::SETTLE_WINDOW;
+    let dx = sim.dx();
     let mut series = vec![runner::sample(sim)];
     let mut next_check = 2.0 * win;
     let mut k = 0u64;
@@ -165,13 +166,13 @@ pub fn run_until_settled(
         k += 1;
         let t = (k as f64 * dt_out).min(t_max);
         if let Err(e) = sim.advance_to(t) {
-            let a = weir_answer::answer(&series, win, w, scene.physics.g, has_out);
+            let a = weir_answer::answer(&series, win, w, scene.physics.g, has_out).at_spacing(dx);
             return (series, a, Some(e));
         }
         series.push(runner::sample(sim));
         if t >= next_check - 1e-9 || t >= t_max - 1e-9 {
             next_check += CHECK_EVERY;
-            let a = weir_answer::answer(&series, win, w, scene.physics.g, has_out);
+            let a = weir_answer::answer(&series, win, w, scene.physics.g, has_out).at_spacing(dx);
             if a.settled || t >= t_max - 1e-9 {
                 return (series, a, None);
             }

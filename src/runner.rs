@@ -469,6 +469,7 @@ pub fn run(scene: Scene, opts: &RunOptions) -> Result<(Summary, Vec<Sample>)> {
             scene.physics.g,
             scene.outflow.is_some(),
         )
+        .at_spacing(sim.dx())
     });
     let summary = Summary {
         scene: scene.name.clone(),

@@ -28,6 +28,7 @@ pub const TOL_WEIR_Q: f64 = 0.01;
 pub const TOL_OUTFLOW_Q: f64 = 0.015;
 /// Accepted relative change of the mean head from the previous window.
 pub const TOL_HEAD: f64 = 0.005;
+pub use crate::gauges::MIN_HEAD_OVER_DX;
 
 /// The weir's answer over a window (`summary.json` → `weir`).
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
@@ -53,6 +54,22 @@ pub struct WeirAnswer {
     pub settled: bool,
     /// Why not, if not settled (empty when settled).
     pub unsettled_because: String,
+    /// The head in particle spacings, h/Δx (0 when not known); below
+    /// [`MIN_HEAD_OVER_DX`] the answer is under-resolved.
+    pub head_over_dx: f64,
+}
+
+impl WeirAnswer {
+    /// The answer with its resolution: the head in spacings `dx`.
+    pub fn at_spacing(mut self, dx: f64) -> WeirAnswer {
+        self.head_over_dx = if dx > 0.0 { self.head / dx } else { 0.0 };
+        self
+    }
+
+    /// Whether the head spans too few spacings for Cd (see [`MIN_HEAD_OVER_DX`]).
+    pub fn under_resolved(&self) -> bool {
+        self.head_over_dx > 0.0 && self.head_over_dx < MIN_HEAD_OVER_DX
+    }
 }
 
 /// |e| ≤ tol, false for NaN (a missing window is not settled).
@@ -132,6 +149,7 @@ pub fn answer(series: &[Sample], window: f64, w: f64, g: f64, has_outflow: bool)
         window: [t0, t1],
         settled: why.is_empty(),
         unsettled_because: why.join("; "),
+        head_over_dx: 0.0,
     }
 }
 
@@ -151,10 +169,19 @@ impl std::fmt::Display for WeirAnswer {
             100.0 * self.cd_error
         )?;
         if self.settled {
-            write!(f, "settled")
+            write!(f, "settled")?;
         } else {
-            write!(f, "not settled: {}", self.unsettled_because)
+            write!(f, "not settled: {}", self.unsettled_because)?;
         }
+        if self.under_resolved() {
+            write!(
+                f,
+                "; UNDER-RESOLVED: the head spans {:.1} spacings (< {MIN_HEAD_OVER_DX}), \
+                 where Cd reads 7–60 % high; raise h_over_dx",
+                self.head_over_dx
+            )?;
+        }
+        Ok(())
     }
 }
 
@@ -192,6 +219,13 @@ mod tests {
         assert_eq!(a.window, [8.0, 10.0]);
         assert!(a.cd_error.abs() < 1e-4, "{a}");
         assert!((a.cd_law - (0.611 + 0.075 * h / w)).abs() < 1e-5);
+        // 0.2 m over spacings of 0.02 m is 10 spacings: resolved; over 0.05 m, 4.
+        let fine = a.clone().at_spacing(0.02);
+        assert!((fine.head_over_dx - 10.0).abs() < 0.02 && !fine.under_resolved());
+        assert!(!fine.to_string().contains("UNDER-RESOLVED"));
+        let coarse = a.at_spacing(0.05);
+        assert!(coarse.under_resolved(), "{coarse}");
+        assert!(coarse.to_string().contains("UNDER-RESOLVED"), "{coarse}");
     }
 
     #[test]

@@ -368,3 +368,34 @@ fn another_scenes_particle_budget_is_checked_at_initialization() {
     m.initialize().unwrap();
     m.do_step(0.0, 0.01).unwrap();
 }
+
+#[test]
+fn an_inflow_whose_head_spans_too_few_spacings_is_warned_once() {
+    // At H/Δx 10 (Δx = 0.052 m) the default q (h = 0.22 m, 4.2 spacings)
+    // is under-resolved; at 40 (Δx = 0.013 m, 17 spacings) it is not.
+    let low = |m: &mut Model| {
+        m.take_warnings()
+            .iter()
+            .filter(|w| w.contains("under-resolved"))
+            .count()
+    };
+    let mut m = model();
+    m.initialize().unwrap();
+    assert_eq!(low(&mut m), 1);
+    // Still under-resolved at the next inflow: not warned again; dry (q = 0)
+    // is no head to resolve; back to a low head, warned again.
+    m.set(idx("q_in"), Value::Real(0.19), true).unwrap();
+    m.do_step(0.0, 0.01).unwrap();
+    assert_eq!(low(&mut m), 0);
+    m.set(idx("q_in"), Value::Real(0.0), true).unwrap();
+    m.do_step(0.01, 0.01).unwrap();
+    assert_eq!(low(&mut m), 0);
+    m.set(idx("q_in"), Value::Real(0.19), true).unwrap();
+    m.do_step(0.02, 0.01).unwrap();
+    assert_eq!(low(&mut m), 1);
+    let mut m = Model::new(None).unwrap();
+    m.set(idx("h_over_dx"), Value::Real(40.0), false).unwrap();
+    m.setup(0.0).unwrap();
+    m.initialize().unwrap();
+    assert_eq!(low(&mut m), 0);
+}
