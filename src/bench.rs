@@ -105,12 +105,12 @@ pub fn run(opts: &BenchOptions) -> Result<Vec<BenchRow>> {
         let mut scene = Scene::builtin(name)?;
         scene.set_h_over_dx(*n)?;
         let t_end = scene.t_end();
-        let mut reference: Option<(f64, crate::particles::Particles)> = None;
+        let mut reference: Option<(f64, crate::sph::particles::Particles)> = None;
         for &th in &opts.threads {
             let mut sim = Simulation::new(scene.clone())?;
             sim.set_threads(th)?;
             let particles = sim.particles().len();
-            let fluid = sim.particles().count(crate::particles::Kind::Fluid);
+            let fluid = sim.particles().count(crate::sph::particles::Kind::Fluid);
             eprintln!(
                 "bench {name} H/dx={n}, {th} thread(s): {particles} particles, {} steps",
                 opts.steps

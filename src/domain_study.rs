@@ -8,8 +8,8 @@
 //! paper-sized run. Writes `domain.csv` and `domain.md`.
 
 use crate::error::{Error, Result};
-use crate::particles::Kind;
 use crate::scene::Scene;
+use crate::sph::particles::Kind;
 use crate::Simulation;
 use std::fmt::Write as _;
 use std::path::PathBuf;

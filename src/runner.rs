@@ -2,9 +2,9 @@
 //! VTK snapshots, progress on the terminal. Used by every CLI verb.
 
 use crate::error::{Error, Result};
-use crate::particles::Kind;
 use crate::scene::Scene;
 use crate::simulation::{Diagnostics, Ledger, Outputs, Simulation};
+use crate::sph::particles::Kind;
 use crate::weir_answer::WeirAnswer;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -76,7 +76,7 @@ pub struct Summary {
     /// Worker threads.
     pub threads: usize,
     /// With `h_over_dx = "auto"`: the target and the H/Δx chosen for it (else null).
-    pub auto_resolution: Option<crate::auto_resolution::Choice>,
+    pub auto_resolution: Option<crate::scene::auto_resolution::Choice>,
     /// Error message if the run stopped early (the summary is still written).
     pub error: Option<String>,
     /// Time (s) at which it stopped.

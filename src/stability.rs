@@ -13,10 +13,10 @@
 //! Reports (CSV, markdown, chart) are written by [`crate::stability_report`].
 
 use crate::error::{Error, Result};
-use crate::monaghan1994_eos::Eos;
-use crate::particles::Kind;
 use crate::scene::Scene;
 use crate::simulation::Simulation;
+use crate::sph::monaghan1994_eos::Eos;
+use crate::sph::particles::Kind;
 use std::path::PathBuf;
 use std::time::Instant;
 

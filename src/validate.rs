@@ -3,10 +3,10 @@
 
 use crate::error::{Error, Result};
 use crate::io::plot::{Chart, FieldPlot, Series, Style, PALETTE};
-use crate::particles::Kind;
 use crate::reference;
 use crate::runner::{self, RunOptions, Summary};
 use crate::scene::Scene;
+use crate::sph::particles::Kind;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -489,7 +489,7 @@ pub fn nappe_errors(
     crest_x: f64,
     crest_z: f64,
     h0: f64,
-) -> ((f64, usize), (f64, usize), Vec<crate::gauges::Column>) {
+) -> ((f64, usize), (f64, usize), Vec<crate::sph::gauges::Column>) {
     let dx = sim.dx();
     // The solid under a column: the highest wall block containing x.
     let walls = sim.scene().wall.clone();
@@ -500,7 +500,7 @@ pub fn nappe_errors(
             .map(|b| b.z[1])
             .fold(f64::NEG_INFINITY, f64::max)
     };
-    let mut prof = crate::gauges::surface_profiles(
+    let mut prof = crate::sph::gauges::surface_profiles(
         sim.particles(),
         crest_x - 1.0 * h0,
         crest_x + 2.0 * h0,

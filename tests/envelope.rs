@@ -3,9 +3,9 @@
 //! "Operating envelope").
 
 use weirsph::envelope::{self, Drive};
-use weirsph::particles::Kind;
 use weirsph::rating_curve::{self, W};
 use weirsph::scene::{rehbock_head, DischargeLine};
+use weirsph::sph::particles::Kind;
 use weirsph::{Scene, Simulation};
 
 /// Volume per unit width stored between the inflow threshold and the weir

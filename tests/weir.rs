@@ -121,7 +121,7 @@ fn a_fourth_wall_layer_changes_nothing() {
         sim.advance_to(0.3).unwrap();
         let p = sim.particles();
         let mut fluid: Vec<(u64, u64, u64)> = (0..p.len())
-            .filter(|&i| p.kind[i] == weirsph::particles::Kind::Fluid)
+            .filter(|&i| p.kind[i] == weirsph::sph::particles::Kind::Fluid)
             .map(|i| (p.id[i], p.x[i].to_bits(), p.z[i].to_bits()))
             .collect();
         // Ids count the wall particles first, so compare in id order.

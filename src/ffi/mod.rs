@@ -15,9 +15,6 @@
 
 pub mod c_api;
 pub mod fmi2;
-mod fmi2_instance;
-pub mod fmi2_state;
-pub mod fmi2_types;
 pub mod model;
 pub mod model_description;
 pub mod variables;

@@ -5,8 +5,8 @@
 use super::{thread_count, Inflow, Model};
 use crate::error::{Error, Result};
 use crate::ffi::variables::{index_of_role, Role, Value, VarType, VARIABLES};
+use crate::simulation::state::{Reader, Writer};
 use crate::simulation::Simulation;
-use crate::state::{Reader, Writer};
 
 const STATE_MAGIC: u64 = u64::from_le_bytes(*b"WSPHFMU1");
 

@@ -1,7 +1,7 @@
 //! Gauges: water level at a vertical line, discharge through vertical line
 //! segments (counted exactly from particle crossings), free-surface profiles.
 
-use crate::particles::{Kind, Particles};
+use crate::sph::particles::{Kind, Particles};
 
 /// Water level (m) at `x`: the highest fluid particle within Δx of the line,
 /// plus Δx/2 (the top of its cell); `bed` if there is none.

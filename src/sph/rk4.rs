@@ -6,7 +6,7 @@
 //! `y0 + dt/6 · acc`. Only particles that move (fluid and both buffers) are
 //! touched.
 
-use crate::operators::Rates;
+use crate::sph::operators::Rates;
 
 /// Stage weights of the classic scheme (sum 6).
 const WEIGHT: [f64; 4] = [1.0, 2.0, 2.0, 1.0];

@@ -4,10 +4,10 @@
 //! the calling convention (same safety contract).
 #![allow(non_snake_case, clippy::missing_safety_doc)]
 
-use super::fmi2::{slice, with_instance};
-use super::fmi2_instance::*;
-use super::fmi2_types::*;
-use super::model::Model;
+use super::instance::*;
+use super::types::*;
+use super::{slice, with_instance};
+use crate::ffi::model::Model;
 use std::ffi::c_int;
 use std::ptr;
 

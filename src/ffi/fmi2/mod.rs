@@ -4,7 +4,7 @@
 //! A thin shell: each function checks its pointers, catches panics and
 //! calls the instance (state machine, logging) and the
 //! [`crate::ffi::model::Model`]. This file has the
-//! life cycle, get/set and fmi2DoStep; [`crate::ffi::fmi2_state`] has the FMU
+//! life cycle, get/set and fmi2DoStep; [`crate::ffi::fmi2::state`] has the FMU
 //! state functions, the status queries and the functions not supported
 //! for this Co-Simulation FMU (they return `fmi2Error` and log why).
 //!
@@ -17,14 +17,18 @@
 //! arrays are detected and rejected.
 #![allow(non_snake_case, clippy::missing_safety_doc)]
 
-use super::fmi2_instance::*;
-use super::fmi2_types::*;
-use super::model::Model;
-use super::model_description::{guid, LOG_CATEGORIES};
-use super::variables::Value;
-use super::{c_str, c_string, guard};
+mod instance;
+pub mod state;
+pub mod types;
+
+use crate::ffi::model::Model;
+use crate::ffi::model_description::{guid, LOG_CATEGORIES};
+use crate::ffi::variables::Value;
+use crate::ffi::{c_str, c_string, guard};
+use instance::*;
 use std::ffi::{c_char, c_int, CString};
 use std::ptr;
+use types::*;
 
 /// `&[T]` from a C array; `None` if NULL with `n > 0`.
 pub(super) unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
@@ -155,7 +159,7 @@ unsafe fn instantiate(
         }
     };
     let model = Model::new(resources.clone()).map_err(|e| e.to_string())?;
-    super::pin_library();
+    crate::ffi::pin_library();
     Ok(Box::new(Instance {
         magic: INSTANCE_MAGIC,
         log: log.clone(),

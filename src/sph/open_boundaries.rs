@@ -3,7 +3,7 @@
 //!
 //! These act between time steps on the particle arrays; they know nothing of
 //! the SPH sums (the buffer particles' pressure (11) is set by
-//! [`crate::operators::extrapolated_pressure`] with the walls').
+//! [`crate::sph::operators::extrapolated_pressure`] with the walls').
 //!
 //! Inflow: `rows = round(h_in/Δx)` rows of `columns` buffer particles occupy
 //! `[x − columns·Δx, x]`, moving at `U = q / (rows·Δx)` (= q/h_in when h_in is
@@ -12,8 +12,8 @@
 //! injected at the inlet edge of its row as soon as there is room.
 
 use crate::error::{Error, Result};
-use crate::particles::{Kind, Particles};
 use crate::scene::Inflow;
+use crate::sph::particles::{Kind, Particles};
 
 /// Run-time state of the inflow buffer.
 #[derive(Clone, Debug, PartialEq)]

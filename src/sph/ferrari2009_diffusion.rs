@@ -6,7 +6,7 @@
 //! For a fluid at rest in hydrostatic equilibrium `ρ_i − ρ_j + Π_ij ≈ 0`, so
 //! the diffusion no longer drives the column away from equilibrium.
 
-use crate::real::Real;
+use crate::sph::real::Real;
 
 /// Hydrostatic correction Π_ij of (9), `half_g (ρ_i/c_i² + ρ_j/c_j²)(z_i − z_j)`
 /// with `half_g` = g/2 (0 turns the correction off). `roc2` is ρ/c² of each
@@ -28,7 +28,7 @@ pub fn pair_term<R: Real>(c_max: R, v_j: R, rho_i: R, rho_j: R, pi_ij: R, n_dot_
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::monaghan1994_eos::Eos;
+    use crate::sph::monaghan1994_eos::Eos;
 
     #[test]
     fn correction_cancels_a_hydrostatic_density_difference() {

@@ -2,12 +2,12 @@
 //! and the value-reference lookup around a [`Model`]. The `extern "C"`
 //! entry points in [`crate::ffi::fmi2`] only convert pointers and call in here.
 
-use super::c_string;
-use super::fmi2_types::*;
-use super::model::Model;
-use super::model_description::LOG_CATEGORIES;
-use super::variables::{index_of, Causality, Value, VARIABLES};
+use super::types::*;
 use crate::error::Error;
+use crate::ffi::c_string;
+use crate::ffi::model::Model;
+use crate::ffi::model_description::LOG_CATEGORIES;
+use crate::ffi::variables::{index_of, Causality, Value, VARIABLES};
 use std::ffi::{c_int, CString};
 use std::path::PathBuf;
 

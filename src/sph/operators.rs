@@ -3,13 +3,13 @@
 //! is written to shared state. The loops and their execution policy live in
 //! [`crate::simulation`].
 
-use crate::colagrossi2003_kernel::{exp_neg_lanes_f32, Kernel, LANES};
-use crate::ferrari2009_diffusion::{hydrostatic_correction, pair_term};
-use crate::hu_adams2006_pressure::{pair_force_factor, pair_pressure};
-use crate::mahdavi2015_walls::{repulsion_acceleration, repulsion_magnitude};
-use crate::monaghan1994_eos::{Eos, EosF32};
-use crate::neighbours::{CellGrid, NeighbourList};
-use crate::particles::Kind;
+use crate::sph::colagrossi2003_kernel::{exp_neg_lanes_f32, Kernel, LANES};
+use crate::sph::ferrari2009_diffusion::{hydrostatic_correction, pair_term};
+use crate::sph::hu_adams2006_pressure::{pair_force_factor, pair_pressure};
+use crate::sph::mahdavi2015_walls::{repulsion_acceleration, repulsion_magnitude};
+use crate::sph::monaghan1994_eos::{Eos, EosF32};
+use crate::sph::neighbours::{CellGrid, NeighbourList};
+use crate::sph::particles::Kind;
 use multiversion::multiversion;
 
 /// Constants every operator needs.

@@ -4,8 +4,10 @@
 //! are rejected with an [`Error::Scene`] naming the field and the reason.
 //! The built-in scenes are embedded in the binary (see [`Scene::builtin`]).
 
-pub use crate::auto_resolution::HOverDx;
+pub mod auto_resolution;
+
 use crate::error::{scene_err, Error, Result};
+pub use auto_resolution::HOverDx;
 use serde::{Deserialize, Serialize};
 
 /// A complete scene description.
@@ -183,7 +185,7 @@ pub struct Resolution {
     pub reference_depth: f64,
     /// H/Δx (the paper's resolution measure): a number, or `"auto"` (weir
     /// scenes only: the coarsest H/Δx of the measured case-D table that
-    /// meets `target_cd_error`, see [`crate::auto_resolution`]). Default 40.
+    /// meets `target_cd_error`, see [`crate::scene::auto_resolution`]). Default 40.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub h_over_dx: Option<HOverDx>,
     /// With `h_over_dx = "auto"` (and only then): the accepted relative
@@ -393,11 +395,11 @@ pub struct Probe {
     pub z: f64,
 }
 
-const TANK: &str = include_str!("../examples/scenes/tank.toml");
-const DRAIN: &str = include_str!("../examples/scenes/drain.toml");
-const WEIR_GATE: &str = include_str!("../examples/scenes/weir-gate.toml");
-const WEIR: &str = include_str!("../examples/scenes/weir.toml");
-const WEIR_PAPER: &str = include_str!("../examples/scenes/weir-paper.toml");
+const TANK: &str = include_str!("../../examples/scenes/tank.toml");
+const DRAIN: &str = include_str!("../../examples/scenes/drain.toml");
+const WEIR_GATE: &str = include_str!("../../examples/scenes/weir-gate.toml");
+const WEIR: &str = include_str!("../../examples/scenes/weir.toml");
+const WEIR_PAPER: &str = include_str!("../../examples/scenes/weir-paper.toml");
 
 /// Names of the embedded scenes.
 pub const BUILTIN: &[&str] = &["weir", "tank", "drain", "weir-gate", "weir-paper"];
@@ -510,7 +512,7 @@ impl Scene {
     }
 
     /// The choice of `h_over_dx = "auto"` (None for a numeric or absent H/Δx).
-    pub fn auto_resolution(&self) -> Result<Option<crate::auto_resolution::Choice>> {
+    pub fn auto_resolution(&self) -> Result<Option<crate::scene::auto_resolution::Choice>> {
         const FIELD: &str = "resolution.h_over_dx";
         if self.resolution.h_over_dx != Some(HOverDx::Auto) {
             return Ok(None);
@@ -528,7 +530,7 @@ impl Scene {
             )
         })?;
         let w = self.weir.as_ref().expect("checked above");
-        crate::auto_resolution::pick_for(target, w.design_head / w.height).map(Some)
+        crate::scene::auto_resolution::pick_for(target, w.design_head / w.height).map(Some)
     }
 
     /// Expected maximum speed u_ref (m/s).

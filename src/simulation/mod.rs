@@ -5,19 +5,20 @@
 //! not interfere. All parallel loops are per-particle gathers writing only
 //! their own output slot, so results are bit-identical for any thread count.
 
-use crate::colagrossi2003_kernel::Kernel;
 use crate::error::{Error, Result};
-use crate::gauges::{self, Line};
-use crate::mahdavi2015_walls as walls;
-use crate::monaghan1994_eos::Eos;
-use crate::neighbours::{CellGrid, NeighbourList};
-use crate::open_boundaries::{self as ob, InflowState};
-use crate::operators::{self, Derived, Packed, Params, Rates, View};
-use crate::particles::{Kind, Particles};
-use crate::rk4;
 use crate::scene::Scene;
-use crate::state;
+use crate::sph::colagrossi2003_kernel::Kernel;
+use crate::sph::gauges::{self, Line};
+use crate::sph::mahdavi2015_walls as walls;
+use crate::sph::monaghan1994_eos::Eos;
+use crate::sph::neighbours::{CellGrid, NeighbourList};
+use crate::sph::open_boundaries::{self as ob, InflowState};
+use crate::sph::operators::{self, Derived, Packed, Params, Rates, View};
+use crate::sph::particles::{Kind, Particles};
+use crate::sph::rk4;
 use rayon::prelude::*;
+
+pub mod state;
 
 /// Chunk of particles per rayon task.
 /// Particles per parallel work item: about 16 items per pass, within
@@ -538,7 +539,7 @@ impl Simulation {
                     "particles clustered at ({:.4}, {:.4}): more than {} neighbours",
                     self.p.x[i],
                     self.p.z[i],
-                    crate::neighbours::MAX_NEIGHBOURS - 1
+                    crate::sph::neighbours::MAX_NEIGHBOURS - 1
                 ),
             });
         }
@@ -1209,7 +1210,7 @@ impl Simulation {
         (diag, o)
     }
 
-    /// The full state as bytes (see [`crate::state`]).
+    /// The full state as bytes (see [`crate::simulation::state`]).
     pub fn save_state(&self) -> Vec<u8> {
         let mut w = state::Writer::default();
         state::write_header(&mut w, &self.scene.to_toml_string());

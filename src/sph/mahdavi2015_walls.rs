@@ -15,7 +15,7 @@
 //! neighbours with the hydrostatic term, `p_w = Σ_f (p_f + ρ_f g (z_f − z_w)) W V_f / Σ_f W V_f`
 //! (zero without fluid neighbours); density from the inverse EOS; mass `weight · ρ0 Δx²` (see [`WallNode::weight`]).
 
-use crate::real::Real;
+use crate::sph::real::Real;
 
 use crate::scene::WallBlock;
 

@@ -3,7 +3,7 @@
 //! density-weighted inter-particle pressure `p̃_ij = (ρ_j p_i + ρ_i p_j)/(ρ_i + ρ_j)`.
 //! Pair forces are equal and opposite, so momentum is conserved exactly.
 
-use crate::real::Real;
+use crate::sph::real::Real;
 
 /// The inter-particle pressure p̃_ij.
 #[inline(always)]

@@ -6,7 +6,7 @@
 //! Floats are stored as raw bits, so a restored run continues bit-exactly.
 
 use crate::error::{Error, Result};
-use crate::particles::{Kind, Particles};
+use crate::sph::particles::{Kind, Particles};
 
 const MAGIC: &[u8; 4] = b"WSPH";
 /// Version of the byte layout.
