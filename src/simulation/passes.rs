@@ -1,0 +1,495 @@
+//! The passes of a step: the cell sort and neighbour lists with their
+//! per-particle reach, the derived fields (EOS), the packed copy the pair
+//! loop reads (with the walls' extrapolated pressure), the rates pass that
+//! applies an RK4 stage, the step itself with its time-step limits, and the
+//! failure check after it.
+
+use super::{chunk_len, Simulation, StepInfo, SKIN, SKIN_MARGIN};
+use crate::error::{Error, Result};
+use crate::sph::mahdavi2015_walls as walls;
+use crate::sph::operators::{self, Derived, Packed, Rates, View};
+use crate::sph::particles::{Kind, Particles};
+use crate::sph::rk4;
+use rayon::prelude::*;
+
+/// Replaces each value of a row-major `nx × nz` cell array (values ≥ 0) by
+/// the largest over the 3 × 3 cells around it: a row pass into `rows`, then
+/// a column pass.
+fn max_over_3x3(v: &mut [f64], nx: usize, nz: usize, rows: &mut Vec<f64>) {
+    rows.clear();
+    rows.extend((0..nx * nz).map(|c| {
+        let (cx, base) = (c % nx, c - c % nx);
+        (cx.saturating_sub(1)..(cx + 2).min(nx))
+            .map(|k| v[base + k])
+            .fold(0.0, f64::max)
+    }));
+    for (c, out) in v.iter_mut().enumerate() {
+        let (cx, cz) = (c % nx, c / nx);
+        *out = (cz.saturating_sub(1)..(cz + 2).min(nz))
+            .map(|k| rows[k * nx + cx])
+            .fold(0.0, f64::max);
+    }
+}
+
+impl Simulation {
+    /// Sorts the particles by cell and rebuilds the neighbour lists.
+    ///
+    /// Without `reach`, every list reaches support + skin. With `reach`, an
+    /// upper bound of the coming step's dt, particle i's list reaches
+    /// support + 0.05 Δx + reach · (|u_i| + the largest speed in the 3 × 3
+    /// cells around i's): two particles close in by at most (|u_i| + |u_j|) dt
+    /// within the step, and the 0.05 Δx ([`SKIN_MARGIN`]) covers their
+    /// accelerations, as it does for the fixed skin ([`SKIN`] Δx ≥ 2 max|u|
+    /// dt + 0.05 Δx). Slow water gets shorter lists, so fewer neighbours
+    /// beyond the support are visited (27.5 instead of 34 per fluid particle
+    /// in case D at H/Δx = 20).
+    pub(super) fn sort(&mut self, reach: Option<f64>) -> Result<()> {
+        self.stale = false;
+        self.ensure_buffers(self.p.len());
+        let mut order = std::mem::take(&mut self.order);
+        self.grid.sort(&self.p.x, &self.p.z, &mut order);
+        self.p.permute(&order, &mut self.scratch);
+        self.order = order;
+        let support = self.prm.kernel.support();
+        let full = support + self.skin;
+        let margin = SKIN_MARGIN * self.dx;
+        let g = &self.grid;
+        let (x, z, u, w) = (&self.p.x, &self.p.z, &self.p.u, &self.p.w);
+        let speed = |i: usize| (u[i] * u[i] + w[i] * w[i]).sqrt();
+        // The largest speed in each cell, then over the 3 × 3 cells around it.
+        let (nx, nz) = (g.nx, g.nz);
+        let mut cell_speed = std::mem::take(&mut self.cell_speed);
+        cell_speed.clear();
+        if reach.is_some() {
+            cell_speed.extend(
+                g.start
+                    .windows(2)
+                    .map(|r| (r[0]..r[1]).map(speed).fold(0.0, f64::max)),
+            );
+            max_over_3x3(&mut cell_speed, nx, nz, &mut self.scratch_cells);
+        }
+        let radius2 = |i: usize| match reach {
+            None => full * full,
+            Some(dt) => {
+                let (ix, iz) = g.cell_coords(x[i], z[i]);
+                let fastest = cell_speed[iz * nx + ix];
+                let r = (support + margin + dt * (speed(i) + fastest)).min(full);
+                r * r
+            }
+        };
+        let over = self.nbrs.build(&self.pool, g, x, z, radius2);
+        self.cell_speed = cell_speed;
+        if let Some(i) = over {
+            return Err(Error::Unstable {
+                t: self.time,
+                cause: format!(
+                    "particles clustered at ({:.4}, {:.4}): more than {} neighbours",
+                    self.p.x[i],
+                    self.p.z[i],
+                    crate::sph::neighbours::MAX_NEIGHBOURS - 1
+                ),
+            });
+        }
+        Ok(())
+    }
+
+    pub(super) fn view(&self) -> View<'_> {
+        View {
+            grid: &self.grid,
+            nbrs: &self.nbrs,
+            x: &self.p.x,
+            z: &self.p.z,
+            u: &self.p.u,
+            w: &self.p.w,
+            rho: &self.p.rho,
+            mass: &self.p.mass,
+            kind: &self.p.kind,
+            p: &self.pres,
+            vol: &self.vol,
+            packed: &self.packed,
+        }
+    }
+
+    /// Derived fields of the current state, for output and point sampling:
+    /// [`Self::eos_pass`], [`Self::pack_pass`], then the walls' and inflow
+    /// buffer's extrapolated density and pressure copied into the arrays.
+    pub(super) fn derive(&mut self) {
+        self.eos_pass();
+        self.pack_pass();
+        let p = &mut self.p;
+        for (i, d) in self.extrapolated.iter().enumerate() {
+            if p.kind[i].is_extrapolated() {
+                p.rho[i] = d.rho;
+                self.pres[i] = d.p;
+                self.vol[i] = d.vol;
+            }
+        }
+    }
+
+    /// Fluid and outflow-buffer p and V from ρ (one parallel pass).
+    fn eos_pass(&mut self) {
+        let len = chunk_len(self.p.len());
+        let eos = self.eos;
+        let p = &self.p;
+        self.pool.install(|| {
+            (self.pres.par_chunks_mut(len), self.vol.par_chunks_mut(len))
+                .into_par_iter()
+                .enumerate()
+                .for_each(|(c, (pres, vol))| {
+                    for k in 0..pres.len() {
+                        let i = c * len + k;
+                        if matches!(p.kind[i], Kind::Fluid | Kind::Outflow) {
+                            (pres[k], vol[k]) = eos.derived(p.rho[i], p.mass[i]);
+                        }
+                    }
+                })
+        })
+    }
+
+    /// The packed copy the pair loop reads (one parallel pass). Walls and
+    /// inflow-buffer particles get their pressure by extrapolation from the
+    /// fluid (11) and their density from the inverse EOS; it goes into the
+    /// packed copy only, and [`Self::rates_pass`] copies it back.
+    fn pack_pass(&mut self) {
+        let len = chunk_len(self.p.len());
+        let eos = self.eos;
+        let prm = self.prm;
+        let inflow_top = self
+            .open
+            .inflow
+            .as_ref()
+            .map(|f| f.bed + f.rows as f64 * self.dx)
+            .unwrap_or(0.0);
+        let rho0 = eos.rho0;
+        let mut packed = std::mem::take(&mut self.packed);
+        let mut extrapolated = std::mem::take(&mut self.extrapolated);
+        {
+            let v = self.view();
+            let (normals, ids) = (&self.wall_normal, &self.p.id);
+            self.pool.install(|| {
+                packed
+                    .par_chunks_mut(len)
+                    .zip(extrapolated.par_chunks_mut(len))
+                    .enumerate()
+                    .for_each(|(c, (out, ext))| {
+                        for (k, (q, e)) in out.iter_mut().zip(ext.iter_mut()).enumerate() {
+                            let i = c * len + k;
+                            let kind = v.kind[i];
+                            let (rho, vol) = if kind.is_extrapolated() {
+                                let (num, den) = operators::extrapolated_pressure(&v, &prm, i);
+                                let pw = if kind == Kind::Inflow {
+                                    // Buffer particles beyond the fluid's reach keep
+                                    // the hydrostatic pressure of the inflow depth.
+                                    if den > 0.05 {
+                                        num / den
+                                    } else {
+                                        eos.rho0 * prm.g * (inflow_top - v.z[i])
+                                    }
+                                } else if den > 0.0 {
+                                    num / den
+                                } else {
+                                    0.0
+                                };
+                                let rho = eos.density(pw);
+                                let (_, vol) = eos.derived(rho, v.mass[i]);
+                                *e = Derived { rho, p: pw, vol };
+                                (rho, vol)
+                            } else {
+                                (v.rho[i], v.vol[i])
+                            };
+                            // A first-layer wall particle (at rest) carries
+                            // its repulsion's direction in the velocity slots.
+                            let vel = if kind == Kind::WallFirst {
+                                normals.get(ids[i] as usize).copied().unwrap_or([0.0; 2])
+                            } else {
+                                [v.u[i], v.w[i]]
+                            };
+                            *q = Packed::new(
+                                [v.x[i], v.z[i]],
+                                vel,
+                                rho,
+                                rho0,
+                                vol,
+                                kind == Kind::WallFirst,
+                            );
+                        }
+                    })
+            });
+        }
+        self.extrapolated = extrapolated;
+        self.packed = packed;
+    }
+
+    /// One parallel pass: the rates of every fluid particle from the packed
+    /// copy; the extrapolated density and pressure copied into the arrays;
+    /// and, given a stage, that stage applied to each moving particle (with
+    /// the EOS of its new density, unless it is the last stage). Returns the
+    /// ordered pairs evaluated and max |a|² over the fluid. Without
+    /// `compute`, the rates of the last pass are applied again.
+    fn rates_pass(&mut self, compute: bool, stage: Option<rk4::Stage>) -> (u64, f64) {
+        let len = chunk_len(self.p.len());
+        let eos = self.eos;
+        let prm = self.prm;
+        let Particles {
+            x,
+            z,
+            u,
+            w,
+            rho,
+            mass,
+            kind,
+            ..
+        } = &mut self.p;
+        let (kind, mass) = (&*kind, &*mass);
+        let pv = operators::PairView {
+            nbrs: &self.nbrs,
+            kind,
+            mass,
+            packed: &self.packed,
+        };
+        let y0 = &self.y0;
+        let ext = &self.extrapolated;
+        let [ax, az, au, aw, ar] = &mut self.acc;
+        self.pool.install(|| {
+            (
+                (
+                    self.rates.par_chunks_mut(len),
+                    x.par_chunks_mut(len),
+                    z.par_chunks_mut(len),
+                    u.par_chunks_mut(len),
+                    w.par_chunks_mut(len),
+                    rho.par_chunks_mut(len),
+                ),
+                (self.pres.par_chunks_mut(len), self.vol.par_chunks_mut(len)),
+                (
+                    ax.par_chunks_mut(len),
+                    az.par_chunks_mut(len),
+                    au.par_chunks_mut(len),
+                    aw.par_chunks_mut(len),
+                    ar.par_chunks_mut(len),
+                ),
+            )
+                .into_par_iter()
+                .enumerate()
+                .map(|(c, ((rates, x, z, u, w, rho), (pres, vol), acc))| {
+                    let first = c * len;
+                    if compute {
+                        operators::fluid_rates_block(&pv, &prm, first, rates);
+                    }
+                    let (ax, az, au, aw, ar) = acc;
+                    let mut pairs = 0u64;
+                    let mut amax2: f64 = 0.0;
+                    for k in 0..rates.len() {
+                        let i = first + k;
+                        let r = &rates[k];
+                        pairs += if compute { r.pairs as u64 } else { 0 };
+                        if kind[i] == Kind::Fluid {
+                            amax2 = amax2.max(r.du * r.du + r.dw * r.dw);
+                        }
+                        if kind[i].is_extrapolated() {
+                            let d = &ext[i];
+                            (rho[k], pres[k], vol[k]) = (d.rho, d.p, d.vol);
+                        }
+                        let Some(st) = stage else { continue };
+                        if !kind[i].moves() {
+                            continue;
+                        }
+                        let s0 = [y0[0][i], y0[1][i], y0[2][i], y0[3][i], y0[4][i]];
+                        st.apply(
+                            [&mut x[k], &mut z[k], &mut u[k], &mut w[k], &mut rho[k]],
+                            [&mut ax[k], &mut az[k], &mut au[k], &mut aw[k], &mut ar[k]],
+                            s0,
+                            r,
+                        );
+                        if !st.is_last() && matches!(kind[i], Kind::Fluid | Kind::Outflow) {
+                            (pres[k], vol[k]) = eos.derived(rho[k], mass[i]);
+                        }
+                    }
+                    (pairs, amax2)
+                })
+                .reduce(|| (0, 0.0), |a, b| (a.0 + b.0, a.1.max(b.1)))
+        })
+    }
+
+    /// Advances one classic RK4 step, not beyond `t_limit`. Returns the step info.
+    pub fn step_until(&mut self, t_limit: f64) -> Result<StepInfo> {
+        // The whole step runs on a worker of the instance's pool, so its
+        // many short parallel passes do not each hand work over from the
+        // caller's thread (measured: a third of the time at H/Δx = 20 went
+        // to waking and parking threads).
+        let pool = std::sync::Arc::clone(&self.pool);
+        pool.install(|| self.step_inner(t_limit))
+    }
+
+    pub(super) fn step_inner(&mut self, t_limit: f64) -> Result<StepInfo> {
+        if !(t_limit > self.time) {
+            return Err(Error::Input(format!(
+                "step target {t_limit} is not after t = {}",
+                self.time
+            )));
+        }
+        let n = self.p.len();
+        let s = &self.scene.scheme;
+        let umax = (0..n)
+            .filter(|&i| self.p.kind[i] == Kind::Fluid)
+            .map(|i| self.p.u[i] * self.p.u[i] + self.p.w[i] * self.p.w[i])
+            .fold(0.0, f64::max)
+            .sqrt();
+        let dt_cfl = s.cfl * self.dx / (self.eos.c0 + umax);
+        // The neighbour lists' skin must cover the relative motion of two
+        // particles within the step (≤ 2 max|u| dt), beside the margin.
+        let dt_skin = if umax > 0.0 {
+            (SKIN - SKIN_MARGIN) * self.dx / (2.0 * umax)
+        } else {
+            f64::INFINITY
+        };
+        let remaining = t_limit - self.time;
+        self.sort(Some(dt_cfl.min(dt_skin).min(remaining)))?;
+        self.ensure_buffers(n);
+        // Stage 1: derived fields, packed copy, rates; the time step from them.
+        self.eos_pass();
+        self.pack_pass();
+        let (mut pairs, amax2) = self.rates_pass(true, None);
+        let amax = amax2.sqrt();
+        let s = &self.scene.scheme;
+        let dt_force = if amax > 0.0 {
+            s.force_factor * (self.dx / amax).sqrt()
+        } else {
+            f64::INFINITY
+        };
+        let mut dt = dt_cfl.min(dt_force).min(dt_skin);
+        if remaining < dt * (1.0 + 1e-9) {
+            dt = remaining;
+        } else if remaining < 2.0 * dt {
+            dt = 0.5 * remaining; // avoid a tiny last step
+        }
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(Error::Unstable {
+                t: self.time,
+                cause: format!("time step is {dt}"),
+            });
+        }
+        // y0 ← state; acc ← 0.
+        for (dst, src) in
+            self.y0
+                .iter_mut()
+                .zip([&self.p.x, &self.p.z, &self.p.u, &self.p.w, &self.p.rho])
+        {
+            dst.copy_from_slice(src);
+        }
+        for a in self.acc.iter_mut() {
+            a.iter_mut().for_each(|v| *v = 0.0);
+        }
+        // Stage 1 applied; then each of stages 2–4 as a packing pass and a
+        // pass that computes its rates and applies them.
+        self.rates_pass(false, Some(rk4::Stage::new(0, dt)));
+        for stage in 1..4 {
+            self.pack_pass();
+            pairs += self.rates_pass(true, Some(rk4::Stage::new(stage, dt))).0;
+        }
+        self.time = if dt == remaining {
+            t_limit
+        } else {
+            self.time + dt
+        };
+        self.steps += 1;
+        self.total_pairs += pairs;
+        self.last = StepInfo {
+            dt,
+            dt_cfl,
+            dt_force,
+            max_speed: umax,
+            pairs,
+        };
+        self.check()?;
+        self.open_boundaries(dt);
+        Ok(self.last)
+    }
+
+    pub(super) fn ensure_buffers(&mut self, n: usize) {
+        for v in self.y0.iter_mut().chain(self.acc.iter_mut()) {
+            v.resize(n, 0.0);
+        }
+        for v in [&mut self.pres, &mut self.vol] {
+            v.resize(n, 0.0);
+        }
+        self.rates.resize(n, Rates::default());
+        self.packed.resize(n, Packed::default());
+        self.extrapolated.resize(n, Derived::default());
+    }
+
+    /// Failure detection after a step: non-finite state, density beyond the
+    /// bound, a particle out of the domain or through a wall.
+    fn check(&self) -> Result<()> {
+        let p = &self.p;
+        let rho0 = self.eos.rho0;
+        let bound = self.scene.scheme.max_density_deviation;
+        let d = &self.domain;
+        // Deeper than the staircase of a bevelled face (≈ Δx/√2) plus the lattice offset.
+        let deep = (1.0 + self.scene.scheme.wall_offset) * self.dx;
+        for i in 0..p.len() {
+            if p.kind[i] != Kind::Fluid {
+                if p.kind[i] == Kind::Outflow && !(p.x[i].is_finite() && p.z[i].is_finite()) {
+                    return Err(Error::Unstable {
+                        t: self.time,
+                        cause: "non-finite outflow particle".into(),
+                    });
+                }
+                continue;
+            }
+            let (x, z) = (p.x[i], p.z[i]);
+            if !(x.is_finite()
+                && z.is_finite()
+                && p.u[i].is_finite()
+                && p.w[i].is_finite()
+                && p.rho[i].is_finite())
+            {
+                return Err(Error::Unstable {
+                    t: self.time,
+                    cause: format!("non-finite state of particle {}", p.id[i]),
+                });
+            }
+            let dev = (p.rho[i] - rho0).abs() / rho0;
+            if dev > bound {
+                return Err(Error::Unstable {
+                    t: self.time,
+                    cause: format!(
+                        "density deviation {:.1} % at ({x:.4}, {z:.4}) exceeds the bound {:.1} %",
+                        100.0 * dev,
+                        100.0 * bound
+                    ),
+                });
+            }
+            if !(x >= d[0][0] && x <= d[0][1] && z >= d[1][0] && z <= d[1][1]) {
+                return Err(Error::Unstable {
+                    t: self.time,
+                    cause: format!("a fluid particle left the domain at ({x:.4}, {z:.4})"),
+                });
+            }
+            if walls::strictly_inside_any(&self.scene.wall, x, z, deep) {
+                return Err(Error::Unstable {
+                    t: self.time,
+                    cause: format!("a fluid particle penetrated a wall at ({x:.4}, {z:.4})"),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Steps until `t` is reached exactly (the last step is shortened).
+    pub fn advance_to(&mut self, t: f64) -> Result<()> {
+        if !t.is_finite() || t < self.time {
+            return Err(Error::Input(format!(
+                "cannot advance to t = {t} from t = {}",
+                self.time
+            )));
+        }
+        let pool = std::sync::Arc::clone(&self.pool);
+        pool.install(|| {
+            while self.time < t {
+                self.step_inner(t)?;
+            }
+            Ok(())
+        })
+    }
+}

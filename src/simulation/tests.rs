@@ -1,0 +1,87 @@
+//! Unit tests of the simulation: the paper's lattice, thread-count and
+//! save/restore bit-identity, the neighbour lists' reach.
+
+use super::*;
+use crate::sph::particles::Kind;
+
+fn coarse_tank() -> Scene {
+    let mut s = Scene::builtin("tank").unwrap();
+    s.set_h_over_dx(10.0).unwrap();
+    s.set_t_end(0.2).unwrap();
+    s
+}
+
+#[test]
+fn particle_counts_match_the_paper_lattice() {
+    let mut s = Scene::builtin("tank").unwrap();
+    s.set_h_over_dx(20.0).unwrap();
+    let sim = Simulation::new(s).unwrap();
+    assert_eq!(sim.particles().count(Kind::Fluid), 800);
+}
+
+#[test]
+fn serial_and_parallel_runs_are_bit_identical() {
+    let mut a = Simulation::new(coarse_tank()).unwrap();
+    let mut b = Simulation::new(coarse_tank()).unwrap();
+    a.set_threads(1).unwrap();
+    b.set_threads(2).unwrap();
+    a.advance_to(0.05).unwrap();
+    b.advance_to(0.05).unwrap();
+    assert_eq!(a.particles(), b.particles());
+    assert_eq!(a.steps(), b.steps());
+}
+
+/// The lists cut to each neighbourhood's motion (`sort` with a reach)
+/// still hold, at the end of every step, every particle within the
+/// support that the rates (fluid) or the extrapolation (walls, inflow
+/// buffer: fluid neighbours) read: case D at H/Δx = 10 to 0.6 s, past
+/// the nappe's landing, where it runs at 2–3 m/s beside a reservoir at
+/// 0.3 m/s; every step that adds or removes no particle is checked.
+#[test]
+fn per_neighbourhood_lists_cover_the_support_through_the_step() {
+    let mut s = Scene::builtin("weir").unwrap();
+    s.set_h_over_dx(10.0).unwrap();
+    let mut sim = Simulation::new(s).unwrap();
+    let support2 = sim.prm.kernel.support2;
+    let mut checked = 0;
+    while sim.time() < 0.6 {
+        sim.step_until(0.6).unwrap();
+        if sim.stale {
+            continue;
+        }
+        let p = &sim.p;
+        for i in 0..p.len() {
+            let reads = |j: usize| match p.kind[i] {
+                Kind::Fluid => true,
+                Kind::Outflow => false,
+                _ => p.kind[j] == Kind::Fluid,
+            };
+            let list = sim.nbrs.of(i);
+            for j in (0..p.len()).filter(|&j| j != i && reads(j)) {
+                let d2 = (p.x[i] - p.x[j]).powi(2) + (p.z[i] - p.z[j]).powi(2);
+                assert!(
+                    d2 >= support2 || list.contains(&(j as u32)),
+                    "t = {}: {j} ({:?}) within the support of {i} ({:?}) but not in its list",
+                    sim.time(),
+                    p.kind[j],
+                    p.kind[i]
+                );
+            }
+        }
+        checked += 1;
+    }
+    assert!(checked > 100, "{checked} steps checked");
+}
+
+#[test]
+fn state_round_trip_continues_bit_exactly() {
+    let mut a = Simulation::new(coarse_tank()).unwrap();
+    a.advance_to(0.02).unwrap();
+    let bytes = a.save_state();
+    let mut b = Simulation::from_state(&bytes).unwrap();
+    a.advance_to(0.04).unwrap();
+    b.advance_to(0.04).unwrap();
+    assert_eq!(a.particles(), b.particles());
+    assert!(Simulation::from_state(&bytes[..bytes.len() - 3]).is_err());
+    assert!(b.restore_state(b"junk").is_err());
+}
