@@ -4,6 +4,14 @@
 //! thread pool: there is no global state, and two instances in two threads do
 //! not interfere. All parallel loops are per-particle gathers writing only
 //! their own output slot, so results are bit-identical for any thread count.
+//!
+//! This file has the types and the getters; the methods of [`Simulation`]
+//! are split by concern: `setup.rs` ([`Simulation::new`]), `passes.rs` (the
+//! cell sort, the EOS, packing and rates passes, the RK4 step and its
+//! check, [`Simulation::advance_to`]), `open.rs` (open-boundary
+//! bookkeeping, [`Simulation::set_inflow`], the discharge window, the
+//! [`Ledger`]), `outputs.rs` ([`Outputs`], [`Diagnostics`], sampling) and
+//! `persistence.rs` (save and restore, in the byte format of [`state`]).
 
 use crate::error::{Error, Result};
 use crate::scene::Scene;
