@@ -161,8 +161,8 @@ impl Simulation {
     /// Sets the inflow discharge `q` (m²/s per unit width) and depth `h_in` (m).
     /// Requests the scene does not accept return an [`Error::Input`] naming
     /// the value, the bound and why, and change nothing: non-finite values,
-    /// q < 0, h_in ≤ 0, and everything [`Scene::check_inflow`] refuses
-    /// (h_in within [crest, domain top less headroom], q up to the
+    /// q < 0, h_in ≤ 0, and everything
+    /// [`Scene::check_inflow`](crate::Scene::check_inflow) refuses (h_in within [crest, domain top less headroom], q up to the
     /// discharge that keeps the reservoir that low and the inflow below
     /// c0/10, and the inflow's top row at most Δx under the reservoir's
     /// level by (12)).
