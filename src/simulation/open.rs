@@ -162,10 +162,10 @@ impl Simulation {
     /// Requests the scene does not accept return an [`Error::Input`] naming
     /// the value, the bound and why, and change nothing: non-finite values,
     /// q < 0, h_in ≤ 0, and everything
-    /// [`Scene::check_inflow`](crate::Scene::check_inflow) refuses (h_in within [crest, domain top less headroom], q up to the
-    /// discharge that keeps the reservoir that low and the inflow below
-    /// c0/10, and the inflow's top row at most Δx under the reservoir's
-    /// level by (12)).
+    /// [`Scene::check_inflow`](crate::Scene::check_inflow) refuses (h_in
+    /// within [crest, domain top less headroom], q up to the discharge that
+    /// keeps the reservoir that low and the inflow below c0/10, and the
+    /// inflow's top row at most Δx under the reservoir's level by (12)).
     pub fn set_inflow(&mut self, q: f64, h_in: f64) -> Result<()> {
         self.scene.check_inflow(q, h_in, self.dx)?;
         let Some(inf) = &mut self.open.inflow else {
