@@ -28,7 +28,7 @@ pub const TOL_WEIR_Q: f64 = 0.01;
 pub const TOL_OUTFLOW_Q: f64 = 0.015;
 /// Accepted relative change of the mean head from the previous window.
 pub const TOL_HEAD: f64 = 0.005;
-pub use crate::gauges::MIN_HEAD_OVER_DX;
+pub use crate::sph::gauges::MIN_HEAD_OVER_DX;
 
 /// The weir's answer over a window (`summary.json` → `weir`).
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]

@@ -59,7 +59,7 @@ pub struct Model {
     applied: Option<(f64, f64)>,
     warnings: Vec<String>,
     /// The inflow last applied puts the weir head below
-    /// [`crate::gauges::MIN_HEAD_OVER_DX`] spacings (warned once per entry).
+    /// [`crate::sph::gauges::MIN_HEAD_OVER_DX`] spacings (warned once per entry).
     low_head: bool,
     /// The declared range of each row of [`VARIABLES`] ([`Var::range`]).
     ranges: Vec<(Option<f64>, Option<f64>)>,
@@ -392,20 +392,20 @@ impl Model {
     }
 
     /// Warns (once each time it happens) when the inflow `q` (> 0) gives,
-    /// by (12), a weir head of fewer than [`crate::gauges::MIN_HEAD_OVER_DX`]
+    /// by (12), a weir head of fewer than [`crate::sph::gauges::MIN_HEAD_OVER_DX`]
     /// spacings, where the measured discharge coefficient reads high.
     fn check_head_resolution(&mut self, q: f64) {
         let Some(sim) = &self.sim else { return };
         let Some(w) = &sim.scene().weir else { return };
         let head = crate::scene::rehbock_head(sim.scene().physics.g, w.height, q);
         let n = head / sim.dx();
-        let low = q > 0.0 && n < crate::gauges::MIN_HEAD_OVER_DX;
+        let low = q > 0.0 && n < crate::sph::gauges::MIN_HEAD_OVER_DX;
         if low && !self.low_head {
             self.warnings.push(format!(
                 "q_in = {q} m²/s gives a weir head of {head:.4} m by (12), {n:.1} particle \
                  spacings (< {}): the weir head and discharge are under-resolved there \
                  (Cd 7–60 % high at ≤ 3.6 spacings); raise h_over_dx",
-                crate::gauges::MIN_HEAD_OVER_DX
+                crate::sph::gauges::MIN_HEAD_OVER_DX
             ));
         }
         self.low_head = low;
