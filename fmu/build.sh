@@ -11,7 +11,7 @@ OUT="${1:-$TARGET/fmu/weirsph.fmu}"
 cargo build --release --quiet
 if "$TARGET/release/weirsph" fmu --out "$OUT" 2>"$TARGET/fmu-cli.err"; then
   :
-elif grep -q "unknown verb" "$TARGET/fmu-cli.err"; then
+elif grep -qE "unknown verb|unrecognized subcommand" "$TARGET/fmu-cli.err"; then
   cargo run --release --quiet --example package_fmu -- --out "$OUT" \
     --cdylib "$TARGET/release/libweirsph.so"
 else

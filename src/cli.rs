@@ -1,205 +1,454 @@
-//! Command-line verbs: `run | validate | bench | sweep | fmu`.
+//! Command-line verbs: `run | validate | bench | sweep | fmu`, parsed with
+//! clap (derive): each verb takes only the flags it uses, values are typed
+//! (`--threads 2.7` is refused), and `weirsph <verb> --help` describes the
+//! verb.
 
 use crate::error::{Error, Result};
 use crate::runner::{self, RunOptions};
 use crate::scene::Scene;
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use std::ffi::OsString;
 use std::path::PathBuf;
+use std::process::ExitCode;
 
-const USAGE: &str = "usage: weirsph <verb> [args]
-  run <scene|file.toml> [--out DIR] [--h-over-dx N] [--t-end S] [--no-hydrostatic-correction]
-                        [--no-density-diffusion] [--cfl C] [--threads N] [--snapshots] [--quiet]
-  bench [--steps N] [--cases tank@60,weir@40,…] [--threads N] [--out DIR]
-  sweep <tank|drain|weir> [--ladder 10,15,20] [--t-end S] [--out DIR]
-  sweep heads [--heads 0.1,0.2,0.33,0.5,0.73,1.0] [--ladder 10,20,40] [--t-end MAX] [--threads N] [--out DIR]
-                          the rating curve: each run until settled (default t-end 20 s at most)
-  sweep envelope [--heads 0.1,0.2,0.33,0.5,0.73,1.0] [--ladder 10,15,20,40] [--t-end 30] [--steady-only]
-                          robustness: steady runs and a flood wave, a step, dry-and-rewet through set_inflow
-  sweep domain [--h-over-dx 20] [--t-end 5] [--out DIR]   case D on trimmed domains (means over the last 1 s)
-  sweep stability [--quick] [--t-end S] [--threads N] [--out DIR]   (default 1 thread, target/sweep/stability)
-  fmu [--out PATH]        build the FMI 2.0 co-simulation FMU (default target/fmu/weirsph.fmu)
-  validate <tank|drain|weir|weir-gate> [--out DIR] [--h-over-dx N] [--t-end S] [--cfl C] [--threads N]
-built-in scenes: weir (default), tank, drain, weir-gate, weir-paper (case D on the paper's domain)";
-
-/// Parsed common flags.
-#[derive(Default)]
-struct Flags {
-    positional: Vec<String>,
-    out: Option<PathBuf>,
-    h_over_dx: Option<f64>,
-    t_end: Option<f64>,
-    no_corr: bool,
-    no_diff: bool,
-    threads: Option<usize>,
-    snapshots: bool,
-    quiet: bool,
-    steps: Option<u64>,
-    cases: Option<String>,
-    ladder: Option<String>,
-    heads: Option<String>,
-    cfl: Option<f64>,
-    quick: bool,
-    steady_only: bool,
+/// The command line.
+#[derive(Debug, Parser)]
+#[command(
+    name = "weirsph",
+    version,
+    about = "2-D weakly-compressible SPH for free-surface flow over sharp-crested weirs",
+    arg_required_else_help = true,
+    after_help = "Built-in scenes: weir (default), tank, drain, weir-gate, \
+                  weir-paper (case D on the paper's domain).\n\
+                  `weirsph <verb> --help` lists the flags of a verb."
+)]
+struct Cli {
+    #[command(subcommand)]
+    verb: Verb,
 }
 
-fn parse(args: &[String]) -> Result<Flags> {
-    let mut f = Flags::default();
-    let mut it = args.iter();
-    let num = |name: &str, v: Option<&String>| -> Result<f64> {
-        let v = v.ok_or_else(|| Error::Input(format!("{name} needs a value")))?;
-        v.parse::<f64>()
-            .ok()
-            .filter(|x| x.is_finite() && *x > 0.0)
-            .ok_or_else(|| Error::Input(format!("{name}: `{v}` is not a positive number")))
-    };
-    while let Some(a) = it.next() {
-        match a.as_str() {
-            "--out" => {
-                f.out =
-                    Some(PathBuf::from(it.next().ok_or_else(|| {
-                        Error::Input("--out needs a folder".into())
-                    })?))
-            }
-            "--h-over-dx" => f.h_over_dx = Some(num("--h-over-dx", it.next())?),
-            "--t-end" => f.t_end = Some(num("--t-end", it.next())?),
-            "--cfl" => f.cfl = Some(num("--cfl", it.next())?),
-            "--threads" => f.threads = Some(num("--threads", it.next())? as usize),
-            "--no-hydrostatic-correction" => f.no_corr = true,
-            "--no-density-diffusion" => f.no_diff = true,
-            "--snapshots" => f.snapshots = true,
-            "--quiet" => f.quiet = true,
-            "--quick" => f.quick = true,
-            "--steady-only" => f.steady_only = true,
-            "--ladder" => {
-                f.ladder = Some(
-                    it.next()
-                        .ok_or_else(|| {
-                            Error::Input("--ladder needs H/dx values, e.g. 10,20,40".into())
-                        })?
-                        .clone(),
-                )
-            }
-            "--heads" => {
-                f.heads = Some(
-                    it.next()
-                        .ok_or_else(|| {
-                            Error::Input("--heads needs h/w values, e.g. 0.2,0.5".into())
-                        })?
-                        .clone(),
-                )
-            }
-            "--steps" => f.steps = Some(num("--steps", it.next())? as u64),
-            "--cases" => {
-                f.cases = Some(
-                    it.next()
-                        .ok_or_else(|| Error::Input("--cases needs scene@H/dx,…".into()))?
-                        .clone(),
-                )
-            }
-            s if s.starts_with("--") => {
-                return Err(Error::Input(format!("unknown flag {s}\n{USAGE}")))
-            }
-            s => f.positional.push(s.to_string()),
+#[derive(Debug, Subcommand)]
+enum Verb {
+    /// Run a scene and write series.csv, summary.json, figures and VTK
+    /// snapshots (for a weir scene, print the weir's answer)
+    Run(RunArgs),
+    /// Run one of the paper's validation cases with its tables and figures
+    Validate(ValidateArgs),
+    /// Time a number of steps per case with 1 and N threads (bench.json)
+    Bench(BenchArgs),
+    /// Studies: accuracy against cost, rating curve, robustness, domain, stability
+    Sweep(SweepArgs),
+    /// Build the FMI 2.0 co-simulation FMU from the release shared library
+    Fmu(FmuArgs),
+}
+
+/// A positive, finite number.
+fn positive(s: &str) -> std::result::Result<f64, String> {
+    s.trim()
+        .parse::<f64>()
+        .ok()
+        .filter(|x| x.is_finite() && *x > 0.0)
+        .ok_or_else(|| "expected a positive number".to_string())
+}
+
+/// A whole number of at least 1.
+fn at_least_one<T: std::str::FromStr + PartialOrd + From<u8>>(
+    s: &str,
+) -> std::result::Result<T, String> {
+    s.trim()
+        .parse::<T>()
+        .ok()
+        .filter(|n| *n >= T::from(1))
+        .ok_or_else(|| "expected a whole number of at least 1".to_string())
+}
+
+/// One benchmark case, `scene@H/dx`.
+fn bench_case(s: &str) -> std::result::Result<(String, f64), String> {
+    let (name, n) = s
+        .trim()
+        .split_once('@')
+        .ok_or_else(|| "expected scene@H/dx, e.g. weir@40".to_string())?;
+    Ok((name.to_string(), positive(n)?))
+}
+
+/// `--threads`: worker threads.
+#[derive(Debug, Args)]
+struct Threads {
+    /// Worker threads [default: all cores]
+    #[arg(long, value_name = "N", value_parser = at_least_one::<usize>, allow_negative_numbers = true)]
+    threads: Option<usize>,
+}
+
+/// `--quiet`.
+#[derive(Debug, Args)]
+struct Quiet {
+    /// No progress output
+    #[arg(long)]
+    quiet: bool,
+}
+
+#[derive(Debug, Args)]
+struct RunArgs {
+    /// Built-in scene name or a scene file (TOML)
+    #[arg(value_name = "SCENE|FILE.toml", default_value = crate::scene::DEFAULT_SCENE)]
+    scene: String,
+    /// Output folder [default: out/<scene>]
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Resolution: water depth over particle spacing
+    #[arg(long, value_name = "N", value_parser = positive, allow_negative_numbers = true)]
+    h_over_dx: Option<f64>,
+    /// End time (s) instead of the scene's
+    #[arg(long, value_name = "S", value_parser = positive, allow_negative_numbers = true)]
+    t_end: Option<f64>,
+    /// CFL number instead of the scene's
+    #[arg(long, value_name = "C", value_parser = positive, allow_negative_numbers = true)]
+    cfl: Option<f64>,
+    /// Switch off the hydrostatic correction Π_ij of the density diffusion
+    #[arg(long)]
+    no_hydrostatic_correction: bool,
+    /// Switch off the density diffusion
+    #[arg(long)]
+    no_density_diffusion: bool,
+    #[command(flatten)]
+    threads: Threads,
+    /// VTK snapshots are always written; accepted for old scripts
+    #[arg(long, hide = true)]
+    snapshots: bool,
+    #[command(flatten)]
+    quiet: Quiet,
+}
+
+/// The paper's validation cases.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum Case {
+    /// Case A: hydrostatic tank
+    Tank,
+    /// Case B: draining tank
+    Drain,
+    /// Case D: the weir, on the paper's domain
+    Weir,
+    /// Case C: the weir with a gate
+    WeirGate,
+}
+
+impl Case {
+    fn name(self) -> &'static str {
+        match self {
+            Case::Tank => "tank",
+            Case::Drain => "drain",
+            Case::Weir => "weir",
+            Case::WeirGate => "weir-gate",
         }
     }
-    Ok(f)
 }
 
-fn apply(scene: &mut Scene, f: &Flags) -> Result<()> {
-    if let Some(n) = f.h_over_dx {
+#[derive(Debug, Args)]
+struct ValidateArgs {
+    /// Validation case
+    #[arg(value_enum, default_value_t = Case::Tank)]
+    case: Case,
+    /// Output folder [default: out/validate-<case>]
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// One resolution instead of the paper's (water depth over spacing)
+    #[arg(long, value_name = "N", value_parser = positive, allow_negative_numbers = true)]
+    h_over_dx: Option<f64>,
+    /// Shorter end time (s), for quick checks
+    #[arg(long, value_name = "S", value_parser = positive, allow_negative_numbers = true)]
+    t_end: Option<f64>,
+    /// CFL number instead of the scene's
+    #[arg(long, value_name = "C", value_parser = positive, allow_negative_numbers = true)]
+    cfl: Option<f64>,
+    /// Switch off the hydrostatic correction Π_ij (single-run cases: weir, weir-gate)
+    #[arg(long)]
+    no_hydrostatic_correction: bool,
+    #[command(flatten)]
+    threads: Threads,
+    #[command(flatten)]
+    quiet: Quiet,
+}
+
+#[derive(Debug, Args)]
+struct BenchArgs {
+    /// Steps timed per case and thread count [default: 200]
+    #[arg(long, value_name = "N", value_parser = at_least_one::<u64>, allow_negative_numbers = true)]
+    steps: Option<u64>,
+    /// Cases as scene@H/dx, comma-separated
+    /// [default: tank@60,weir-paper@20,weir-paper@40,weir-paper@80]
+    #[arg(long, value_name = "SCENE@N,…", value_delimiter = ',', value_parser = bench_case, allow_negative_numbers = true)]
+    cases: Option<Vec<(String, f64)>>,
+    /// Time 1 and N threads [default: 1 and 2]
+    #[arg(long, value_name = "N", value_parser = at_least_one::<usize>, allow_negative_numbers = true)]
+    threads: Option<usize>,
+    /// Output folder for bench.json [default: out/bench]
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+struct SweepArgs {
+    /// The study [default: tank]
+    #[command(subcommand)]
+    study: Option<Study>,
+}
+
+#[derive(Debug, Subcommand)]
+enum Study {
+    /// Accuracy against cost of case A (the tank) over a ladder of resolutions
+    Tank(LadderArgs),
+    /// Accuracy against cost of case B (the draining tank)
+    Drain(LadderArgs),
+    /// Accuracy against cost of case D (the weir)
+    Weir(LadderArgs),
+    /// The rating curve: Cd against h/w, each run until settled
+    Heads(HeadsArgs),
+    /// Robustness: steady runs and a flood wave, a step, dry-and-rewet through set_inflow
+    Envelope(EnvelopeArgs),
+    /// Case D on trimmed domains (means over the last 1 s)
+    Domain(DomainArgs),
+    /// The stability matrix (target/sweep/stability, 1 thread by default)
+    Stability(StabilityArgs),
+}
+
+/// Output folder flag of a sweep.
+#[derive(Debug, Args)]
+struct SweepOut {
+    /// Output folder [default: out/sweep-<study>]
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+struct LadderArgs {
+    /// Resolutions H/dx, comma-separated [default: 10,15,20,30,40]
+    #[arg(long, value_name = "N,…", value_delimiter = ',', value_parser = positive, allow_negative_numbers = true)]
+    ladder: Option<Vec<f64>>,
+    /// End time (s) instead of the case's
+    #[arg(long, value_name = "S", value_parser = positive, allow_negative_numbers = true)]
+    t_end: Option<f64>,
+    #[command(flatten)]
+    threads: Threads,
+    #[command(flatten)]
+    out: SweepOut,
+}
+
+#[derive(Debug, Args)]
+struct HeadsArgs {
+    /// Heads h/w, comma-separated [default: 0.1,0.2,0.33,0.5,0.73,1.0]
+    #[arg(long, value_name = "H,…", value_delimiter = ',', value_parser = positive, allow_negative_numbers = true)]
+    heads: Option<Vec<f64>>,
+    /// Resolutions H/dx, comma-separated [default: 10,20,40]
+    #[arg(long, value_name = "N,…", value_delimiter = ',', value_parser = positive, allow_negative_numbers = true)]
+    ladder: Option<Vec<f64>>,
+    /// Longest run (s): each run stops when settled or at this time
+    #[arg(long, value_name = "MAX", value_parser = positive, allow_negative_numbers = true, default_value_t = 20.0)]
+    t_end: f64,
+    #[command(flatten)]
+    threads: Threads,
+    #[command(flatten)]
+    out: SweepOut,
+    #[command(flatten)]
+    quiet: Quiet,
+}
+
+#[derive(Debug, Args)]
+struct EnvelopeArgs {
+    /// Heads h/w, comma-separated [default: 0.1,0.2,0.33,0.5,0.73,1.0]
+    #[arg(long, value_name = "H,…", value_delimiter = ',', value_parser = positive, allow_negative_numbers = true)]
+    heads: Option<Vec<f64>>,
+    /// Resolutions H/dx, comma-separated [default: 10,15,20,40]
+    #[arg(long, value_name = "N,…", value_delimiter = ',', value_parser = positive, allow_negative_numbers = true)]
+    ladder: Option<Vec<f64>>,
+    /// Length (s) of the steady runs
+    #[arg(long, value_name = "S", value_parser = positive, allow_negative_numbers = true, default_value_t = 30.0)]
+    t_end: f64,
+    /// Only the steady runs (no flood wave, step, dry-and-rewet)
+    #[arg(long)]
+    steady_only: bool,
+    #[command(flatten)]
+    threads: Threads,
+    #[command(flatten)]
+    out: SweepOut,
+    #[command(flatten)]
+    quiet: Quiet,
+}
+
+#[derive(Debug, Args)]
+struct DomainArgs {
+    /// Resolution H/dx
+    #[arg(long, value_name = "N", value_parser = positive, allow_negative_numbers = true, default_value_t = 20.0)]
+    h_over_dx: f64,
+    /// End time (s)
+    #[arg(long, value_name = "S", value_parser = positive, allow_negative_numbers = true, default_value_t = 5.0)]
+    t_end: f64,
+    #[command(flatten)]
+    threads: Threads,
+    #[command(flatten)]
+    out: SweepOut,
+}
+
+#[derive(Debug, Args)]
+struct StabilityArgs {
+    /// A shorter matrix, for quick checks
+    #[arg(long)]
+    quick: bool,
+    /// End time (s) instead of each run's
+    #[arg(long, value_name = "S", value_parser = positive, allow_negative_numbers = true)]
+    t_end: Option<f64>,
+    /// Worker threads
+    #[arg(long, value_name = "N", value_parser = at_least_one::<usize>, allow_negative_numbers = true, default_value_t = 1)]
+    threads: usize,
+    /// Output folder
+    #[arg(long, value_name = "DIR", default_value = "target/sweep/stability")]
+    out: PathBuf,
+}
+
+#[derive(Debug, Args)]
+struct FmuArgs {
+    /// Where to write the FMU [default: target/fmu/weirsph.fmu, under CARGO_TARGET_DIR if set]
+    #[arg(long, value_name = "PATH")]
+    out: Option<PathBuf>,
+}
+
+/// `--out` or `default`.
+fn out_or(out: &Option<PathBuf>, default: impl FnOnce() -> PathBuf) -> PathBuf {
+    out.clone().unwrap_or_else(default)
+}
+
+fn run(a: RunArgs) -> Result<()> {
+    let mut scene = Scene::load(&a.scene)?;
+    if let Some(n) = a.h_over_dx {
         scene.set_h_over_dx(n)?;
     }
-    if let Some(t) = f.t_end {
+    if let Some(t) = a.t_end {
         scene.set_t_end(t)?;
     }
-    if f.no_corr {
+    if a.no_hydrostatic_correction {
         scene.scheme.hydrostatic_correction = false;
     }
-    if f.no_diff {
+    if a.no_density_diffusion {
         scene.scheme.density_diffusion = false;
     }
-    if let Some(c) = f.cfl {
+    if let Some(c) = a.cfl {
         scene.scheme.cfl = c;
         scene.validate()?;
     }
-    Ok(())
-}
-
-/// `sweep stability`: the stability matrix, then a one-line summary per outcome group.
-fn stability(f: &Flags) -> Result<()> {
-    let o = crate::stability::StudyOptions {
-        out: f
-            .out
-            .clone()
-            .unwrap_or_else(|| PathBuf::from("target/sweep/stability")),
-        threads: f.threads.unwrap_or(1),
-        t_end: f.t_end,
-        quick: f.quick,
+    let out = out_or(&a.out, || PathBuf::from("out").join(&scene.name));
+    let opts = RunOptions {
+        out: Some(out.clone()),
+        progress: !a.quiet.quiet,
+        threads: a.threads.threads,
+        snapshots: true,
     };
-    let rows = crate::stability::run(&o)?;
-    for g in ["accurate", "inaccurate", "failed", "rejected"] {
-        let n = rows.iter().filter(|r| r.outcome.group() == g).count();
-        println!("{g}: {n}");
+    let (s, _) = runner::run(scene, &opts)?;
+    println!("{}", serde_json::to_string_pretty(&s).unwrap_or_default());
+    eprintln!("outputs in {}", out.display());
+    if let Some(w) = &s.weir {
+        eprintln!("{w}");
     }
-    eprintln!("stability outputs in {}", o.out.display());
+    match s.stop {
+        Some(e) => Err(e),
+        None => Ok(()),
+    }
+}
+
+fn validate(a: ValidateArgs) -> Result<()> {
+    let case = a.case.name();
+    let out = out_or(&a.out, || {
+        PathBuf::from("out").join(format!("validate-{case}"))
+    });
+    let opts = crate::validate::ValidateOptions {
+        out: out.clone(),
+        h_over_dx: a.h_over_dx.map(|n| vec![n]),
+        threads: a.threads.threads,
+        t_end: a.t_end,
+        progress: !a.quiet.quiet,
+        correction: !a.no_hydrostatic_correction,
+        cfl: a.cfl,
+    };
+    match a.case {
+        Case::Tank => {
+            let rows = crate::validate::tank(&opts)?;
+            crate::validate::tank_final_states(rows[0].h_over_dx, a.t_end, &out)?;
+        }
+        Case::Drain => {
+            crate::validate::drain(&opts)?;
+        }
+        Case::Weir => {
+            crate::validate::weir(&opts)?;
+        }
+        Case::WeirGate => {
+            crate::validate::weir_gate(&opts)?;
+        }
+    }
+    eprintln!("validation outputs in {}", out.display());
     Ok(())
 }
 
-/// A comma-separated list of positive numbers.
-fn list(flag: &str, v: &str) -> Result<Vec<f64>> {
-    v.split(',')
-        .map(|x| {
-            x.trim()
-                .parse::<f64>()
-                .ok()
-                .filter(|x| x.is_finite() && *x > 0.0)
-                .ok_or_else(|| Error::Input(format!("{flag}: `{x}` is not a positive number")))
-        })
-        .collect()
+fn bench(a: BenchArgs) -> Result<()> {
+    let mut o = crate::bench::BenchOptions::default();
+    if let Some(out) = a.out {
+        o.out = out;
+    }
+    if let Some(n) = a.steps {
+        o.steps = n;
+    }
+    if let Some(c) = a.cases {
+        o.cases = c;
+    }
+    if let Some(t) = a.threads {
+        o.threads = vec![1, t];
+        o.threads.dedup();
+    }
+    crate::bench::run(&o)?;
+    eprintln!("bench outputs in {}", o.out.display());
+    Ok(())
 }
 
-/// `sweep envelope`: the robustness matrix.
-fn envelope(f: &Flags) -> Result<()> {
-    let o = crate::envelope::EnvelopeOptions {
-        heads: match &f.heads {
-            Some(h) => list("--heads", h)?,
-            None => crate::rating_curve::DEFAULT_HEADS.to_vec(),
-        },
-        ladder: match &f.ladder {
-            Some(l) => list("--ladder", l)?,
-            None => vec![10.0, 15.0, 20.0, 40.0],
-        },
-        t_steady: f.t_end.unwrap_or(30.0),
-        unsteady: !f.steady_only,
-        out: f
-            .out
-            .clone()
-            .unwrap_or_else(|| PathBuf::from("out/sweep-envelope")),
-        threads: f.threads,
-        progress: !f.quiet,
+/// `sweep tank|drain|weir`: accuracy against cost.
+fn ladder_sweep(case: &str, a: LadderArgs) -> Result<()> {
+    let o = crate::sweep::SweepOptions {
+        out: out_or(&a.out.out, || {
+            PathBuf::from("out").join(format!("sweep-{case}"))
+        }),
+        case: case.to_string(),
+        ladder: a
+            .ladder
+            .unwrap_or_else(|| crate::sweep::default_ladder(case)),
+        t_end: a.t_end,
+        threads: a.threads.threads,
     };
-    let rows = crate::envelope::run(&o)?;
-    let stopped = rows.iter().filter(|r| r.failure.is_some()).count();
-    println!("{} runs, {} stopped", rows.len(), stopped);
-    print!("{}", crate::envelope::table(&rows, &o));
+    let rows = crate::sweep::run(&o)?;
+    for r in rows {
+        println!(
+            "{} H/dx={} Pi={} error={:.4e} error2={:.4e} wall={:.1}s {}",
+            r.case,
+            r.h_over_dx,
+            r.hydrostatic_correction,
+            r.error,
+            r.error2,
+            r.wall_s,
+            r.failure.unwrap_or_default()
+        );
+    }
     eprintln!("sweep outputs in {}", o.out.display());
     Ok(())
 }
 
 /// `sweep heads`: the rating curve.
-fn heads(f: &Flags, ladder: Vec<f64>) -> Result<()> {
+fn heads(a: HeadsArgs) -> Result<()> {
     let o = crate::rating_curve::HeadsOptions {
-        heads: match &f.heads {
-            Some(h) => list("--heads", h)?,
-            None => crate::rating_curve::DEFAULT_HEADS.to_vec(),
-        },
-        ladder,
-        t_max: f.t_end.unwrap_or(20.0),
-        out: f
-            .out
-            .clone()
-            .unwrap_or_else(|| PathBuf::from("out/sweep-heads")),
-        threads: f.threads,
-        progress: !f.quiet,
+        heads: a
+            .heads
+            .unwrap_or_else(|| crate::rating_curve::DEFAULT_HEADS.to_vec()),
+        ladder: a
+            .ladder
+            .unwrap_or_else(|| crate::rating_curve::DEFAULT_LADDER.to_vec()),
+        t_max: a.t_end,
+        out: out_or(&a.out.out, || PathBuf::from("out/sweep-heads")),
+        threads: a.threads.threads,
+        progress: !a.quiet.quiet,
     };
     let rows = crate::rating_curve::run(&o)?;
     for r in &rows {
@@ -222,197 +471,254 @@ fn heads(f: &Flags, ladder: Vec<f64>) -> Result<()> {
     Ok(())
 }
 
-/// Entry point of the binary.
-pub fn main(args: &[String]) -> Result<()> {
-    let Some(verb) = args.first() else {
-        return Err(Error::Input(USAGE.to_string()));
+/// `sweep envelope`: the robustness matrix.
+fn envelope(a: EnvelopeArgs) -> Result<()> {
+    let o = crate::envelope::EnvelopeOptions {
+        heads: a
+            .heads
+            .unwrap_or_else(|| crate::rating_curve::DEFAULT_HEADS.to_vec()),
+        ladder: a.ladder.unwrap_or_else(|| vec![10.0, 15.0, 20.0, 40.0]),
+        t_steady: a.t_end,
+        unsteady: !a.steady_only,
+        out: out_or(&a.out.out, || PathBuf::from("out/sweep-envelope")),
+        threads: a.threads.threads,
+        progress: !a.quiet.quiet,
     };
-    // `weirsph <verb> --help` prints the usage, as `weirsph help` does.
-    if args[1..].iter().any(|a| a == "--help" || a == "-h") {
-        println!("{USAGE}");
-        return Ok(());
+    let rows = crate::envelope::run(&o)?;
+    let stopped = rows.iter().filter(|r| r.failure.is_some()).count();
+    println!("{} runs, {} stopped", rows.len(), stopped);
+    print!("{}", crate::envelope::table(&rows, &o));
+    eprintln!("sweep outputs in {}", o.out.display());
+    Ok(())
+}
+
+/// `sweep domain`: case D on trimmed domains.
+fn domain(a: DomainArgs) -> Result<()> {
+    let o = crate::domain_study::DomainOptions {
+        h_over_dx: a.h_over_dx,
+        t_end: a.t_end,
+        window: 1.0,
+        out: out_or(&a.out.out, || PathBuf::from("out/sweep-domain")),
+        threads: a.threads.threads,
+    };
+    crate::domain_study::run(&Scene::builtin(crate::scene::PAPER_WEIR)?, &o)?;
+    eprintln!("sweep outputs in {}", o.out.display());
+    Ok(())
+}
+
+/// `sweep stability`: the stability matrix, then a one-line summary per outcome group.
+fn stability(a: StabilityArgs) -> Result<()> {
+    let o = crate::stability::StudyOptions {
+        out: a.out,
+        threads: a.threads,
+        t_end: a.t_end,
+        quick: a.quick,
+    };
+    let rows = crate::stability::run(&o)?;
+    for g in ["accurate", "inaccurate", "failed", "rejected"] {
+        let n = rows.iter().filter(|r| r.outcome.group() == g).count();
+        println!("{g}: {n}");
     }
-    let f = parse(&args[1..])?;
-    match verb.as_str() {
-        "run" => {
-            let name = f
-                .positional
-                .first()
-                .map(String::as_str)
-                .unwrap_or(crate::scene::DEFAULT_SCENE);
-            let mut scene = Scene::load(name)?;
-            apply(&mut scene, &f)?;
-            let out = f
-                .out
-                .clone()
-                .unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
-            let opts = RunOptions {
-                out: Some(out.clone()),
-                progress: !f.quiet,
-                threads: f.threads,
-                snapshots: true,
-            };
-            let (s, _) = runner::run(scene, &opts)?;
-            println!("{}", serde_json::to_string_pretty(&s).unwrap_or_default());
-            eprintln!("outputs in {}", out.display());
-            if let Some(w) = &s.weir {
-                eprintln!("{w}");
+    eprintln!("stability outputs in {}", o.out.display());
+    Ok(())
+}
+
+fn sweep(a: SweepArgs) -> Result<()> {
+    let default = || LadderArgs {
+        ladder: None,
+        t_end: None,
+        threads: Threads { threads: None },
+        out: SweepOut { out: None },
+    };
+    match a.study {
+        None => ladder_sweep("tank", default()),
+        Some(Study::Tank(l)) => ladder_sweep("tank", l),
+        Some(Study::Drain(l)) => ladder_sweep("drain", l),
+        Some(Study::Weir(l)) => ladder_sweep("weir", l),
+        Some(Study::Heads(h)) => heads(h),
+        Some(Study::Envelope(e)) => envelope(e),
+        Some(Study::Domain(d)) => domain(d),
+        Some(Study::Stability(s)) => stability(s),
+    }
+}
+
+fn fmu(a: FmuArgs) -> Result<()> {
+    let out = out_or(&a.out, crate::fmu_package::default_output);
+    let lib = crate::fmu_package::default_cdylib()?;
+    crate::fmu_package::build_fmu(&out, &lib)?;
+    println!("{}", out.display());
+    Ok(())
+}
+
+fn execute(cli: Cli) -> Result<()> {
+    match cli.verb {
+        Verb::Run(a) => run(a),
+        Verb::Validate(a) => validate(a),
+        Verb::Bench(a) => bench(a),
+        Verb::Sweep(a) => sweep(a),
+        Verb::Fmu(a) => fmu(a),
+    }
+}
+
+/// Parses `args` (without the program name).
+fn parse<I, T>(args: I) -> std::result::Result<Cli, clap::Error>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<OsString> + Clone,
+{
+    Cli::try_parse_from(
+        std::iter::once(OsString::from("weirsph")).chain(args.into_iter().map(Into::into)),
+    )
+}
+
+/// Whether a clap "error" is a requested help or version text.
+fn is_help(e: &clap::Error) -> bool {
+    matches!(
+        e.kind(),
+        clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion
+    )
+}
+
+/// The binary: parses the command line (without the program name), runs
+/// the verb and returns the exit code. `--help` and `--version` print on
+/// stdout and exit 0; a command-line error prints clap's message with the
+/// usage on stderr and exits 1, as does a failed run (`weirsph: <error>`).
+pub fn entry<I, T>(args: I) -> ExitCode
+where
+    I: IntoIterator<Item = T>,
+    T: Into<OsString> + Clone,
+{
+    match parse(args) {
+        Ok(cli) => match execute(cli) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("weirsph: {e}");
+                ExitCode::FAILURE
             }
-            match s.stop {
-                Some(e) => Err(e),
-                None => Ok(()),
+        },
+        Err(e) => {
+            // Printing help to a closed pipe is no error worth reporting.
+            let _ = e.print();
+            if is_help(&e) {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::FAILURE
             }
         }
-        "validate" => {
-            let case = f.positional.first().map(String::as_str).unwrap_or("tank");
-            let out = f
-                .out
-                .clone()
-                .unwrap_or_else(|| PathBuf::from("out").join(format!("validate-{case}")));
-            let opts = crate::validate::ValidateOptions {
-                out: out.clone(),
-                h_over_dx: f.h_over_dx.map(|n| vec![n]),
-                threads: f.threads,
-                t_end: f.t_end,
-                progress: !f.quiet,
-                correction: !f.no_corr,
-                cfl: f.cfl,
-            };
-            match case {
-                "tank" => {
-                    let rows = crate::validate::tank(&opts)?;
-                    crate::validate::tank_final_states(rows[0].h_over_dx, f.t_end, &out)?;
-                }
-                "drain" => {
-                    crate::validate::drain(&opts)?;
-                }
-                "weir" => {
-                    crate::validate::weir(&opts)?;
-                }
-                "weir-gate" => {
-                    crate::validate::weir_gate(&opts)?;
-                }
-                other => {
-                    return Err(Error::Input(format!(
-                        "unknown validation case `{other}` (cases: tank, drain, weir, weir-gate)"
-                    )))
-                }
-            }
-            eprintln!("validation outputs in {}", out.display());
+    }
+}
+
+/// Parses and runs a command line (without the program name) in-process.
+/// `--help` prints the verb's help and returns `Ok`; a command-line error
+/// is [`Error::Input`] with clap's message.
+pub fn main(args: &[String]) -> Result<()> {
+    match parse(args) {
+        Ok(cli) => execute(cli),
+        Err(e) if is_help(&e) => {
+            let _ = e.print();
             Ok(())
         }
-        "bench" => {
-            let mut o = crate::bench::BenchOptions::default();
-            if let Some(out) = &f.out {
-                o.out = out.clone();
-            }
-            if let Some(n) = f.steps {
-                o.steps = n;
-            }
-            if let Some(c) = &f.cases {
-                o.cases = crate::bench::parse_cases(c)?;
-            }
-            if let Some(t) = f.threads {
-                o.threads = vec![1, t];
-                o.threads.dedup();
-            }
-            crate::bench::run(&o)?;
-            eprintln!("bench outputs in {}", o.out.display());
-            Ok(())
-        }
-        "sweep" => {
-            let case = f
-                .positional
-                .first()
-                .cloned()
-                .unwrap_or_else(|| "tank".into());
-            if case == "domain" {
-                let o = crate::domain_study::DomainOptions {
-                    h_over_dx: f.h_over_dx.unwrap_or(20.0),
-                    t_end: f.t_end.unwrap_or(5.0),
-                    window: 1.0,
-                    out: f
-                        .out
-                        .clone()
-                        .unwrap_or_else(|| PathBuf::from("out/sweep-domain")),
-                    threads: f.threads,
-                };
-                crate::domain_study::run(&Scene::builtin(crate::scene::PAPER_WEIR)?, &o)?;
-                eprintln!("sweep outputs in {}", o.out.display());
-                return Ok(());
-            }
-            if case == "stability" {
-                return stability(&f);
-            }
-            let ladder = match &f.ladder {
-                Some(l) => list("--ladder", l)?,
-                None if case == "heads" => crate::rating_curve::DEFAULT_LADDER.to_vec(),
-                None => crate::sweep::default_ladder(&case),
-            };
-            if case == "heads" {
-                return heads(&f, ladder);
-            }
-            if case == "envelope" {
-                return envelope(&f);
-            }
-            let o = crate::sweep::SweepOptions {
-                out: f
-                    .out
-                    .clone()
-                    .unwrap_or_else(|| PathBuf::from("out").join(format!("sweep-{case}"))),
-                case,
-                ladder,
-                t_end: f.t_end,
-                threads: f.threads,
-            };
-            let rows = crate::sweep::run(&o)?;
-            for r in rows {
-                println!(
-                    "{} H/dx={} Pi={} error={:.4e} error2={:.4e} wall={:.1}s {}",
-                    r.case,
-                    r.h_over_dx,
-                    r.hydrostatic_correction,
-                    r.error,
-                    r.error2,
-                    r.wall_s,
-                    r.failure.unwrap_or_default()
-                );
-            }
-            eprintln!("sweep outputs in {}", o.out.display());
-            Ok(())
-        }
-        "fmu" => {
-            let out = f
-                .out
-                .clone()
-                .unwrap_or_else(crate::fmu_package::default_output);
-            let lib = crate::fmu_package::default_cdylib()?;
-            crate::fmu_package::build_fmu(&out, &lib)?;
-            println!("{}", out.display());
-            Ok(())
-        }
-        "help" | "--help" | "-h" => {
-            println!("{USAGE}");
-            Ok(())
-        }
-        v => Err(Error::Input(format!("unknown verb `{v}`\n{USAGE}"))),
+        Err(e) => Err(Error::Input(e.render().to_string())),
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use clap::CommandFactory;
+
+    fn args(a: &[&str]) -> Vec<String> {
+        a.iter().map(|s| s.to_string()).collect()
+    }
+
+    #[test]
+    fn the_command_is_consistent() {
+        Cli::command().debug_assert();
+    }
 
     #[test]
     fn help_after_a_verb_prints_the_usage_and_runs_nothing() {
         let dir = std::env::temp_dir().join(format!("weirsph-help-{}", std::process::id()));
-        let args: Vec<String> = ["run", "--out", dir.to_str().unwrap(), "--help"]
-            .iter()
-            .map(|s| s.to_string())
-            .collect();
-        assert!(main(&args).is_ok());
+        let a = args(&["run", "--out", dir.to_str().unwrap(), "--help"]);
+        assert!(main(&a).is_ok());
         assert!(!dir.exists(), "a run was started");
-        let bad: Vec<String> = ["run", "--bogus"].iter().map(|s| s.to_string()).collect();
+        let bad = args(&["run", "--bogus"]);
         assert!(matches!(main(&bad), Err(Error::Input(m)) if m.contains("--bogus")));
+    }
+
+    #[test]
+    fn documented_forms_parse() {
+        for line in [
+            "run",
+            "run tank --h-over-dx 60",
+            "run --h-over-dx 40 --t-end 6",
+            "run weir-paper --threads 2 --quiet --snapshots",
+            "run examples/scenes/weir.toml --out x --cfl 1.2 --no-hydrostatic-correction --no-density-diffusion",
+            "validate",
+            "validate tank --h-over-dx 40",
+            "validate drain --h-over-dx 80",
+            "validate weir --h-over-dx 80 --cfl 1.35 --t-end 1 --threads 2 --quiet",
+            "validate weir-gate --no-hydrostatic-correction --out d",
+            "bench --steps 300",
+            "bench --steps 300 --cases weir@40,tank@60 --threads 2 --out b",
+            "sweep",
+            "sweep tank --ladder 10,15,20,30,40",
+            "sweep drain --t-end 1 --threads 2 --out s",
+            "sweep weir --ladder 10,15,20,30,40",
+            "sweep heads --ladder 10,20,40 --threads 1",
+            "sweep heads --heads 0.1,0.2,0.33,0.5,0.73,1.0 --t-end 20 --out h --quiet",
+            "sweep envelope --ladder 10,15,20,40 --threads 1",
+            "sweep envelope --heads 0.2 --t-end 30 --steady-only",
+            "sweep domain --h-over-dx 20",
+            "sweep domain --t-end 5 --out d --threads 2",
+            "sweep stability --threads 1",
+            "sweep stability --quick --t-end 1 --out s",
+            "fmu",
+            "fmu --out x.fmu",
+        ] {
+            if let Err(e) = parse(line.split_whitespace()) {
+                panic!("`{line}`: {e}");
+            }
+        }
+    }
+
+    #[test]
+    fn values_are_typed() {
+        let Verb::Bench(b) = parse(["bench", "--cases", "weir@40,tank@60"]).unwrap().verb else {
+            panic!()
+        };
+        assert_eq!(
+            b.cases.unwrap(),
+            [("weir".to_string(), 40.0), ("tank".to_string(), 60.0)]
+        );
+        let Verb::Sweep(s) = parse(["sweep", "heads", "--ladder", "10, 20,40"])
+            .unwrap()
+            .verb
+        else {
+            panic!()
+        };
+        let Some(Study::Heads(h)) = s.study else {
+            panic!()
+        };
+        assert_eq!(h.ladder.unwrap(), [10.0, 20.0, 40.0]);
+        assert_eq!(h.t_end, 20.0);
+        for bad in [
+            "run --threads 2.7",
+            "run --threads 0",
+            "run --t-end -1",
+            "run --threads -2",
+            "run --cfl nan",
+            "bench --steps 2.5",
+            "bench --cases weir",
+            "sweep heads --ladder 10,x",
+            "validate bogus",
+            "sweep bogus",
+            "run --steady-only",
+            "bench --quiet",
+            "fmu --threads 2",
+            "sweep tank --heads 0.2",
+        ] {
+            assert!(parse(bad.split_whitespace()).is_err(), "{bad}");
+        }
     }
 }

@@ -2,12 +2,5 @@
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    match weirsph::cli::main(&args) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("weirsph: {e}");
-            ExitCode::FAILURE
-        }
-    }
+    weirsph::cli::entry(std::env::args_os().skip(1))
 }

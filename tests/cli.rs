@@ -1,0 +1,193 @@
+//! The command line as a user meets it: the built binary, its exit codes and
+//! messages. Nothing here starts a simulation.
+
+use std::process::{Command, Output};
+
+fn weirsph(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_weirsph"))
+        .args(args)
+        .output()
+        .expect("the weirsph binary runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+#[test]
+fn a_bad_value_is_refused_naming_the_flag() {
+    for (args, flag) in [
+        (&["run", "--threads", "2.7"][..], "--threads"),
+        (&["run", "--threads", "0"], "--threads"),
+        (&["run", "--t-end", "-1"], "--t-end"),
+        (&["validate", "weir", "--h-over-dx", "forty"], "--h-over-dx"),
+        (&["bench", "--steps", "2.5"], "--steps"),
+        (&["bench", "--cases", "weir40"], "--cases"),
+        (&["sweep", "heads", "--ladder", "10,x,40"], "--ladder"),
+        (&["sweep", "envelope", "--heads", "0"], "--heads"),
+        (&["sweep", "stability", "--threads", "two"], "--threads"),
+    ] {
+        let o = weirsph(args);
+        assert_eq!(o.status.code(), Some(1), "{args:?}");
+        let e = stderr(&o);
+        assert!(
+            e.contains("invalid value") && e.contains(flag),
+            "{args:?}: {e}"
+        );
+        assert!(stdout(&o).is_empty(), "{args:?}");
+    }
+}
+
+#[test]
+fn a_flag_of_another_verb_is_refused() {
+    for (args, flag) in [
+        (&["run", "--steady-only"][..], "--steady-only"),
+        (&["fmu", "--threads", "2"], "--threads"),
+        (&["bench", "--quiet"], "--quiet"),
+        (
+            &["validate", "tank", "--no-density-diffusion"],
+            "--no-density-diffusion",
+        ),
+        (&["sweep", "tank", "--heads", "0.2"], "--heads"),
+        (&["sweep", "domain", "--ladder", "10"], "--ladder"),
+        (&["sweep", "stability", "--quiet"], "--quiet"),
+    ] {
+        let o = weirsph(args);
+        assert_eq!(o.status.code(), Some(1), "{args:?}");
+        let e = stderr(&o);
+        assert!(
+            e.contains("unexpected argument") && e.contains(flag),
+            "{args:?}: {e}"
+        );
+    }
+}
+
+#[test]
+fn an_unknown_verb_or_case_is_refused() {
+    for (args, word) in [
+        (&["frobnicate"][..], "frobnicate"),
+        (&["validate", "dam"], "dam"),
+        (&["sweep", "dam"], "dam"),
+    ] {
+        let o = weirsph(args);
+        assert_eq!(o.status.code(), Some(1), "{args:?}");
+        assert!(stderr(&o).contains(word), "{args:?}: {}", stderr(&o));
+    }
+    // No verb at all: the overview, as an error.
+    let o = weirsph(&[]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("Usage: weirsph <COMMAND>"));
+}
+
+#[test]
+fn each_verb_lists_its_flags_in_its_help() {
+    for (verb, flags) in [
+        (
+            &["run"][..],
+            &[
+                "--out",
+                "--h-over-dx",
+                "--t-end",
+                "--cfl",
+                "--no-hydrostatic-correction",
+                "--no-density-diffusion",
+                "--threads",
+                "--quiet",
+            ][..],
+        ),
+        (
+            &["validate"],
+            &[
+                "--out",
+                "--h-over-dx",
+                "--t-end",
+                "--cfl",
+                "--no-hydrostatic-correction",
+                "--threads",
+                "--quiet",
+                "weir-gate",
+            ],
+        ),
+        (&["bench"], &["--steps", "--cases", "--threads", "--out"]),
+        (
+            &["sweep"],
+            &[
+                "tank",
+                "drain",
+                "weir",
+                "heads",
+                "envelope",
+                "domain",
+                "stability",
+            ],
+        ),
+        (
+            &["sweep", "tank"],
+            &["--ladder", "--t-end", "--threads", "--out"],
+        ),
+        (
+            &["sweep", "heads"],
+            &[
+                "--heads",
+                "--ladder",
+                "--t-end",
+                "--threads",
+                "--out",
+                "--quiet",
+            ],
+        ),
+        (
+            &["sweep", "envelope"],
+            &[
+                "--heads",
+                "--ladder",
+                "--t-end",
+                "--steady-only",
+                "--threads",
+                "--out",
+            ],
+        ),
+        (
+            &["sweep", "domain"],
+            &["--h-over-dx", "--t-end", "--threads", "--out"],
+        ),
+        (
+            &["sweep", "stability"],
+            &["--quick", "--t-end", "--threads", "--out"],
+        ),
+        (&["fmu"], &["--out"]),
+    ] {
+        let mut args = verb.to_vec();
+        args.push("--help");
+        let o = weirsph(&args);
+        assert_eq!(o.status.code(), Some(0), "{args:?}");
+        let h = stdout(&o);
+        assert!(
+            h.contains(&format!("Usage: weirsph {}", verb.join(" "))),
+            "{h}"
+        );
+        for f in flags {
+            assert!(h.contains(f), "{verb:?} --help lacks {f}:\n{h}");
+        }
+    }
+    // The help of one verb does not list another's flags.
+    assert!(!stdout(&weirsph(&["fmu", "--help"])).contains("--threads"));
+    assert!(!stdout(&weirsph(&["run", "--help"])).contains("--steady-only"));
+    // `weirsph help <verb>` is the same text.
+    assert_eq!(
+        stdout(&weirsph(&["help", "bench"])),
+        stdout(&weirsph(&["bench", "--help"]))
+    );
+}
+
+#[test]
+fn help_runs_nothing() {
+    let dir = std::env::temp_dir().join(format!("weirsph-cli-help-{}", std::process::id()));
+    let o = weirsph(&["run", "--out", dir.to_str().unwrap(), "--help"]);
+    assert_eq!(o.status.code(), Some(0));
+    assert!(!dir.exists(), "a run was started");
+}
