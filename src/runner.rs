@@ -15,7 +15,7 @@ use std::time::Instant;
 pub struct RunOptions {
     /// Output folder (None: no files).
     pub out: Option<PathBuf>,
-    /// Print a progress bar with ETA on stderr.
+    /// Progress on stderr: a bar with ETA on a terminal, else a line every 10 %.
     pub progress: bool,
     /// Worker threads (None: all cores).
     pub threads: Option<usize>,
@@ -179,42 +179,116 @@ pub fn write_snapshot(sim: &Simulation, path: &Path) -> Result<()> {
         .map_err(|e| Error::Io(format!("{}: {e}", path.display())))
 }
 
-struct Progress {
+/// How [`Progress`] reports.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum ProgressMode {
+    /// Nothing.
+    Off,
+    /// A bar redrawn in place with `\r` (stderr is a terminal).
+    Bar,
+    /// A plain line at every 10 % (stderr is a log file or a pipe).
+    Lines,
+}
+
+/// Progress of a run on stderr: a bar with ETA redrawn in place when stderr
+/// is a terminal, otherwise a plain line every 10 %, so that logs and pipes
+/// get no `\r` frames.
+pub(crate) struct Progress {
+    /// Printed before each frame or line (the scene, the case).
+    label: String,
     start: Instant,
-    last: Instant,
-    enabled: bool,
+    mode: ProgressMode,
+    /// Elapsed seconds at the last bar drawn (the bar is redrawn at most
+    /// every 0.5 s).
+    last_draw: Option<f64>,
+    /// The next tenth of the run that gets a line in `Lines` mode.
+    next_tenth: u32,
 }
 
 impl Progress {
-    fn update(&mut self, t: f64, t_end: f64, steps: u64) {
-        if !self.enabled || self.last.elapsed().as_secs_f64() < 0.5 {
-            return;
+    /// A bar if `enabled` and stderr is a terminal, lines if `enabled` and
+    /// it is not, else nothing.
+    pub(crate) fn new(label: &str, enabled: bool) -> Self {
+        use std::io::IsTerminal;
+        let mode = match (enabled, std::io::stderr().is_terminal()) {
+            (false, _) => ProgressMode::Off,
+            (true, true) => ProgressMode::Bar,
+            (true, false) => ProgressMode::Lines,
+        };
+        Self::with_mode(label, mode)
+    }
+
+    /// Progress reported in `mode`.
+    pub(crate) fn with_mode(label: &str, mode: ProgressMode) -> Self {
+        Progress {
+            label: label.to_string(),
+            start: Instant::now(),
+            mode,
+            last_draw: None,
+            next_tenth: 1,
         }
-        self.last = Instant::now();
-        let frac = (t / t_end).clamp(0.0, 1.0);
+    }
+
+    /// Reports simulated time `t` of `t_end` after `steps` steps.
+    pub(crate) fn update(&mut self, t: f64, t_end: f64, steps: u64) {
         let el = self.start.elapsed().as_secs_f64();
+        if let Some(f) = self.frame(t, t_end, steps, el) {
+            let mut e = std::io::stderr().lock();
+            let _ = match self.mode {
+                ProgressMode::Bar => write!(e, "{f}"),
+                _ => writeln!(e, "{f}"),
+            };
+            let _ = e.flush();
+        }
+    }
+
+    /// What to print at `t` (`el` seconds of wall time after the start), if
+    /// anything: a `\r` bar frame, or a line without its newline.
+    fn frame(&mut self, t: f64, t_end: f64, steps: u64, el: f64) -> Option<String> {
+        let frac = if t_end > 0.0 {
+            (t / t_end).clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
         let eta = if frac > 0.0 {
             el * (1.0 - frac) / frac
         } else {
             0.0
         };
-        let w = 30;
-        let fill = (frac * w as f64) as usize;
-        eprint!(
-            "\r[{}{}] {:5.1}%  t = {:.3}/{:.3} s  steps {}  elapsed {:.0}s  ETA {:.0}s   ",
-            "#".repeat(fill),
-            " ".repeat(w - fill),
-            100.0 * frac,
-            t,
-            t_end,
-            steps,
-            el,
-            eta
+        let at = format!(
+            "{:5.1}%  t = {t:.3}/{t_end:.3} s  steps {steps}  elapsed {el:.0}s  ETA {eta:.0}s",
+            100.0 * frac
         );
-        let _ = std::io::stderr().flush();
+        match self.mode {
+            ProgressMode::Off => None,
+            ProgressMode::Bar => {
+                if self.last_draw.is_some_and(|l| el - l < 0.5) {
+                    return None;
+                }
+                self.last_draw = Some(el);
+                let w = 30;
+                let fill = (frac * w as f64) as usize;
+                Some(format!(
+                    "\r{} [{}{}] {at}   ",
+                    self.label,
+                    "#".repeat(fill),
+                    " ".repeat(w - fill)
+                ))
+            }
+            ProgressMode::Lines => {
+                let tenths = (frac * 10.0 + 1e-9).floor() as u32;
+                if tenths < self.next_tenth {
+                    return None;
+                }
+                self.next_tenth = tenths + 1;
+                Some(format!("{}: {at}", self.label))
+            }
+        }
     }
-    fn finish(&self) {
-        if self.enabled {
+
+    /// Ends the bar's line.
+    pub(crate) fn finish(&self) {
+        if self.mode == ProgressMode::Bar && self.last_draw.is_some() {
             eprintln!();
         }
     }
@@ -404,11 +478,7 @@ pub fn run(scene: Scene, opts: &RunOptions) -> Result<(Summary, Vec<Sample>)> {
     } else {
         f64::INFINITY
     };
-    let mut prog = Progress {
-        start: Instant::now(),
-        last: Instant::now(),
-        enabled: opts.progress,
-    };
+    let mut prog = Progress::new(&scene.name, opts.progress);
     let start = Instant::now();
     let mut max_dev = d0.d.max_density_variation;
     let mut error = None;
@@ -506,4 +576,51 @@ pub fn run(scene: Scene, opts: &RunOptions) -> Result<(Summary, Vec<Sample>)> {
         std::fs::write(dir.join("summary.json"), json)?;
     }
     Ok((summary, series))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Frames of a run from 0 to 3 s in steps of `dt`, one step per 0.1 s wall.
+    fn frames(mode: ProgressMode, dt: f64) -> Vec<String> {
+        let mut p = Progress::with_mode("weir", mode);
+        let mut out = Vec::new();
+        let mut k = 0u64;
+        loop {
+            let t = (k as f64 * dt).min(3.0);
+            out.extend(p.frame(t, 3.0, k, 0.1 * k as f64));
+            if t >= 3.0 {
+                return out;
+            }
+            k += 1;
+        }
+    }
+
+    #[test]
+    fn lines_every_tenth_without_carriage_returns() {
+        let f = frames(ProgressMode::Lines, 0.01);
+        assert_eq!(f.len(), 10, "{f:#?}");
+        for (i, l) in f.iter().enumerate() {
+            assert!(!l.contains('\r') && !l.contains('\n'), "{l:?}");
+            assert!(l.starts_with("weir: "), "{l}");
+            assert!(
+                l.contains(&format!("{:5.1}%", 10.0 * (i + 1) as f64)),
+                "{l}"
+            );
+        }
+        // A coarse run skips tenths, it does not repeat lines.
+        let f = frames(ProgressMode::Lines, 0.7);
+        assert_eq!(f.len(), 5, "{f:#?}");
+        assert!(f.last().unwrap().contains("100.0%"));
+    }
+
+    #[test]
+    fn bar_redraws_in_place_at_most_twice_a_second() {
+        let f = frames(ProgressMode::Bar, 0.01);
+        // 300 steps over 30 s of wall time: a frame every 0.5 s.
+        assert!((59..=62).contains(&f.len()), "{}", f.len());
+        assert!(f.iter().all(|l| l.starts_with("\rweir [")));
+        assert!(frames(ProgressMode::Off, 0.01).is_empty());
+    }
 }

@@ -600,6 +600,7 @@ pub fn weir(opts: &ValidateOptions) -> Result<WeirMetrics> {
     }
     let fluid0 = sim.particles().count(Kind::Fluid);
     let start = std::time::Instant::now();
+    let mut prog = runner::Progress::new(&format!("validate weir H/dx={n}"), opts.progress);
     let mut marks: Vec<f64> = [0.3, 0.59, t_end]
         .into_iter()
         .filter(|&t| t <= t_end)
@@ -636,16 +637,9 @@ pub fn weir(opts: &ValidateOptions) -> Result<WeirMetrics> {
                 )?;
             }
         }
-        if opts.progress {
-            eprint!(
-                "\rvalidate weir H/dx={n}: t = {t:.2}/{t_end:.2} s, wall {:.0} s   ",
-                start.elapsed().as_secs_f64()
-            );
-        }
+        prog.update(t, t_end, sim.steps());
     }
-    if opts.progress {
-        eprintln!();
-    }
+    prog.finish();
     let wall_s = start.elapsed().as_secs_f64();
     let cntf = cnt.max(1) as f64;
     let (level, q, head) = (acc_level / cntf, acc_q / cntf, acc_head / cntf);

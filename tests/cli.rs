@@ -1,5 +1,5 @@
-//! The command line as a user meets it: the built binary, its exit codes and
-//! messages. Nothing here starts a simulation.
+//! The command line as a user meets it: the built binary, its exit codes,
+//! messages and progress output. Only the last test runs a (short) simulation.
 
 use std::process::{Command, Output};
 
@@ -190,4 +190,40 @@ fn help_runs_nothing() {
     let o = weirsph(&["run", "--out", dir.to_str().unwrap(), "--help"]);
     assert_eq!(o.status.code(), Some(0));
     assert!(!dir.exists(), "a run was started");
+}
+
+#[test]
+fn progress_into_a_pipe_is_plain_lines() {
+    let dir = std::env::temp_dir().join(format!("weirsph-cli-progress-{}", std::process::id()));
+    let o = weirsph(&[
+        "run",
+        "tank",
+        "--h-over-dx",
+        "10",
+        "--t-end",
+        "0.2",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(!e.contains('\r'), "{e:?}");
+    let lines: Vec<&str> = e.lines().filter(|l| l.starts_with("tank: ")).collect();
+    assert_eq!(lines.len(), 10, "{e}");
+    assert!(lines[9].contains("100.0%"), "{e}");
+    let o = weirsph(&[
+        "run",
+        "tank",
+        "--h-over-dx",
+        "10",
+        "--t-end",
+        "0.2",
+        "--quiet",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(o.status.code(), Some(0));
+    assert!(!stderr(&o).contains("tank: "), "{}", stderr(&o));
 }
