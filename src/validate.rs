@@ -647,7 +647,7 @@ pub fn weir(opts: &ValidateOptions) -> Result<WeirMetrics> {
     let ((eu, nu), (el, nl), prof) = nappe_errors(&mut sim, crest_x, crest_z, h0);
     // Fig. 9: SPH free surfaces against the Lodomez fits.
     let mut fig = Chart::new(
-        &format!("Weir nappes at t = {t_end:.2} s, H/dx={n} (paper Fig. 9)"),
+        &format!("Nappes at t = {t_end:.2} s, H/dx={n} (paper Fig. 9)"),
         "X = x/h0",
         "Z = z/h0",
     )

@@ -297,14 +297,9 @@ impl Chart {
         for &p in &l.yminor {
             c.fill(l.x0 - TICK / 2, p, l.x0, p, BLACK);
         }
-        let (ts, xc) = (s + 1, (l.x0 + l.x1) / 2);
-        c.text(
-            xc - text_w(&self.title, ts) / 2,
-            PAD,
-            &self.title,
-            ts,
-            BLACK,
-        );
+        let xc = (l.x0 + l.x1) / 2;
+        let (tx, ts) = title_place(&self.title, s, xc, c.w);
+        c.text(tx, PAD, &self.title, ts, BLACK);
         let xl_y = l.y1 + TICK + 4 + ch + 8;
         c.text(
             xc - text_w(&self.x_label, s) / 2,
@@ -323,6 +318,20 @@ impl Chart {
         );
         draw_legend(c, l, &self.series);
     }
+}
+
+/// Where the title goes and at which text scale: centred over the plot
+/// box at scale `s + 1` if it fits the image's width, else at the largest
+/// smaller scale that fits, shifted left or right as needed so that it stays
+/// inside the image (`w` pixels wide) with a margin.
+fn title_place(title: &str, s: i64, xc: i64, w: i64) -> (i64, i64) {
+    let room = w - 2 * PAD;
+    let ts = (1..=s + 1)
+        .rev()
+        .find(|&k| text_w(title, k) <= room)
+        .unwrap_or(1);
+    let tw = text_w(title, ts);
+    ((xc - tw / 2).min(w - PAD - tw).max(PAD), ts)
 }
 
 /// Particle scatter coloured by a scalar, with a colour bar and equal
@@ -493,6 +502,22 @@ impl FieldPlot {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn titles_stay_inside_the_image() {
+        // Short: centred at the title scale.
+        let (x, ts) = title_place("short", 2, 450, 900);
+        assert_eq!((x, ts), (450 - text_w("short", 3) / 2, 3));
+        // The nappe figure's title, centred right of the middle by the
+        // y-axis labels: shifted left to end inside the image.
+        let t = "Weir nappes at t = 3.01 s, H/dx=80 (paper Fig. 9)";
+        let (x, ts) = title_place(t, 2, 472, 900);
+        assert!(x >= PAD && x + text_w(t, ts) <= 900 - PAD, "{x} {ts}");
+        // Too long at the title scale: a smaller one.
+        let long = "x".repeat(70);
+        let (x, ts) = title_place(&long, 2, 450, 900);
+        assert!(ts < 3 && x >= PAD && x + text_w(&long, ts) <= 900 - PAD);
+    }
     use super::*;
 
     fn be32(b: &[u8]) -> u32 {
