@@ -404,29 +404,12 @@ fn write_run_charts(
     particles_chart(scene, sim, dir)
 }
 
-/// The final particles coloured by p/(ρ0 g H).
+/// The final particles: the fluid coloured by p/(ρ0 g H), the walls and
+/// buffers grey.
 fn particles_chart(scene: &Scene, sim: &Simulation, dir: &Path) -> Result<()> {
-    let p = sim.particles();
     let rho_g_h = scene.physics.rho0 * scene.physics.g * scene.resolution.reference_depth;
-    let (mut xs, mut zs, mut vs) = (Vec::new(), Vec::new(), Vec::new());
-    for i in 0..p.len() {
-        xs.push(p.x[i]);
-        zs.push(p.z[i]);
-        vs.push(if p.kind[i] == Kind::Fluid {
-            sim.pressures()[i] / rho_g_h
-        } else {
-            f64::NAN
-        });
-    }
     let title = format!("{} at t = {:.3} s, p/(rho0 g H)", scene.name, sim.time());
-    crate::validate::particle_png(
-        &xs,
-        &zs,
-        &vs,
-        &title,
-        Some((0.0, 1.0)),
-        &dir.join("particles_final.png"),
-    )
+    crate::validate::fluid_pressure_png(sim, rho_g_h, &title, &dir.join("particles_final.png"))
 }
 
 /// Runs a scene to its end time and writes the outputs.

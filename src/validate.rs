@@ -62,27 +62,15 @@ fn io_err(p: &Path, e: std::io::Error) -> Error {
     Error::Io(format!("{}: {e}", p.display()))
 }
 
-/// Renders the particles of a run's final state coloured by p/(ρ0 g H).
-pub fn particle_png(
-    x: &[f64],
-    z: &[f64],
-    value: &[f64],
-    title: &str,
-    range: Option<(f64, f64)>,
-    path: &Path,
-) -> Result<()> {
-    let mut fp = FieldPlot::new(title, "x (m)", "z (m)")
-        .colorbar_label("p / (rho0 g H)")
-        .size(1000, 560);
-    if let Some((lo, hi)) = range {
-        fp = fp.value_range(lo, hi);
-    }
-    fp.points(x, z, value, 2);
-    fp.save_png(path).map_err(|e| io_err(path, e))
-}
+/// Wall particles' colour in the particle figures.
+pub const WALL_COLOR: [u8; 3] = [96, 96, 96];
+/// Inflow and outflow buffer particles' colour in the particle figures.
+pub const BUFFER_COLOR: [u8; 3] = [200, 200, 200];
 
-/// Renders the fluid particles of the current state coloured by p/`p_scale`
-/// on [0, 1] (the paper's p/(ρ g H) figures).
+/// Renders the particles of the current state: the fluid coloured by
+/// p/`p_scale` on [0, 1] (the paper's p/(ρ g H) figures), the walls (bed,
+/// plate, gate) dark grey and the inflow and outflow buffers light grey
+/// beneath it.
 pub fn fluid_pressure_png(
     sim: &crate::Simulation,
     p_scale: f64,
@@ -90,14 +78,27 @@ pub fn fluid_pressure_png(
     path: &Path,
 ) -> Result<()> {
     let p = sim.particles();
-    let fluid: Vec<usize> = (0..p.len()).filter(|&i| p.kind[i] == Kind::Fluid).collect();
-    let x: Vec<f64> = fluid.iter().map(|&i| p.x[i]).collect();
-    let z: Vec<f64> = fluid.iter().map(|&i| p.z[i]).collect();
-    let v: Vec<f64> = fluid
-        .iter()
-        .map(|&i| sim.pressures()[i] / p_scale)
+    let of = |keep: &dyn Fn(Kind) -> bool| -> (Vec<f64>, Vec<f64>) {
+        (0..p.len())
+            .filter(|&i| keep(p.kind[i]))
+            .map(|i| (p.x[i], p.z[i]))
+            .unzip()
+    };
+    let (x, z) = of(&|k| k == Kind::Fluid);
+    let v: Vec<f64> = (0..p.len())
+        .filter(|&i| p.kind[i] == Kind::Fluid)
+        .map(|i| sim.pressures()[i] / p_scale)
         .collect();
-    particle_png(&x, &z, &v, title, Some((0.0, 1.0)), path)
+    let (wx, wz) = of(&|k| matches!(k, Kind::Wall | Kind::WallFirst));
+    let (bx, bz) = of(&|k| matches!(k, Kind::Inflow | Kind::Outflow));
+    let mut fp = FieldPlot::new(title, "x (m)", "z (m)")
+        .colorbar_label("p / (rho0 g H)")
+        .size(1000, 560)
+        .value_range(0.0, 1.0);
+    fp.solid_points(&wx, &wz, WALL_COLOR, 2);
+    fp.solid_points(&bx, &bz, BUFFER_COLOR, 2);
+    fp.points(&x, &z, &v, 2);
+    fp.save_png(path).map_err(|e| io_err(path, e))
 }
 
 /// Line chart of several time series sharing one time axis.

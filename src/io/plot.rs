@@ -342,6 +342,8 @@ pub struct FieldPlot {
     chart: Chart,
     /// Particles as (x, z, value, radius).
     pts: Vec<(f64, f64, f64, u32)>,
+    /// Particles of one colour, drawn beneath `pts`, as (x, z, colour, radius).
+    solid: Vec<(f64, f64, [u8; 3], u32)>,
     /// Fixed colour range, or `None` for the finite data extent.
     vrange: Option<(f64, f64)>,
     /// Colour bar title.
@@ -354,6 +356,7 @@ impl FieldPlot {
         FieldPlot {
             chart: Chart::new(title, x_label, y_label).equal_aspect(true),
             pts: Vec::new(),
+            solid: Vec::new(),
             vrange: None,
             cb_label: String::new(),
         }
@@ -366,6 +369,14 @@ impl FieldPlot {
     pub fn points(&mut self, x: &[f64], z: &[f64], value: &[f64], radius: u32) {
         let it = x.iter().zip(z).zip(value);
         self.pts.extend(it.map(|((&x, &z), &v)| (x, z, v, radius)));
+    }
+
+    /// Appends particles at (`x[i]`, `z[i]`) drawn in one `color` (e.g. the
+    /// walls), beneath the coloured ones, as discs of `radius` pixels. They
+    /// count for the plotted extent but not for the colour range.
+    pub fn solid_points(&mut self, x: &[f64], z: &[f64], color: [u8; 3], radius: u32) {
+        let it = x.iter().zip(z);
+        self.solid.extend(it.map(|(&x, &z)| (x, z, color, radius)));
     }
 
     /// Fixes the colour-bar range (values outside are clamped in colour).
@@ -464,9 +475,16 @@ impl FieldPlot {
         let (vlo, vhi) = self.color_range();
         let (bar_ticks, bar_labels, lab_w, extra) = self.colorbar_layout();
         let bar_w = 10 * s;
-        let xz: Vec<(f64, f64)> = self.pts.iter().map(|p| (p.0, p.1)).collect();
+        let xz: Vec<(f64, f64)> = (self.pts.iter().map(|p| (p.0, p.1)))
+            .chain(self.solid.iter().map(|p| (p.0, p.1)))
+            .collect();
         let (mut c, l) = self.chart.frame(&xz, extra);
         c.clip = (l.x0, l.y0, l.x1, l.y1);
+        for &(x, z, col, r) in &self.solid {
+            if let Some((px, py)) = l.px(x, z) {
+                c.disk(px.round() as i64, py.round() as i64, r as i64, col);
+            }
+        }
         for &(x, z, v, r) in &self.pts {
             if let (Some((px, py)), true) = (l.px(x, z), v.is_finite()) {
                 let col = colormap_viridis((v - vlo) / (vhi - vlo));
@@ -665,5 +683,26 @@ mod tests {
         let ux = (l2.xa.hi - l2.xa.lo) / (l2.x1 - l2.x0) as f64;
         let uy = (l2.ya.hi - l2.ya.lo) / (l2.y1 - l2.y0) as f64;
         assert!((ux - uy).abs() < 1e-12 * ux.max(uy));
+    }
+
+    #[test]
+    fn field_plot_draws_solid_points_beneath() {
+        let grey = [96, 96, 96];
+        let mut fp = FieldPlot::new("walls", "x", "z");
+        fp.solid_points(&[-1.0, 0.0], &[-1.0, 0.0], grey, 3);
+        fp.points(&[0.0, 1.0], &[0.0, 0.5], &[0.0, 10.0], 3);
+        let buf = fp.render();
+        let xz = [(0.0, 0.0), (1.0, 0.5), (-1.0, -1.0), (0.0, 0.0)];
+        let l = Layout::new(&fp.chart, &xz, fp.colorbar_layout().3);
+        let at = |x: f64, z: f64| {
+            let (x, y) = l.px(x, z).unwrap();
+            px(&buf, 900, x.round() as i64, y.round() as i64)
+        };
+        // The solid point widens the extent and is drawn in its colour ...
+        assert_eq!(at(-1.0, -1.0), grey);
+        // ... beneath a coloured point at the same place; the colour range
+        // is the coloured points' only.
+        assert_eq!(at(0.0, 0.0), colormap_viridis(0.0));
+        assert_eq!(at(1.0, 0.5), colormap_viridis(1.0));
     }
 }
