@@ -264,8 +264,11 @@ struct EnvelopeArgs {
     #[arg(long, value_name = "S", value_parser = positive, allow_negative_numbers = true, default_value_t = 30.0)]
     t_end: f64,
     /// Only the steady runs (no flood wave, step, dry-and-rewet)
-    #[arg(long)]
+    #[arg(long, conflicts_with = "unsteady_only")]
     steady_only: bool,
+    /// Only the unsteady runs (flood wave, step, dry-and-rewet)
+    #[arg(long)]
+    unsteady_only: bool,
     #[command(flatten)]
     threads: Threads,
     #[command(flatten)]
@@ -479,6 +482,7 @@ fn envelope(a: EnvelopeArgs) -> Result<()> {
             .unwrap_or_else(|| crate::rating_curve::DEFAULT_HEADS.to_vec()),
         ladder: a.ladder.unwrap_or_else(|| vec![10.0, 15.0, 20.0, 40.0]),
         t_steady: a.t_end,
+        steady: !a.unsteady_only,
         unsteady: !a.steady_only,
         out: out_or(&a.out.out, || PathBuf::from("out/sweep-envelope")),
         threads: a.threads.threads,
@@ -669,6 +673,7 @@ mod tests {
             "sweep heads --heads 0.1,0.2,0.33,0.5,0.73,1.0 --t-end 20 --out h --quiet",
             "sweep envelope --ladder 10,15,20,40 --threads 1",
             "sweep envelope --heads 0.2 --t-end 30 --steady-only",
+            "sweep envelope --ladder 10,15,20,40 --unsteady-only --threads 1",
             "sweep domain --h-over-dx 20",
             "sweep domain --t-end 5 --out d --threads 2",
             "sweep stability --threads 1",
@@ -717,6 +722,7 @@ mod tests {
             "bench --quiet",
             "fmu --threads 2",
             "sweep tank --heads 0.2",
+            "sweep envelope --steady-only --unsteady-only",
         ] {
             assert!(parse(bad.split_whitespace()).is_err(), "{bad}");
         }

@@ -147,6 +147,7 @@ fn each_verb_lists_its_flags_in_its_help() {
                 "--ladder",
                 "--t-end",
                 "--steady-only",
+                "--unsteady-only",
                 "--threads",
                 "--out",
             ],
