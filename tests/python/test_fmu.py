@@ -626,6 +626,8 @@ def test_the_readme_fmpy_example_runs_and_raises_the_head(fmu_path, tmp_path):
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          cwd=tmp_path, timeout=300)
     assert out.returncode == 0, out.stderr
-    head, discharge = (float(v) for v in out.stdout.split())
+    # The FMU's log (e.g. the under-resolved-head warning at H/dx 10) may
+    # come first on stdout; the example's print is the last line.
+    head, discharge = (float(v) for v in out.stdout.strip().splitlines()[-1].split())
     assert 0.23 < head < 1.1 * 0.286, head
     assert discharge > 0.203, discharge
