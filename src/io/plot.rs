@@ -297,14 +297,9 @@ impl Chart {
         for &p in &l.yminor {
             c.fill(l.x0 - TICK / 2, p, l.x0, p, BLACK);
         }
-        let (ts, xc) = (s + 1, (l.x0 + l.x1) / 2);
-        c.text(
-            xc - text_w(&self.title, ts) / 2,
-            PAD,
-            &self.title,
-            ts,
-            BLACK,
-        );
+        let xc = (l.x0 + l.x1) / 2;
+        let (tx, ts) = title_place(&self.title, s, xc, c.w);
+        c.text(tx, PAD, &self.title, ts, BLACK);
         let xl_y = l.y1 + TICK + 4 + ch + 8;
         c.text(
             xc - text_w(&self.x_label, s) / 2,
@@ -325,6 +320,20 @@ impl Chart {
     }
 }
 
+/// Where the title goes and at which text scale: centred over the plot
+/// box at scale `s + 1` if it fits the image's width, else at the largest
+/// smaller scale that fits, shifted left or right as needed so that it stays
+/// inside the image (`w` pixels wide) with a margin.
+fn title_place(title: &str, s: i64, xc: i64, w: i64) -> (i64, i64) {
+    let room = w - 2 * PAD;
+    let ts = (1..=s + 1)
+        .rev()
+        .find(|&k| text_w(title, k) <= room)
+        .unwrap_or(1);
+    let tw = text_w(title, ts);
+    ((xc - tw / 2).min(w - PAD - tw).max(PAD), ts)
+}
+
 /// Particle scatter coloured by a scalar, with a colour bar and equal
 /// aspect ratio (SPH snapshots in the x-z plane), plus overlay curves.
 #[derive(Debug, Clone, PartialEq)]
@@ -333,6 +342,8 @@ pub struct FieldPlot {
     chart: Chart,
     /// Particles as (x, z, value, radius).
     pts: Vec<(f64, f64, f64, u32)>,
+    /// Particles of one colour, drawn beneath `pts`, as (x, z, colour, radius).
+    solid: Vec<(f64, f64, [u8; 3], u32)>,
     /// Fixed colour range, or `None` for the finite data extent.
     vrange: Option<(f64, f64)>,
     /// Colour bar title.
@@ -345,6 +356,7 @@ impl FieldPlot {
         FieldPlot {
             chart: Chart::new(title, x_label, y_label).equal_aspect(true),
             pts: Vec::new(),
+            solid: Vec::new(),
             vrange: None,
             cb_label: String::new(),
         }
@@ -357,6 +369,14 @@ impl FieldPlot {
     pub fn points(&mut self, x: &[f64], z: &[f64], value: &[f64], radius: u32) {
         let it = x.iter().zip(z).zip(value);
         self.pts.extend(it.map(|((&x, &z), &v)| (x, z, v, radius)));
+    }
+
+    /// Appends particles at (`x[i]`, `z[i]`) drawn in one `color` (e.g. the
+    /// walls), beneath the coloured ones, as discs of `radius` pixels. They
+    /// count for the plotted extent but not for the colour range.
+    pub fn solid_points(&mut self, x: &[f64], z: &[f64], color: [u8; 3], radius: u32) {
+        let it = x.iter().zip(z);
+        self.solid.extend(it.map(|(&x, &z)| (x, z, color, radius)));
     }
 
     /// Fixes the colour-bar range (values outside are clamped in colour).
@@ -455,9 +475,16 @@ impl FieldPlot {
         let (vlo, vhi) = self.color_range();
         let (bar_ticks, bar_labels, lab_w, extra) = self.colorbar_layout();
         let bar_w = 10 * s;
-        let xz: Vec<(f64, f64)> = self.pts.iter().map(|p| (p.0, p.1)).collect();
+        let xz: Vec<(f64, f64)> = (self.pts.iter().map(|p| (p.0, p.1)))
+            .chain(self.solid.iter().map(|p| (p.0, p.1)))
+            .collect();
         let (mut c, l) = self.chart.frame(&xz, extra);
         c.clip = (l.x0, l.y0, l.x1, l.y1);
+        for &(x, z, col, r) in &self.solid {
+            if let Some((px, py)) = l.px(x, z) {
+                c.disk(px.round() as i64, py.round() as i64, r as i64, col);
+            }
+        }
         for &(x, z, v, r) in &self.pts {
             if let (Some((px, py)), true) = (l.px(x, z), v.is_finite()) {
                 let col = colormap_viridis((v - vlo) / (vhi - vlo));
@@ -493,6 +520,22 @@ impl FieldPlot {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn titles_stay_inside_the_image() {
+        // Short: centred at the title scale.
+        let (x, ts) = title_place("short", 2, 450, 900);
+        assert_eq!((x, ts), (450 - text_w("short", 3) / 2, 3));
+        // The nappe figure's title, centred right of the middle by the
+        // y-axis labels: shifted left to end inside the image.
+        let t = "Weir nappes at t = 3.01 s, H/dx=80 (paper Fig. 9)";
+        let (x, ts) = title_place(t, 2, 472, 900);
+        assert!(x >= PAD && x + text_w(t, ts) <= 900 - PAD, "{x} {ts}");
+        // Too long at the title scale: a smaller one.
+        let long = "x".repeat(70);
+        let (x, ts) = title_place(&long, 2, 450, 900);
+        assert!(ts < 3 && x >= PAD && x + text_w(&long, ts) <= 900 - PAD);
+    }
     use super::*;
 
     fn be32(b: &[u8]) -> u32 {
@@ -640,5 +683,26 @@ mod tests {
         let ux = (l2.xa.hi - l2.xa.lo) / (l2.x1 - l2.x0) as f64;
         let uy = (l2.ya.hi - l2.ya.lo) / (l2.y1 - l2.y0) as f64;
         assert!((ux - uy).abs() < 1e-12 * ux.max(uy));
+    }
+
+    #[test]
+    fn field_plot_draws_solid_points_beneath() {
+        let grey = [96, 96, 96];
+        let mut fp = FieldPlot::new("walls", "x", "z");
+        fp.solid_points(&[-1.0, 0.0], &[-1.0, 0.0], grey, 3);
+        fp.points(&[0.0, 1.0], &[0.0, 0.5], &[0.0, 10.0], 3);
+        let buf = fp.render();
+        let xz = [(0.0, 0.0), (1.0, 0.5), (-1.0, -1.0), (0.0, 0.0)];
+        let l = Layout::new(&fp.chart, &xz, fp.colorbar_layout().3);
+        let at = |x: f64, z: f64| {
+            let (x, y) = l.px(x, z).unwrap();
+            px(&buf, 900, x.round() as i64, y.round() as i64)
+        };
+        // The solid point widens the extent and is drawn in its colour ...
+        assert_eq!(at(-1.0, -1.0), grey);
+        // ... beneath a coloured point at the same place; the colour range
+        // is the coloured points' only.
+        assert_eq!(at(0.0, 0.0), colormap_viridis(0.0));
+        assert_eq!(at(1.0, 0.5), colormap_viridis(1.0));
     }
 }
