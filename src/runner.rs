@@ -409,7 +409,12 @@ fn write_run_charts(
 fn particles_chart(scene: &Scene, sim: &Simulation, dir: &Path) -> Result<()> {
     let rho_g_h = scene.physics.rho0 * scene.physics.g * scene.resolution.reference_depth;
     let title = format!("{} at t = {:.3} s, p/(rho0 g H)", scene.name, sim.time());
-    crate::validate::fluid_pressure_png(sim, rho_g_h, &title, &dir.join("particles_final.png"))
+    crate::io::particle_figure::fluid_pressure_png(
+        sim,
+        rho_g_h,
+        &title,
+        &dir.join("particles_final.png"),
+    )
 }
 
 /// Runs a scene to its end time and writes the outputs.

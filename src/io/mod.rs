@@ -3,6 +3,8 @@
 
 /// Embedded 5x7 bitmap font used by the chart renderer.
 pub mod font5x7;
+/// The particle figure of a run (pressure over walls and buffers).
+pub mod particle_figure;
 /// Chart and particle-field rendering to PNG.
 pub mod plot;
 /// PNG output for 8-bit RGB images (the `png` crate).
