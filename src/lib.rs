@@ -12,6 +12,7 @@
 //!
 //! Start from [`Scene`] (TOML) and [`Simulation`].
 #![warn(missing_docs)]
+#![deny(unsafe_op_in_unsafe_fn)]
 
 pub mod bench;
 pub mod cli;

@@ -91,6 +91,16 @@ fn fail(e: Error) -> Failure {
     (status_of(&e), e.to_string())
 }
 
+/// A failure to load or build a scene: an unknown scene name (which
+/// [`Scene::load`] reports as an input error) is a scene error, as the
+/// header documents; an unreadable file stays an I/O error.
+fn scene_fail(e: Error) -> Failure {
+    match e {
+        Error::Input(m) => (WEIRSPH_SCENE_ERROR, m),
+        e => fail(e),
+    }
+}
+
 fn invalid(m: impl Into<String>) -> Failure {
     (WEIRSPH_INVALID_ARGUMENT, m.into())
 }
@@ -127,6 +137,9 @@ impl WeirsphSim {
 }
 
 /// Runs `f` on the handle, catching panics and recording the error message.
+///
+/// # Safety
+/// `sim` is NULL or a live handle, not in use by another thread.
 unsafe fn with_sim(
     sim: *mut WeirsphSim,
     f: impl FnOnce(&mut WeirsphSim) -> Result<(), Failure>,
@@ -150,6 +163,9 @@ unsafe fn with_sim(
 }
 
 /// Writes `v` through an out pointer.
+///
+/// # Safety
+/// `out` is NULL or valid for a write of a `T`.
 unsafe fn put<T>(out: *mut T, v: T) -> Result<(), Failure> {
     if out.is_null() {
         return Err(invalid("output pointer is NULL"));
@@ -160,6 +176,9 @@ unsafe fn put<T>(out: *mut T, v: T) -> Result<(), Failure> {
 }
 
 /// Common tail of the constructors.
+///
+/// # Safety
+/// `out` is NULL or writable; `err` is NULL or valid for `err_len` bytes.
 unsafe fn create_with(
     out: *mut *mut WeirsphSim,
     err: *mut c_char,
@@ -177,8 +196,9 @@ unsafe fn create_with(
     );
     match r {
         Ok(sim) => {
-            // SAFETY: `out` checked non-NULL above.
+            // SAFETY: `out` checked non-NULL above, writable per the contract.
             unsafe { *out = Box::into_raw(WeirsphSim::new(sim)) };
+            // SAFETY: `err` is NULL or `err_len` bytes long (API contract).
             unsafe { write_c_buf(err, err_len, "") };
             WEIRSPH_OK
         }
@@ -187,6 +207,7 @@ unsafe fn create_with(
                 // SAFETY: non-NULL, writable per the API contract.
                 unsafe { *out = ptr::null_mut() };
             }
+            // SAFETY: `err` is NULL or `err_len` bytes long (API contract).
             unsafe { write_c_buf(err, err_len, &msg) };
             status
         }
@@ -249,12 +270,13 @@ pub unsafe extern "C" fn weirsph_create(
     err: *mut c_char,
     err_len: usize,
 ) -> WeirsphStatus {
-    unsafe {
-        create_with(out, err, err_len, || {
-            let name = c_str(scene, "scene").map_err(invalid)?;
-            build(Scene::load(name).map_err(fail)?, h_over_dx)
-        })
-    }
+    let make = || {
+        // SAFETY: `scene` is NULL or NUL-terminated (API contract).
+        let name = unsafe { c_str(scene, "scene") }.map_err(invalid)?;
+        build(Scene::load(name).map_err(scene_fail)?, h_over_dx)
+    };
+    // SAFETY: `out` and `err` as documented (API contract).
+    unsafe { create_with(out, err, err_len, make) }
 }
 
 /// Like [`weirsph_create`], with the scene given as TOML text.
@@ -266,12 +288,13 @@ pub unsafe extern "C" fn weirsph_create_from_toml(
     err: *mut c_char,
     err_len: usize,
 ) -> WeirsphStatus {
-    unsafe {
-        create_with(out, err, err_len, || {
-            let text = c_str(toml, "toml").map_err(invalid)?;
-            build(Scene::from_toml_str(text).map_err(fail)?, h_over_dx)
-        })
-    }
+    let make = || {
+        // SAFETY: `toml` is NULL or NUL-terminated (API contract).
+        let text = unsafe { c_str(toml, "toml") }.map_err(invalid)?;
+        build(Scene::from_toml_str(text).map_err(scene_fail)?, h_over_dx)
+    };
+    // SAFETY: `out` and `err` as documented (API contract).
+    unsafe { create_with(out, err, err_len, make) }
 }
 
 /// Creates a simulation from `len` bytes written by [`weirsph_save_state`]
@@ -284,16 +307,16 @@ pub unsafe extern "C" fn weirsph_create_from_state(
     err: *mut c_char,
     err_len: usize,
 ) -> WeirsphStatus {
-    unsafe {
-        create_with(out, err, err_len, || {
-            if state.is_null() {
-                return Err(invalid("state is NULL"));
-            }
-            // SAFETY: `len` readable bytes per the API contract.
-            let bytes = std::slice::from_raw_parts(state, len);
-            Simulation::from_state(bytes).map_err(fail)
-        })
-    }
+    let make = || {
+        if state.is_null() {
+            return Err(invalid("state is NULL"));
+        }
+        // SAFETY: non-NULL with `len` readable bytes per the API contract.
+        let bytes = unsafe { std::slice::from_raw_parts(state, len) };
+        Simulation::from_state(bytes).map_err(fail)
+    };
+    // SAFETY: `out` and `err` as documented (API contract).
+    unsafe { create_with(out, err, err_len, make) }
 }
 
 /// Frees a handle (NULL is ignored). The handle must not be used afterwards.
@@ -321,7 +344,9 @@ pub unsafe extern "C" fn weirsph_last_error(sim: *const WeirsphSim) -> *const c_
 /// Sets the number of worker threads (1..1024). Results do not depend on it.
 #[no_mangle]
 pub unsafe extern "C" fn weirsph_set_threads(sim: *mut WeirsphSim, threads: u32) -> WeirsphStatus {
-    unsafe { with_sim(sim, |h| h.sim.set_threads(threads as usize).map_err(fail)) }
+    let f = |h: &mut WeirsphSim| h.sim.set_threads(threads as usize).map_err(fail);
+    // SAFETY: `sim` is NULL or a live handle (API contract).
+    unsafe { with_sim(sim, f) }
 }
 
 /// Sets the inflow discharge `q` (m²/s per unit width, ≥ 0) and depth
@@ -341,14 +366,14 @@ pub unsafe extern "C" fn weirsph_set_inflow(
     q: f64,
     h_in: f64,
 ) -> WeirsphStatus {
-    unsafe {
-        with_sim(sim, |h| {
-            h.usable()?;
-            h.sim.set_inflow(q, h_in).map_err(fail)?;
-            h.outputs = None;
-            Ok(())
-        })
-    }
+    let f = |h: &mut WeirsphSim| {
+        h.usable()?;
+        h.sim.set_inflow(q, h_in).map_err(fail)?;
+        h.outputs = None;
+        Ok(())
+    };
+    // SAFETY: `sim` is NULL or a live handle (API contract).
+    unsafe { with_sim(sim, f) }
 }
 
 /// Advances the simulation to time `t` (s, ≥ the current time). On
@@ -356,32 +381,38 @@ pub unsafe extern "C" fn weirsph_set_inflow(
 /// ([`weirsph_restore_state`]) or create a new one.
 #[no_mangle]
 pub unsafe extern "C" fn weirsph_advance_to(sim: *mut WeirsphSim, t: f64) -> WeirsphStatus {
-    unsafe {
-        with_sim(sim, |h| {
-            h.usable()?;
-            h.outputs = None;
-            match h.sim.advance_to(t) {
-                Ok(()) => Ok(()),
-                Err(e @ Error::Unstable { .. }) => {
-                    h.failed = Some(e.to_string());
-                    Err(fail(e))
-                }
-                Err(e) => Err(fail(e)),
+    let f = |h: &mut WeirsphSim| {
+        h.usable()?;
+        h.outputs = None;
+        match h.sim.advance_to(t) {
+            Ok(()) => Ok(()),
+            Err(e @ Error::Unstable { .. }) => {
+                h.failed = Some(e.to_string());
+                Err(fail(e))
             }
-        })
-    }
+            Err(e) => Err(fail(e)),
+        }
+    };
+    // SAFETY: `sim` is NULL or a live handle (API contract).
+    unsafe { with_sim(sim, f) }
 }
 
 /// Current simulated time (s).
 #[no_mangle]
 pub unsafe extern "C" fn weirsph_time(sim: *mut WeirsphSim, out: *mut f64) -> WeirsphStatus {
-    unsafe { with_sim(sim, |h| put(out, h.sim.time())) }
+    // SAFETY: `out` is NULL or writable (API contract).
+    let f = |h: &mut WeirsphSim| unsafe { put(out, h.sim.time()) };
+    // SAFETY: `sim` is NULL or a live handle (API contract).
+    unsafe { with_sim(sim, f) }
 }
 
 /// Particle spacing Δx (m).
 #[no_mangle]
 pub unsafe extern "C" fn weirsph_dx(sim: *mut WeirsphSim, out: *mut f64) -> WeirsphStatus {
-    unsafe { with_sim(sim, |h| put(out, h.sim.dx())) }
+    // SAFETY: `out` is NULL or writable (API contract).
+    let f = |h: &mut WeirsphSim| unsafe { put(out, h.sim.dx()) };
+    // SAFETY: `sim` is NULL or a live handle (API contract).
+    unsafe { with_sim(sim, f) }
 }
 
 /// All scalar outputs at the current time.
@@ -390,21 +421,22 @@ pub unsafe extern "C" fn weirsph_outputs(
     sim: *mut WeirsphSim,
     out: *mut WeirsphOutputs,
 ) -> WeirsphStatus {
-    unsafe {
-        with_sim(sim, |h| {
-            let o = h.outputs()?;
-            let v = WeirsphOutputs {
-                t: o.t,
-                weir_head: o.weir_head,
-                weir_discharge: o.weir_discharge,
-                upstream_level: o.upstream_level,
-                outflow_discharge: o.outflow_discharge,
-                fluid_particles: o.fluid_particles as u64,
-                probe_count: o.probes.len() as u64,
-            };
-            put(out, v)
-        })
-    }
+    let f = |h: &mut WeirsphSim| {
+        let o = h.outputs()?;
+        let v = WeirsphOutputs {
+            t: o.t,
+            weir_head: o.weir_head,
+            weir_discharge: o.weir_discharge,
+            upstream_level: o.upstream_level,
+            outflow_discharge: o.outflow_discharge,
+            fluid_particles: o.fluid_particles as u64,
+            probe_count: o.probes.len() as u64,
+        };
+        // SAFETY: `out` is NULL or writable (API contract).
+        unsafe { put(out, v) }
+    };
+    // SAFETY: `sim` is NULL or a live handle (API contract).
+    unsafe { with_sim(sim, f) }
 }
 
 macro_rules! scalar_getter {
@@ -412,12 +444,13 @@ macro_rules! scalar_getter {
         $(#[$doc])*
         #[no_mangle]
         pub unsafe extern "C" fn $name(sim: *mut WeirsphSim, out: *mut f64) -> WeirsphStatus {
-            unsafe {
-                with_sim(sim, |h| {
-                    let v = h.outputs()?.$field;
-                    put(out, v)
-                })
-            }
+            let f = |h: &mut WeirsphSim| {
+                let v = h.outputs()?.$field;
+                // SAFETY: `out` is NULL or writable (API contract).
+                unsafe { put(out, v) }
+            };
+            // SAFETY: `sim` is NULL or a live handle (API contract).
+            unsafe { with_sim(sim, f) }
         }
     };
 }
@@ -441,12 +474,13 @@ pub unsafe extern "C" fn weirsph_fluid_particles(
     sim: *mut WeirsphSim,
     out: *mut u64,
 ) -> WeirsphStatus {
-    unsafe {
-        with_sim(sim, |h| {
-            let n = h.outputs()?.fluid_particles as u64;
-            put(out, n)
-        })
-    }
+    let f = |h: &mut WeirsphSim| {
+        let n = h.outputs()?.fluid_particles as u64;
+        // SAFETY: `out` is NULL or writable (API contract).
+        unsafe { put(out, n) }
+    };
+    // SAFETY: `sim` is NULL or a live handle (API contract).
+    unsafe { with_sim(sim, f) }
 }
 
 /// Number of pressure probes of the scene.
@@ -455,7 +489,10 @@ pub unsafe extern "C" fn weirsph_probe_count(
     sim: *mut WeirsphSim,
     out: *mut usize,
 ) -> WeirsphStatus {
-    unsafe { with_sim(sim, |h| put(out, h.sim.scene().probe.len())) }
+    // SAFETY: `out` is NULL or writable (API contract).
+    let f = |h: &mut WeirsphSim| unsafe { put(out, h.sim.scene().probe.len()) };
+    // SAFETY: `sim` is NULL or a live handle (API contract).
+    unsafe { with_sim(sim, f) }
 }
 
 /// Pressure (Pa) at probe `index` (0-based, < [`weirsph_probe_count`]);
@@ -466,18 +503,19 @@ pub unsafe extern "C" fn weirsph_probe_pressure(
     index: usize,
     out: *mut f64,
 ) -> WeirsphStatus {
-    unsafe {
-        with_sim(sim, |h| {
-            let probes = &h.outputs()?.probes;
-            let n = probes.len();
-            let v = *probes.get(index).ok_or_else(|| {
-                invalid(format!(
-                    "probe index {index} out of range (the scene has {n})"
-                ))
-            })?;
-            put(out, v)
-        })
-    }
+    let f = |h: &mut WeirsphSim| {
+        let probes = &h.outputs()?.probes;
+        let n = probes.len();
+        let v = *probes.get(index).ok_or_else(|| {
+            invalid(format!(
+                "probe index {index} out of range (the scene has {n})"
+            ))
+        })?;
+        // SAFETY: `out` is NULL or writable (API contract).
+        unsafe { put(out, v) }
+    };
+    // SAFETY: `sim` is NULL or a live handle (API contract).
+    unsafe { with_sim(sim, f) }
 }
 
 /// Size in bytes of the state [`weirsph_save_state`] would write now.
@@ -486,7 +524,10 @@ pub unsafe extern "C" fn weirsph_state_size(
     sim: *mut WeirsphSim,
     out: *mut usize,
 ) -> WeirsphStatus {
-    unsafe { with_sim(sim, |h| put(out, h.sim.save_state().len())) }
+    // SAFETY: `out` is NULL or writable (API contract).
+    let f = |h: &mut WeirsphSim| unsafe { put(out, h.sim.save_state().len()) };
+    // SAFETY: `sim` is NULL or a live handle (API contract).
+    unsafe { with_sim(sim, f) }
 }
 
 /// Saves the complete state into `buf[len]`; `*written` (if not NULL) is
@@ -500,24 +541,26 @@ pub unsafe extern "C" fn weirsph_save_state(
     len: usize,
     written: *mut usize,
 ) -> WeirsphStatus {
-    unsafe {
-        with_sim(sim, |h| {
-            h.usable()?;
-            let bytes = h.sim.save_state();
-            if !written.is_null() {
-                *written = bytes.len();
-            }
-            if buf.is_null() || len < bytes.len() {
-                return Err((
-                    WEIRSPH_BUFFER_TOO_SMALL,
-                    format!("state needs {} bytes, buffer has {len}", bytes.len()),
-                ));
-            }
-            // SAFETY: `buf` has `len` ≥ bytes.len() writable bytes.
-            ptr::copy_nonoverlapping(bytes.as_ptr(), buf, bytes.len());
-            Ok(())
-        })
-    }
+    let f = |h: &mut WeirsphSim| {
+        h.usable()?;
+        let bytes = h.sim.save_state();
+        if !written.is_null() {
+            // SAFETY: non-NULL and writable (API contract).
+            unsafe { *written = bytes.len() };
+        }
+        if buf.is_null() || len < bytes.len() {
+            return Err((
+                WEIRSPH_BUFFER_TOO_SMALL,
+                format!("state needs {} bytes, buffer has {len}", bytes.len()),
+            ));
+        }
+        // SAFETY: `buf` has `len` ≥ bytes.len() writable bytes (API
+        // contract), the caller's buffer, not overlapping the fresh `bytes`.
+        unsafe { ptr::copy_nonoverlapping(bytes.as_ptr(), buf, bytes.len()) };
+        Ok(())
+    };
+    // SAFETY: `sim` is NULL or a live handle (API contract).
+    unsafe { with_sim(sim, f) }
 }
 
 /// Restores `len` bytes from [`weirsph_save_state`] of the same scene
@@ -528,17 +571,17 @@ pub unsafe extern "C" fn weirsph_restore_state(
     buf: *const u8,
     len: usize,
 ) -> WeirsphStatus {
-    unsafe {
-        with_sim(sim, |h| {
-            if buf.is_null() {
-                return Err(invalid("state buffer is NULL"));
-            }
-            // SAFETY: `len` readable bytes per the API contract.
-            let bytes = std::slice::from_raw_parts(buf, len);
-            h.sim.restore_state(bytes).map_err(fail)?;
-            h.failed = None;
-            h.outputs = None;
-            Ok(())
-        })
-    }
+    let f = |h: &mut WeirsphSim| {
+        if buf.is_null() {
+            return Err(invalid("state buffer is NULL"));
+        }
+        // SAFETY: non-NULL with `len` readable bytes per the API contract.
+        let bytes = unsafe { std::slice::from_raw_parts(buf, len) };
+        h.sim.restore_state(bytes).map_err(fail)?;
+        h.failed = None;
+        h.outputs = None;
+        Ok(())
+    };
+    // SAFETY: `sim` is NULL or a live handle (API contract).
+    unsafe { with_sim(sim, f) }
 }

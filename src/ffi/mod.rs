@@ -12,6 +12,10 @@
 //! This module is the only place in the crate with `unsafe`. Every
 //! `extern "C"` function catches panics (`guard`); there is no mutable
 //! global state, so any number of instances may run in any threads.
+//! Each `unsafe` block is one operation with its own `// SAFETY:` line
+//! (`clippy::undocumented_unsafe_blocks`; the crate denies
+//! `unsafe_op_in_unsafe_fn`, so an `unsafe fn`'s body is not one).
+#![warn(clippy::undocumented_unsafe_blocks)]
 
 pub mod c_api;
 pub mod fmi2;
@@ -109,20 +113,22 @@ pub(crate) fn pin_library() {
     #[cfg(unix)]
     {
         let anchor: fn() = pin_library;
-        // SAFETY: dladdr only reads the loader's tables; `info` is plain
-        // data; dlopen with RTLD_NOLOAD never loads anything, it only takes
-        // a reference to (and, with RTLD_NODELETE, pins) an already loaded
-        // object. The handle is intentionally never closed.
-        unsafe {
-            let mut info: libc::Dl_info = std::mem::zeroed();
-            if libc::dladdr(anchor as *const libc::c_void, &mut info) != 0
-                && !info.dli_fname.is_null()
-            {
+        // SAFETY: `Dl_info` is plain data (pointers and integers): all
+        // zeros is a valid value.
+        let mut info: libc::Dl_info = unsafe { std::mem::zeroed() };
+        // SAFETY: dladdr only reads the loader's tables and writes `info`.
+        let found = unsafe { libc::dladdr(anchor as *const libc::c_void, &mut info) };
+        if found != 0 && !info.dli_fname.is_null() {
+            // SAFETY: `dli_fname` is the loader's NUL-terminated path of
+            // this object; dlopen with RTLD_NOLOAD never loads anything, it
+            // only takes a reference to (and, with RTLD_NODELETE, pins) an
+            // already loaded object. The handle is intentionally never closed.
+            unsafe {
                 libc::dlopen(
                     info.dli_fname,
                     libc::RTLD_LAZY | libc::RTLD_NOLOAD | libc::RTLD_NODELETE,
-                );
-            }
+                )
+            };
         }
     }
 }
@@ -155,6 +161,7 @@ mod tests {
         // SAFETY: the buffer is 4 bytes long.
         unsafe { write_c_buf(buf.as_mut_ptr(), buf.len(), "aé€") };
         // "a" (1) + "é" (2) fit in 3 bytes, "€" does not.
+        // SAFETY: write_c_buf NUL-terminated the buffer.
         let s = unsafe { CStr::from_ptr(buf.as_ptr()) }.to_str().unwrap();
         assert_eq!(s, "aé");
         assert!(default_scene().is_ok());

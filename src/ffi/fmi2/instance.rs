@@ -7,14 +7,12 @@ use crate::error::Error;
 use crate::ffi::c_string;
 use crate::ffi::model::Model;
 use crate::ffi::model_description::LOG_CATEGORIES;
-use crate::ffi::variables::{index_of, Causality, Value, VARIABLES};
+use crate::ffi::variables::{index_of, Value, VARIABLES};
 use std::ffi::{c_int, CString};
 use std::path::PathBuf;
 
 /// Tags a live [`Instance`] (cleared when freed) to catch stale handles.
 pub(crate) const INSTANCE_MAGIC: u64 = u64::from_le_bytes(*b"WSPHINST");
-/// Tags a live [`FmuState`].
-pub(crate) const FMU_STATE_MAGIC: u64 = u64::from_le_bytes(*b"WSPHSTAT");
 
 /// Category indices into [`LOG_CATEGORIES`].
 pub(crate) const CAT_ERROR: usize = 0;
@@ -23,25 +21,205 @@ pub(crate) const CAT_WARNING: usize = 1;
 /// See [`CAT_ERROR`].
 pub(crate) const CAT_INFO: usize = 2;
 
-/// The FMI 2.0 Co-Simulation states.
+/// The FMI 2.0 Co-Simulation states this FMU can be in (the standard's
+/// `stepInProgress` and `stepCanceled` never occur: fmi2DoStep is
+/// synchronous; `stepFailed` neither, since fmi2DoStep never returns
+/// fmi2Discard, but it has its column in [`Call::allowed`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
 pub(crate) enum Phase {
     /// After fmi2Instantiate / fmi2Reset.
-    Instantiated,
+    Instantiated = 0,
     /// Between fmi2EnterInitializationMode and fmi2ExitInitializationMode.
-    Initialization,
+    Initialization = 1,
     /// Ready for fmi2DoStep.
-    StepComplete,
+    StepComplete = 2,
+    /// After a step that returned fmi2Discard (not reached by this FMU).
+    StepFailed = 3,
     /// After fmi2Terminate.
-    Terminated,
-    /// After an error: only getters, fmi2SetFMUstate, fmi2Reset, fmi2FreeInstance.
-    Error,
+    Terminated = 4,
+    /// After a failure that ends the simulation (solver failure, panic).
+    Error = 5,
 }
 
-/// An FMU state handed to the importer (`fmi2FMUstate`).
+impl Phase {
+    /// Every phase, in the order of the standard's table.
+    pub const ALL: [Phase; 6] = [
+        Phase::Instantiated,
+        Phase::Initialization,
+        Phase::StepComplete,
+        Phase::StepFailed,
+        Phase::Terminated,
+        Phase::Error,
+    ];
+
+    /// The phase's bit in the masks of [`Call::allowed`].
+    pub const fn bit(self) -> u8 {
+        1 << self as u8
+    }
+
+    /// The phase with discriminant `n` (FMU-state bytes).
+    pub fn from_u8(n: u8) -> Option<Phase> {
+        Phase::ALL.get(usize::from(n)).copied()
+    }
+}
+
+/// The FMI 2.0 functions that take an instance (fmi2GetTypesPlatform,
+/// fmi2GetVersion and fmi2Instantiate take none and are always allowed).
+/// `fmi2` + the variant's name is the function's name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Call {
+    SetDebugLogging,
+    FreeInstance,
+    SetupExperiment,
+    EnterInitializationMode,
+    ExitInitializationMode,
+    Terminate,
+    Reset,
+    GetReal,
+    GetInteger,
+    GetBoolean,
+    GetString,
+    SetReal,
+    SetInteger,
+    SetBoolean,
+    SetString,
+    GetFMUstate,
+    SetFMUstate,
+    FreeFMUstate,
+    SerializedFMUstateSize,
+    SerializeFMUstate,
+    DeSerializeFMUstate,
+    GetDirectionalDerivative,
+    SetRealInputDerivatives,
+    GetRealOutputDerivatives,
+    DoStep,
+    CancelStep,
+    GetStatus,
+    GetRealStatus,
+    GetIntegerStatus,
+    GetBooleanStatus,
+    GetStringStatus,
+}
+
+impl Call {
+    /// Every function of [`Call`].
+    #[cfg(test)]
+    pub const ALL: [Call; 31] = {
+        use Call::*;
+        [
+            SetDebugLogging,
+            FreeInstance,
+            SetupExperiment,
+            EnterInitializationMode,
+            ExitInitializationMode,
+            Terminate,
+            Reset,
+            GetReal,
+            GetInteger,
+            GetBoolean,
+            GetString,
+            SetReal,
+            SetInteger,
+            SetBoolean,
+            SetString,
+            GetFMUstate,
+            SetFMUstate,
+            FreeFMUstate,
+            SerializedFMUstateSize,
+            SerializeFMUstate,
+            DeSerializeFMUstate,
+            GetDirectionalDerivative,
+            SetRealInputDerivatives,
+            GetRealOutputDerivatives,
+            DoStep,
+            CancelStep,
+            GetStatus,
+            GetRealStatus,
+            GetIntegerStatus,
+            GetBooleanStatus,
+            GetStringStatus,
+        ]
+    };
+
+    /// THE state machine: the phases in which the function may be called,
+    /// a mask of [`Phase::bit`]s. It is the FMI 2.0 standard's table of
+    /// section 4.2.4 (Co-Simulation), with the masks of the Modelica
+    /// Reference-FMUs (`fmi2Functions.c`). Every function checks it first
+    /// (`with_instance`); a call outside its phases returns fmi2Error,
+    /// logs why and changes nothing.
+    pub const fn allowed(self) -> u8 {
+        use Call::*;
+        const I: u8 = Phase::Instantiated.bit();
+        const N: u8 = Phase::Initialization.bit();
+        const C: u8 = Phase::StepComplete.bit();
+        const F: u8 = Phase::StepFailed.bit();
+        const T: u8 = Phase::Terminated.bit();
+        const E: u8 = Phase::Error.bit();
+        match self {
+            //                                       I   N   C   F   T   E
+            SetDebugLogging | FreeInstance | Reset => I | N | C | F | T | E,
+            GetFMUstate | SetFMUstate | FreeFMUstate => I | N | C | F | T | E,
+            SerializedFMUstateSize | SerializeFMUstate => I | N | C | F | T | E,
+            DeSerializeFMUstate => I | N | C | F | T | E,
+            SetupExperiment | EnterInitializationMode => I,
+            ExitInitializationMode => N,
+            Terminate => C | F,
+            GetReal | GetInteger | GetBoolean | GetString => N | C | F | T | E,
+            SetReal | SetInteger | SetBoolean | SetString => I | N | C,
+            GetDirectionalDerivative => N | C | F | T | E,
+            SetRealInputDerivatives => I | N | C,
+            GetRealOutputDerivatives => C | F | T | E,
+            DoStep => C,
+            // Only while an asynchronous step is in progress: never here.
+            CancelStep => 0,
+            GetStatus | GetRealStatus | GetIntegerStatus => C | F | T,
+            GetBooleanStatus | GetStringStatus => C | F | T,
+        }
+    }
+
+    /// Whether the function may be called in phase `p`.
+    pub const fn allows(self, p: Phase) -> bool {
+        self.allowed() & p.bit() != 0
+    }
+
+    /// The function's name, e.g. `fmi2DoStep`.
+    pub fn name(self) -> String {
+        format!("fmi2{self:?}")
+    }
+}
+
+/// An FMU state handed to the importer (`fmi2FMUstate` points to one):
+/// the sealed bytes of [`super::state::seal`] (phase, model state,
+/// version, checksum). Owned by the instance that made it
+/// ([`Instance::states`]) until fmi2FreeFMUstate or fmi2FreeInstance.
 pub(crate) struct FmuState {
-    pub magic: u64,
     pub bytes: Vec<u8>,
+}
+
+#[cfg(test)]
+thread_local! {
+    /// FMU states alive on this thread (tests: every state is freed).
+    pub(crate) static LIVE_STATES: std::cell::Cell<isize> = const { std::cell::Cell::new(0) };
+    /// Every message logged on this thread (tests read the reasons).
+    pub(crate) static LOGGED: std::cell::RefCell<Vec<(fmi2Status, String)>> =
+        const { std::cell::RefCell::new(Vec::new()) };
+}
+
+impl FmuState {
+    /// A new state holding `bytes`.
+    pub fn new(bytes: Vec<u8>) -> Box<FmuState> {
+        #[cfg(test)]
+        LIVE_STATES.with(|n| n.set(n.get() + 1));
+        Box::new(FmuState { bytes })
+    }
+}
+
+#[cfg(test)]
+impl Drop for FmuState {
+    fn drop(&mut self) {
+        LIVE_STATES.with(|n| n.set(n.get() - 1));
+    }
 }
 
 /// What the logger needs; also usable before an instance exists.
@@ -59,6 +237,8 @@ impl Log {
         if !(self.enabled[cat] || matches!(status, fmi2Status::fmi2Error | fmi2Status::fmi2Fatal)) {
             return;
         }
+        #[cfg(test)]
+        LOGGED.with(|l| l.borrow_mut().push((status, msg.to_string())));
         let Some(cb) = self.callbacks else { return };
         let Some(logger) = cb.logger else { return };
         // `#` introduces value-reference escapes in FMI log messages.
@@ -90,6 +270,14 @@ pub(crate) struct Instance {
     pub guid: String,
     /// Keeps the strings returned by fmi2GetString alive until the next call.
     pub strings: Vec<CString>,
+    /// `stopTime` of fmi2SetupExperiment, if defined: fmi2DoStep refuses
+    /// to step past it.
+    pub stop_time: Option<f64>,
+    /// The FMU states this instance handed out and that are not freed yet
+    /// (fmi2FreeInstance frees them with the instance). An `fmi2FMUstate`
+    /// is the address of one of these boxes; it is only ever compared
+    /// with them, never dereferenced.
+    pub states: Vec<Box<FmuState>>,
 }
 
 impl Instance {
@@ -117,16 +305,31 @@ impl Instance {
         }
     }
 
-    /// Checks that `func` may be called in the current phase.
-    pub fn require(&self, func: &str, allowed: &[Phase]) -> Result<(), fmi2Status> {
-        if allowed.contains(&self.phase) {
-            Ok(())
-        } else {
-            Err(self.error(&format!(
-                "{func} is not allowed in phase {:?} (allowed: {allowed:?})",
-                self.phase
-            )))
+    /// Checks in the state table ([`Call::allowed`]) that `call` may be
+    /// made in the current phase; if not, logs why and returns fmi2Error.
+    pub fn require(&self, call: Call) -> Result<(), fmi2Status> {
+        if call.allows(self.phase) {
+            return Ok(());
         }
+        let allowed: Vec<Phase> = Phase::ALL.into_iter().filter(|p| call.allows(*p)).collect();
+        Err(self.error(&format!(
+            "{} is not allowed in phase {:?} (allowed in: {allowed:?})",
+            call.name(),
+            self.phase
+        )))
+    }
+
+    /// The index in [`Instance::states`] of the state `s` points to.
+    pub fn state_index(&self, s: fmi2FMUstate) -> Option<usize> {
+        let p = s.cast::<FmuState>().cast_const();
+        self.states.iter().position(|b| std::ptr::eq(&**b, p))
+    }
+
+    /// Takes ownership of a new state; returns the handle for the importer.
+    pub fn track(&mut self, state: Box<FmuState>) -> fmi2FMUstate {
+        self.states.push(state);
+        let b = self.states.last_mut().expect("just pushed");
+        std::ptr::from_mut::<FmuState>(b).cast()
     }
 
     /// Whether an error of a model call ends the simulation (a solver
@@ -159,13 +362,7 @@ impl Instance {
     }
 
     /// The table row of a value reference of type `ty`, readable now.
-    fn lookup(
-        &self,
-        func: &str,
-        vr: fmi2ValueReference,
-        ty: &str,
-        set: bool,
-    ) -> Result<usize, fmi2Status> {
+    fn lookup(&self, func: &str, vr: fmi2ValueReference, ty: &str) -> Result<usize, fmi2Status> {
         let Some(i) = index_of(vr) else {
             return Err(self.error(&format!("{func}: unknown value reference {vr}")));
         };
@@ -175,18 +372,6 @@ impl Instance {
                 "{func}: value reference {vr} (`{}`) is a {} variable",
                 v.name,
                 v.ty.as_str()
-            )));
-        }
-        if !set
-            && self.phase == Phase::Instantiated
-            && matches!(
-                v.causality,
-                Causality::Output | Causality::CalculatedParameter
-            )
-        {
-            return Err(self.error(&format!(
-                "{func}: `{}` is calculated; read it after fmi2EnterInitializationMode",
-                v.name
             )));
         }
         Ok(i)
@@ -202,7 +387,7 @@ impl Instance {
         conv: impl Fn(&Value) -> T,
     ) -> fmi2Status {
         for (vr, o) in vrs.iter().zip(out.iter_mut()) {
-            let i = match self.lookup(func, *vr, ty, false) {
+            let i = match self.lookup(func, *vr, ty) {
                 Ok(i) => i,
                 Err(s) => return s,
             };
@@ -225,13 +410,10 @@ impl Instance {
         vrs: &[fmi2ValueReference],
         values: impl Iterator<Item = Result<Value, String>>,
     ) -> fmi2Status {
-        let initialized = match self.phase {
-            Phase::Instantiated | Phase::Initialization => false,
-            Phase::StepComplete => true,
-            _ => return self.error(&format!("{func} is not allowed in phase {:?}", self.phase)),
-        };
+        // The state table allows the setters in these phases only.
+        let initialized = !matches!(self.phase, Phase::Instantiated | Phase::Initialization);
         for (vr, value) in vrs.iter().zip(values) {
-            let i = match self.lookup(func, *vr, ty, true) {
+            let i = match self.lookup(func, *vr, ty) {
                 Ok(i) => i,
                 Err(s) => return s,
             };
