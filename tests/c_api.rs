@@ -144,7 +144,8 @@ fn errors_are_reported_and_change_nothing() {
     let mut err = [0 as c_char; 512];
     let nope = CString::new("no-such-scene").unwrap();
     let s = unsafe { weirsph_create(nope.as_ptr(), 10.0, &mut sim, err.as_mut_ptr(), err.len()) };
-    assert_ne!(s, WEIRSPH_OK);
+    // As the header documents: an unknown scene is a scene error.
+    assert_eq!(s, WEIRSPH_SCENE_ERROR);
     assert!(sim.is_null());
     let msg = unsafe { CStr::from_ptr(err.as_ptr()) }
         .to_string_lossy()

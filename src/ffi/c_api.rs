@@ -258,7 +258,9 @@ pub extern "C" fn weirsph_status_name(status: c_int) -> *const c_char {
 /// estimated particle count exceeds the scene's `scheme.max_particles`
 /// (default 200 000, about 0.7 kB each; H/Δx ≤ 275 for `"weir"`) returns
 /// `WEIRSPH_SCENE_ERROR` with the estimate and the finest H/Δx within the
-/// budget, before anything is allocated. On success `*out` is the
+/// budget, before anything is allocated. An unknown scene name or an
+/// invalid scene file also returns `WEIRSPH_SCENE_ERROR`; a file that
+/// cannot be read `WEIRSPH_IO_ERROR`. On success `*out` is the
 /// new handle (free it with [`weirsph_free`]); on failure `*out` is NULL
 /// and, if `err` is not NULL, the reason is written to `err[err_len]`
 /// (NUL-terminated, truncated) — thread-safe, no global error state.

@@ -343,7 +343,7 @@ def test_wrong_call_orders_return_errors(md, unzipdir):
         checks.append((text, errors_in(inst, n, text)))
 
     expect_error("not allowed", inst.fmu.doStep, 0.0, STEP)
-    expect_error("calculated", inst.fmu.getReal, [vr])
+    expect_error("not allowed", inst.fmu.getReal, [vr])  # getters: from Initialization Mode
     expect_error("not allowed", inst.fmu.exitInitializationMode)
     inst.init()
     expect_error("differs", inst.fmu.doStep, 0.5, STEP)

@@ -542,3 +542,6 @@ pub unsafe extern "C" fn fmi2DoStep(
     // SAFETY: `c` is NULL or a live instance (calling convention).
     unsafe { with_instance(c, Call::DoStep, f) }
 }
+
+#[cfg(test)]
+mod tests;
