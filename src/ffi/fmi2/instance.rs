@@ -276,7 +276,9 @@ pub(crate) struct Instance {
     /// The FMU states this instance handed out and that are not freed yet
     /// (fmi2FreeInstance frees them with the instance). An `fmi2FMUstate`
     /// is the address of one of these boxes; it is only ever compared
-    /// with them, never dereferenced.
+    /// with them, never dereferenced. Boxed so that the address stays
+    /// while the vector grows.
+    #[allow(clippy::vec_box)]
     pub states: Vec<Box<FmuState>>,
 }
 
