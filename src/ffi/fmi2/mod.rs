@@ -526,7 +526,9 @@ pub unsafe extern "C" fn fmi2DoStep(
     let f = |inst: &mut Instance| {
         let end = currentCommunicationPoint + communicationStepSize;
         if let Some(stop) = inst.stop_time {
-            if end > stop + 1e-9 * stop.abs().max(1.0) {
+            // Tolerant of rounding in the importer's sum of steps (fmpy
+            // takes a point within 1e-9 relative of stopTime as stopTime).
+            if end > stop + 1e-6 * stop.abs().max(1.0) {
                 return inst.error(&format!(
                     "fmi2DoStep: the step from {currentCommunicationPoint} by \
                      {communicationStepSize} ends at {end}, past the stop time {stop} \
