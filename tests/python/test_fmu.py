@@ -415,6 +415,9 @@ def test_resource_locations(md, unzipdir, tmp_path):
         fmu.component = fmu.fmi2Instantiate(b"res", 1, md.guid.encode(),
                                             None if uri is None else uri.encode(), None, 0, 1)
         assert fmu.component, uri
+        # Getters are allowed from Initialization Mode on (FMI 2.0 state table).
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
         x = fmu.getReal([vr])[0]
         assert x == (0.123 if uri else pytest.approx(float(md.modelVariables[
             [v.name for v in md.modelVariables].index("probe_1_x")].start))), uri
@@ -626,6 +629,7 @@ def test_the_readme_fmpy_example_runs_and_raises_the_head(fmu_path, tmp_path):
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          cwd=tmp_path, timeout=300)
     assert out.returncode == 0, out.stderr
-    head, discharge = (float(v) for v in out.stdout.split())
+    # The last line: fmpy prints the FMU's logged warnings before it.
+    head, discharge = (float(v) for v in out.stdout.strip().splitlines()[-1].split())
     assert 0.23 < head < 1.1 * 0.286, head
     assert discharge > 0.203, discharge
