@@ -343,7 +343,7 @@ def test_wrong_call_orders_return_errors(md, unzipdir):
         checks.append((text, errors_in(inst, n, text)))
 
     expect_error("not allowed", inst.fmu.doStep, 0.0, STEP)
-    expect_error("calculated", inst.fmu.getReal, [vr])
+    expect_error("not allowed", inst.fmu.getReal, [vr])  # getters: from Initialization Mode
     expect_error("not allowed", inst.fmu.exitInitializationMode)
     inst.init()
     expect_error("differs", inst.fmu.doStep, 0.5, STEP)
@@ -415,6 +415,9 @@ def test_resource_locations(md, unzipdir, tmp_path):
         fmu.component = fmu.fmi2Instantiate(b"res", 1, md.guid.encode(),
                                             None if uri is None else uri.encode(), None, 0, 1)
         assert fmu.component, uri
+        # Getters are allowed from Initialization Mode on (FMI 2.0 state table).
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
         x = fmu.getReal([vr])[0]
         assert x == (0.123 if uri else pytest.approx(float(md.modelVariables[
             [v.name for v in md.modelVariables].index("probe_1_x")].start))), uri
