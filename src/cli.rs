@@ -518,7 +518,7 @@ fn stability(a: StabilityArgs) -> Result<()> {
         t_end: a.t_end,
         quick: a.quick,
     };
-    let rows = crate::stability::run(&o)?;
+    let rows = crate::stability::run(&o, &crate::stability_report::write_all)?;
     for g in ["accurate", "inaccurate", "failed", "rejected"] {
         let n = rows.iter().filter(|r| r.outcome.group() == g).count();
         println!("{g}: {n}");

@@ -10,7 +10,9 @@
 //! any other error, or a non-finite output after a stop is a bug
 //! ([`Outcome::Bug`]); [`run`] returns an error if one happens.
 //!
-//! Reports (CSV, markdown, chart) are written by [`crate::stability_report`].
+//! Reports (CSV, markdown, chart) are written by the `report` the caller
+//! passes to [`run`] (the CLI passes `stability_report::write_all`), so
+//! that the study does not depend on its reports.
 
 use crate::error::{Error, Result};
 use crate::scene::Scene;
@@ -643,10 +645,14 @@ pub struct StudyOptions {
     pub quick: bool,
 }
 
+/// What writes the study's reports: (output folder, records, tolerances).
+pub type Report<'a> = &'a dyn Fn(&std::path::Path, &[RunRecord], &Tolerances) -> Result<()>;
+
 /// Runs the whole matrix (baselines first: the tank's sets the drift
 /// tolerance), prints a progress line per run on stderr, writes the reports
-/// and returns the records. Errors if any run was a [`Outcome::Bug`].
-pub fn run(opts: &StudyOptions) -> Result<Vec<RunRecord>> {
+/// through `report` and returns the records. Errors if any run was a
+/// [`Outcome::Bug`].
+pub fn run(opts: &StudyOptions, report: Report) -> Result<Vec<RunRecord>> {
     std::fs::create_dir_all(&opts.out)?;
     let base = |case| {
         let mut b = baseline(case, opts.quick);
@@ -692,7 +698,7 @@ pub fn run(opts: &StudyOptions) -> Result<Vec<RunRecord>> {
         );
         records.push(rec);
     }
-    crate::stability_report::write_all(&opts.out, &records, &tol)?;
+    report(&opts.out, &records, &tol)?;
     let bugs: Vec<String> = records
         .iter()
         .filter(|r| r.outcome.group() == "bug")
