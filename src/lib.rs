@@ -26,6 +26,7 @@ pub mod rating_curve;
 pub mod reference;
 pub mod runner;
 pub mod scene;
+pub mod series;
 pub mod simulation;
 pub mod sph;
 pub mod stability;

@@ -3,7 +3,7 @@
 
 use crate::error::{Error, Result};
 use crate::scene::Scene;
-use crate::simulation::{Diagnostics, Ledger, Outputs, Simulation};
+use crate::simulation::Simulation;
 use crate::sph::particles::Kind;
 use crate::weir_answer::WeirAnswer;
 use std::io::Write;
@@ -86,18 +86,7 @@ pub struct Summary {
     pub stop: Option<Error>,
 }
 
-/// One row of `series.csv`.
-#[derive(Clone, Debug, Default)]
-pub struct Sample {
-    /// Integral quantities and probes.
-    pub d: Diagnostics,
-    /// Co-simulation outputs (head, discharges).
-    pub o: Outputs,
-    /// Particle ledger.
-    pub ledger: Ledger,
-    /// Stored fluid volume (m²).
-    pub fluid_volume: f64,
-}
+pub use crate::series::Sample;
 
 /// Takes a sample of the current state.
 pub fn sample(sim: &mut Simulation) -> Sample {

@@ -563,7 +563,7 @@ pub fn simulate(case: Case, scene: Scene, b: &Baseline, threads: usize) -> Resul
     if let (Some(w), true) = (weir, acc_n > 0 && stop.is_none()) {
         let k = acc_n as f64;
         let (level, head, q) = (acc_level / k, acc_head / k, acc_q / k);
-        let (cd_sph, cd_law) = crate::validate::discharge_coefficients(q, head, w.height, g);
+        let (cd_sph, cd_law) = crate::weir_answer::discharge_coefficients(q, head, w.height, g);
         m.level_error = (level - crate::reference::WEIR_LEVEL) / crate::reference::WEIR_LEVEL;
         m.cd_error = (cd_sph - cd_law) / cd_law;
     }

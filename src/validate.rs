@@ -8,6 +8,7 @@ use crate::reference;
 use crate::runner::{self, RunOptions, Summary};
 use crate::scene::Scene;
 use crate::sph::particles::Kind;
+use crate::weir_answer::discharge_coefficients;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -518,14 +519,6 @@ pub fn nappe_errors(
     }
     let m = |s: f64, n: usize| if n > 0 { s / n as f64 } else { f64::NAN };
     ((m(su, nu), nu), (m(sl, nl), nl), prof)
-}
-
-/// The discharge coefficient of a weir run, `q / ((2/3) sqrt(2g) h^1.5)` from
-/// the measured discharge `q` (m²/s) and head `h` (m), and (12)'s coefficient
-/// `0.611 + 0.075 h/w` at that head, for a weir of height `w` (m).
-pub fn discharge_coefficients(q: f64, head: f64, w: f64, g: f64) -> (f64, f64) {
-    let cd_sph = q / (2.0 / 3.0 * (2.0 * g).sqrt() * head.max(1e-9).powf(1.5));
-    (cd_sph, 0.611 + 0.075 * head / w)
 }
 
 /// Case D: far-field level, discharge, discharge coefficient, nappes (Fig. 9),

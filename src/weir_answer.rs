@@ -18,7 +18,7 @@
 //! 2 s means of the gauged discharge scatter by ±0.3 % about the inflow once
 //! settled, the outflow by ±0.9 %, the head by ±0.45 % between windows.
 
-use crate::runner::Sample;
+use crate::series::Sample;
 
 /// Window over which the answer is averaged (s).
 pub const SETTLE_WINDOW: f64 = 2.0;
@@ -72,6 +72,14 @@ impl WeirAnswer {
     }
 }
 
+/// The discharge coefficient of a weir run, `q / ((2/3) sqrt(2g) h^1.5)` from
+/// the measured discharge `q` (m²/s) and head `h` (m), and (12)'s coefficient
+/// `0.611 + 0.075 h/w` at that head, for a weir of height `w` (m).
+pub fn discharge_coefficients(q: f64, head: f64, w: f64, g: f64) -> (f64, f64) {
+    let cd_sph = q / (2.0 / 3.0 * (2.0 * g).sqrt() * head.max(1e-9).powf(1.5));
+    (cd_sph, 0.611 + 0.075 * head / w)
+}
+
 /// |e| ≤ tol, false for NaN (a missing window is not settled).
 fn within(e: f64, tol: f64) -> bool {
     e.abs() <= tol
@@ -106,7 +114,7 @@ pub fn answer(series: &[Sample], window: f64, w: f64, g: f64, has_outflow: bool)
     let inflow = mean(series, t0, t1, |s| s.o.inflow_discharge);
     let outflow = mean(series, t0, t1, |s| s.o.outflow_discharge);
     let head_before = mean(series, (t0 - window).max(0.0), t0, |s| s.o.weir_head);
-    let (cd, cd_law) = crate::validate::discharge_coefficients(discharge, head, w, g);
+    let (cd, cd_law) = discharge_coefficients(discharge, head, w, g);
     let mut why = Vec::new();
     if t1 <= t0 || head.is_nan() {
         why.push("no samples".to_string());
