@@ -129,8 +129,8 @@ pub fn surface_profiles(
 
 /// The fewest particle spacings a weir head should span. The rating curve
 /// (`weirsph sweep heads`, docs/VALIDATION.md) reads Cd within 2.1 % of
-/// (12) wherever h/Δx ≥ 6.7 and 7–60 % high wherever h/Δx ≤ 3.6: the
-/// kernel's support (3 Δx) rounds a sharp crest that the nappe spans with
+/// (12) wherever h/Δx ≥ 6.7 and 7–60 % high wherever h/Δx ≤ 3.6, likely as
+/// the kernel's support (3 Δx) rounds a sharp crest that the nappe spans with
 /// only a few particles, and a rounded crest discharges more.
 pub const MIN_HEAD_OVER_DX: f64 = 6.0;
 
