@@ -64,11 +64,27 @@ impl Phase {
     }
 }
 
-/// The FMI 2.0 functions that take an instance (fmi2GetTypesPlatform,
-/// fmi2GetVersion and fmi2Instantiate take none and are always allowed).
-/// `fmi2` + the variant's name is the function's name.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) enum Call {
+/// Declares [`Call`] and, for the tests, the list of all its variants
+/// from one list of names.
+macro_rules! calls {
+    ($($name:ident,)*) => {
+        /// The FMI 2.0 functions that take an instance (fmi2GetTypesPlatform,
+        /// fmi2GetVersion and fmi2Instantiate take none and are always allowed).
+        /// `fmi2` + the variant's name is the function's name.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        pub(crate) enum Call {
+            $($name,)*
+        }
+
+        impl Call {
+            /// Every function of [`Call`].
+            #[cfg(test)]
+            pub const ALL: &'static [Call] = &[$(Call::$name,)*];
+        }
+    };
+}
+
+calls! {
     SetDebugLogging,
     FreeInstance,
     SetupExperiment,
@@ -103,45 +119,6 @@ pub(crate) enum Call {
 }
 
 impl Call {
-    /// Every function of [`Call`].
-    #[cfg(test)]
-    pub const ALL: [Call; 31] = {
-        use Call::*;
-        [
-            SetDebugLogging,
-            FreeInstance,
-            SetupExperiment,
-            EnterInitializationMode,
-            ExitInitializationMode,
-            Terminate,
-            Reset,
-            GetReal,
-            GetInteger,
-            GetBoolean,
-            GetString,
-            SetReal,
-            SetInteger,
-            SetBoolean,
-            SetString,
-            GetFMUstate,
-            SetFMUstate,
-            FreeFMUstate,
-            SerializedFMUstateSize,
-            SerializeFMUstate,
-            DeSerializeFMUstate,
-            GetDirectionalDerivative,
-            SetRealInputDerivatives,
-            GetRealOutputDerivatives,
-            DoStep,
-            CancelStep,
-            GetStatus,
-            GetRealStatus,
-            GetIntegerStatus,
-            GetBooleanStatus,
-            GetStringStatus,
-        ]
-    };
-
     /// THE state machine: the phases in which the function may be called,
     /// a mask of [`Phase::bit`]s. It is the FMI 2.0 standard's table of
     /// section 4.2.4 (Co-Simulation), with the masks of the Modelica

@@ -179,7 +179,7 @@ fn every_function_in_every_phase_follows_the_state_table() {
         assert_eq!(s, fmi2Status::fmi2OK);
     }
     let mut checked = 0;
-    for call in Call::ALL {
+    for &call in Call::ALL {
         for phase in Phase::ALL {
             let own = matches!(call, Call::FreeInstance | Call::Reset);
             let target = if own { initialized("throwaway") } else { c };
