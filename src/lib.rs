@@ -11,30 +11,23 @@
 //! with a soft repulsive first layer ([`sph::mahdavi2015_walls`]).
 //!
 //! Start from [`Scene`] (TOML) and [`Simulation`].
+//!
+//! Layers: [`sph`] (the method, one paper per file), [`scene`] (what a run
+//! is: geometry, resolution, inflow, from TOML), [`simulation`] (the safe
+//! API that the CLI, the C API and the FMI shell all sit on), [`ffi`] (the
+//! C API and the FMI 2.0 shell, the only `unsafe` code) and [`io`]
+//! (particle snapshots). The command line, the studies, the charts and the
+//! FMU packager are the `weirsph` binary's (`src/app/`), not the library's.
 #![warn(missing_docs)]
 #![deny(unsafe_op_in_unsafe_fn)]
 
-pub mod bench;
-pub mod cli;
-pub mod domain_study;
-pub mod envelope;
 pub mod error;
 pub mod ffi;
-pub mod fmu_package;
 pub mod io;
-pub mod rating_curve;
-pub mod reference;
-pub mod runner;
 pub mod scene;
-pub mod series;
 pub mod simulation;
 pub mod sph;
-pub mod stability;
-pub mod stability_report;
-pub mod sweep;
-pub mod validate;
-pub mod weir_answer;
 
-pub use error::{Error, Result};
+pub use error::{Error, Instability, Result};
 pub use scene::Scene;
 pub use simulation::{Diagnostics, Ledger, Outputs, Simulation, StepInfo};

@@ -22,7 +22,7 @@
 use super::variables::{
     index_of_role, Causality, Role, Value, Var, Variability, PROBE_SLOTS, VARIABLES,
 };
-use crate::error::{Error, Result};
+use crate::error::{Error, Instability, Result};
 use crate::scene::{Probe, Scene};
 use crate::simulation::Simulation;
 use std::path::{Path, PathBuf};
@@ -469,7 +469,10 @@ impl Model {
         if let Some((r, v)) = new.iter().find(|(_, v)| !v.is_finite()) {
             return Err(Error::Unstable {
                 t: o.t,
-                cause: format!("output `{}` is {v}", VARIABLES[index_of_role(*r)].name),
+                cause: Instability::NonFiniteOutput {
+                    name: VARIABLES[index_of_role(*r)].name.to_string(),
+                    value: *v,
+                },
             });
         }
         for (r, v) in new {

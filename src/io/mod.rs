@@ -1,15 +1,7 @@
-//! File-format writers (PNG via the `png` crate, ZIP via the `zip` crate,
-//! VTK XML) and plotting utilities.
+//! Particle snapshot output (VTK XML PolyData, for ParaView).
+//!
+//! The charts, the PNG writer and the FMU archive belong to the `weirsph`
+//! binary (`src/app/`), not to the library.
 
-/// Embedded 5x7 bitmap font used by the chart renderer.
-pub mod font5x7;
-/// The particle figure of a run (pressure over walls and buffers).
-pub mod particle_figure;
-/// Chart and particle-field rendering to PNG.
-pub mod plot;
-/// PNG output for 8-bit RGB images (the `png` crate).
-pub mod png;
 /// VTK XML PolyData particle snapshots.
 pub mod vtp;
-/// ZIP archive writer with deflated entries (the `zip` crate).
-pub mod zip;

@@ -252,7 +252,9 @@ impl Simulation {
         &self.p
     }
 
-    /// Pressure of every particle at the last evaluated stage (Pa).
+    /// Pressure of every particle (Pa), in the order of
+    /// [`Simulation::particles`], as of the last Runge–Kutta stage;
+    /// [`Simulation::evaluate_fields`] brings it to the current state.
     pub fn pressures(&self) -> &[f64] {
         &self.pres
     }

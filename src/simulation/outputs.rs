@@ -3,19 +3,20 @@
 //! interpolation at points.
 
 use super::{Diagnostics, Outputs, Simulation};
+use crate::error::Result;
 use crate::sph::gauges;
-use crate::sph::operators::{self, Params, View};
 use crate::sph::particles::Kind;
+use crate::sph::point_sampling::FluidSampler;
 
 impl Simulation {
     /// The co-simulation outputs at the current state.
-    pub fn outputs(&mut self) -> Outputs {
+    pub fn outputs(&self) -> Outputs {
         self.diagnostics_and_outputs().1
     }
 
     /// [`Simulation::diagnostics`] and [`Simulation::outputs`] of the current
     /// state, from one evaluation of the derived fields and probes.
-    pub fn diagnostics_and_outputs(&mut self) -> (Diagnostics, Outputs) {
+    pub fn diagnostics_and_outputs(&self) -> (Diagnostics, Outputs) {
         let d = self.diagnostics();
         let diag = d.clone();
         let q = self.window_discharges();
@@ -82,37 +83,41 @@ impl Simulation {
     }
 
     /// SPH interpolation of the fluid's [p, u, w] at points (None where dry).
-    pub fn sample_points(&mut self, pts: &[(f64, f64)]) -> Vec<Option<[f64; 3]>> {
-        self.at_points(pts, operators::interpolate)
+    pub fn sample_points(&self, pts: &[(f64, f64)]) -> Vec<Option<[f64; 3]>> {
+        let s = self.sampler();
+        pts.iter().map(|&(x, z)| s.interpolate(x, z)).collect()
     }
 
     /// The fluid's colour function Σ V W (≈ 1 in water, ½ at a free
     /// surface, 0 in air) at points.
-    pub fn colour_at(&mut self, pts: &[(f64, f64)]) -> Vec<f64> {
-        self.at_points(pts, operators::colour)
+    pub fn colour_at(&self, pts: &[(f64, f64)]) -> Vec<f64> {
+        let s = self.sampler();
+        pts.iter().map(|&(x, z)| s.colour(x, z)).collect()
     }
 
-    /// Evaluates a point operator on the current, derived state.
-    fn at_points<T>(
-        &mut self,
-        pts: &[(f64, f64)],
-        op: impl Fn(&View, &Params, f64, f64) -> T,
-    ) -> Vec<T> {
+    /// Point queries on the current state (read-only: the particles are
+    /// indexed by cell without being moved if the open boundaries added or
+    /// removed some since the step's sort).
+    fn sampler(&self) -> FluidSampler<'_> {
+        FluidSampler::new(&self.p, &self.prm.kernel, &self.eos, &self.grid, !self.stale)
+    }
+
+    /// Brings [`Simulation::pressures`] (and the walls' and inflow buffer's
+    /// extrapolated densities) up to the current state, for particle
+    /// snapshots: re-sorts the particles if the open boundaries added or
+    /// removed some since the step, then evaluates the EOS and the
+    /// extrapolation. Fails, as the next step would, if the particles
+    /// cluster beyond the neighbour lists' capacity.
+    pub fn evaluate_fields(&mut self) -> Result<()> {
         if self.stale {
-            let _ = self.sort(None);
+            self.sort(None)?;
         }
         self.derive();
-        let v = self.view();
-        pts.iter().map(|&(x, z)| op(&v, &self.prm, x, z)).collect()
+        Ok(())
     }
 
     /// Integral quantities and probes at the current state.
-    pub fn diagnostics(&mut self) -> Diagnostics {
-        if self.stale {
-            // Only fails on clustering, which the next step reports.
-            let _ = self.sort(None);
-        }
-        self.derive();
+    pub fn diagnostics(&self) -> Diagnostics {
         let g = self.prm.g;
         let rho0 = self.eos.rho0;
         let p = &self.p;
@@ -137,12 +142,12 @@ impl Simulation {
                 _ => d.wall_particles += 1,
             }
         }
-        let v = self.view();
+        let s = self.sampler();
         d.probes = self
             .scene
             .probe
             .iter()
-            .map(|pr| operators::interpolate_pressure(&v, &self.prm, pr.x, pr.z).unwrap_or(0.0))
+            .map(|pr| s.pressure(pr.x, pr.z).unwrap_or(0.0))
             .collect();
         d
     }

@@ -5,7 +5,7 @@
 //! failure check after it.
 
 use super::{chunk_len, Simulation, StepInfo, SKIN, SKIN_MARGIN};
-use crate::error::{Error, Result};
+use crate::error::{Error, Instability, Result};
 use crate::sph::mahdavi2015_walls as walls;
 use crate::sph::operators::{self, Derived, Packed, Rates, View};
 use crate::sph::particles::{Kind, Particles};
@@ -82,12 +82,10 @@ impl Simulation {
         if let Some(i) = over {
             return Err(Error::Unstable {
                 t: self.time,
-                cause: format!(
-                    "particles clustered at ({:.4}, {:.4}): more than {} neighbours",
-                    self.p.x[i],
-                    self.p.z[i],
-                    crate::sph::neighbours::MAX_NEIGHBOURS - 1
-                ),
+                cause: Instability::Clustered {
+                    at: [self.p.x[i], self.p.z[i]],
+                    max_neighbours: crate::sph::neighbours::MAX_NEIGHBOURS - 1,
+                },
             });
         }
         Ok(())
@@ -366,7 +364,7 @@ impl Simulation {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(Error::Unstable {
                 t: self.time,
-                cause: format!("time step is {dt}"),
+                cause: Instability::TimeStep { dt },
             });
         }
         // y0 ← state; acc ← 0.
@@ -432,7 +430,7 @@ impl Simulation {
                 if p.kind[i] == Kind::Outflow && !(p.x[i].is_finite() && p.z[i].is_finite()) {
                     return Err(Error::Unstable {
                         t: self.time,
-                        cause: "non-finite outflow particle".into(),
+                        cause: Instability::NonFiniteState { particle: None },
                     });
                 }
                 continue;
@@ -446,30 +444,32 @@ impl Simulation {
             {
                 return Err(Error::Unstable {
                     t: self.time,
-                    cause: format!("non-finite state of particle {}", p.id[i]),
+                    cause: Instability::NonFiniteState {
+                        particle: Some(p.id[i]),
+                    },
                 });
             }
             let dev = (p.rho[i] - rho0).abs() / rho0;
             if dev > bound {
                 return Err(Error::Unstable {
                     t: self.time,
-                    cause: format!(
-                        "density deviation {:.1} % at ({x:.4}, {z:.4}) exceeds the bound {:.1} %",
-                        100.0 * dev,
-                        100.0 * bound
-                    ),
+                    cause: Instability::DensityBound {
+                        deviation: dev,
+                        bound,
+                        at: [x, z],
+                    },
                 });
             }
             if !(x >= d[0][0] && x <= d[0][1] && z >= d[1][0] && z <= d[1][1]) {
                 return Err(Error::Unstable {
                     t: self.time,
-                    cause: format!("a fluid particle left the domain at ({x:.4}, {z:.4})"),
+                    cause: Instability::LeftDomain { at: [x, z] },
                 });
             }
             if walls::strictly_inside_any(&self.scene.wall, x, z, deep) {
                 return Err(Error::Unstable {
                     t: self.time,
-                    cause: format!("a fluid particle penetrated a wall at ({x:.4}, {z:.4})"),
+                    cause: Instability::WallPenetration { at: [x, z] },
                 });
             }
         }

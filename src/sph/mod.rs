@@ -33,7 +33,9 @@
 //!   definition serves the f32 lanes of the pair loop and its f64 reference.
 //! * [`operators`]: the pair loop — the right-hand sides of (1)–(3) as (7)
 //!   and (10) for every fluid particle, the extrapolation (11) for walls and
-//!   the inflow buffer, and SPH interpolation at points.
+//!   the inflow buffer.
+//! * [`point_sampling`]: SPH interpolation of the fluid at points (the
+//!   pressure probes, the colour function of the nappe), read-only.
 //! * [`rk4`]: the classic four-stage Runge–Kutta integration of (1)–(3)
 //!   (§2), one particle and one stage at a time.
 //! * [`neighbours`]: the cell lists and per-particle neighbour lists that
@@ -54,5 +56,6 @@ pub mod neighbours;
 pub mod open_boundaries;
 pub mod operators;
 pub mod particles;
+pub mod point_sampling;
 pub mod real;
 pub mod rk4;

@@ -455,58 +455,6 @@ pub fn extrapolated_pressure(v: &View, prm: &Params, i: usize) -> (f64, f64) {
     (num, den)
 }
 
-/// SPH interpolation of the fluid pressure at a point (Shepard-normalised);
-/// `None` where no fluid particle is within the support.
-pub fn interpolate_pressure(v: &View, prm: &Params, x: f64, z: f64) -> Option<f64> {
-    interpolate(v, prm, x, z).map(|f| f[0])
-}
-
-/// The fluid's colour function at a point, Σ_f V_f W(x − x_f) over fluid
-/// particles f: about 1 inside the water, ½ at a free surface, 0 in air.
-pub fn colour(v: &View, prm: &Params, x: f64, z: f64) -> f64 {
-    let k = &prm.kernel;
-    if !v.grid.contains(x, z) {
-        return 0.0;
-    }
-    let mut sum = 0.0;
-    for (a, b) in v.grid.block_ranges(x, z) {
-        for j in a..b {
-            if v.kind[j] == Kind::Fluid {
-                sum += k.w((x - v.x[j]).powi(2) + (z - v.z[j]).powi(2)) * v.vol[j];
-            }
-        }
-    }
-    sum
-}
-
-/// SPH interpolation (Shepard-normalised) of the fluid's [p, u, w] at a
-/// point; `None` where no fluid particle is within the support.
-pub fn interpolate(v: &View, prm: &Params, x: f64, z: f64) -> Option<[f64; 3]> {
-    let k = &prm.kernel;
-    if !v.grid.contains(x, z) {
-        return None;
-    }
-    let mut num = [0.0; 3];
-    let mut den = 0.0;
-    for (a, b) in v.grid.block_ranges(x, z) {
-        for j in a..b {
-            if v.kind[j] != Kind::Fluid {
-                continue;
-            }
-            let r2 = (x - v.x[j]).powi(2) + (z - v.z[j]).powi(2);
-            if r2 >= k.support2 {
-                continue;
-            }
-            let wv = k.w(r2) * v.vol[j];
-            num[0] += v.p[j] * wv;
-            num[1] += v.u[j] * wv;
-            num[2] += v.w[j] * wv;
-            den += wv;
-        }
-    }
-    (den > 0.0).then(|| num.map(|n| n / den))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -665,15 +613,6 @@ mod tests {
             packed: &packed_c,
             ..v
         };
-        // Colour function: ≈ 1 inside the lattice, ≈ ½ half a spacing above
-        // its top row (the free surface), 0 well above it.
-        let top = 14.0 * dx;
-        let inside = colour(&v, &prm, 0.07, 0.07);
-        let surface = colour(&v, &prm, 0.07, top + 0.5 * dx);
-        let air = colour(&v, &prm, 0.07, top + 3.5 * dx);
-        assert!((inside - 1.0).abs() < 5e-3, "inside {inside}");
-        assert!((surface - 0.5).abs() < 0.05, "surface {surface}");
-        assert_eq!(air, 0.0);
         let rc = fluid_rates::<true>(&vc.pairs(), &prm, centre);
         // Zero to the f32 rounding of the pair terms.
         let scale = 5000.0 / (rho0 * dx);

@@ -7,10 +7,10 @@
 //! weir discharge, both averaged over the last `window` seconds, with the
 //! paper-sized run. Writes `domain.csv` and `domain.md`.
 
-use crate::error::{Error, Result};
-use crate::scene::Scene;
-use crate::sph::particles::Kind;
-use crate::Simulation;
+use weirsph::error::{Error, Result};
+use weirsph::scene::Scene;
+use weirsph::sph::particles::Kind;
+use weirsph::Simulation;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
@@ -271,7 +271,7 @@ mod tests {
 
     #[test]
     fn trims_move_the_boundaries_and_keep_the_weir() {
-        let paper = Scene::builtin(crate::scene::PAPER_WEIR).unwrap();
+        let paper = Scene::builtin(weirsph::scene::PAPER_WEIR).unwrap();
         let t = trimmed(
             &paper,
             Trim {

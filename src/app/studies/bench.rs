@@ -2,9 +2,9 @@
 //! ratios (1 vs 2 threads, resolution against resolution) are comparable on
 //! a shared machine.
 
-use crate::error::{Error, Result};
-use crate::scene::Scene;
-use crate::simulation::Simulation;
+use weirsph::error::Result;
+use weirsph::scene::Scene;
+use weirsph::simulation::Simulation;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -82,21 +82,6 @@ fn peak_rss_bytes() -> Option<f64> {
     Some(kb * 1024.0)
 }
 
-/// Parses `tank@60,weir@40`.
-pub fn parse_cases(s: &str) -> Result<Vec<(String, f64)>> {
-    s.split(',')
-        .map(|c| {
-            let (name, n) = c
-                .split_once('@')
-                .ok_or_else(|| Error::Input(format!("case `{c}`: expected scene@H/dx")))?;
-            let n: f64 = n
-                .parse()
-                .map_err(|_| Error::Input(format!("case `{c}`: bad H/dx")))?;
-            Ok((name.to_string(), n))
-        })
-        .collect()
-}
-
 /// Runs the benchmark, prints a table and writes `bench.json`.
 pub fn run(opts: &BenchOptions) -> Result<Vec<BenchRow>> {
     std::fs::create_dir_all(&opts.out)?;
@@ -105,12 +90,12 @@ pub fn run(opts: &BenchOptions) -> Result<Vec<BenchRow>> {
         let mut scene = Scene::builtin(name)?;
         scene.set_h_over_dx(*n)?;
         let t_end = scene.t_end();
-        let mut reference: Option<(f64, crate::sph::particles::Particles)> = None;
+        let mut reference: Option<(f64, weirsph::sph::particles::Particles)> = None;
         for &th in &opts.threads {
             let mut sim = Simulation::new(scene.clone())?;
             sim.set_threads(th)?;
             let particles = sim.particles().len();
-            let fluid = sim.particles().count(crate::sph::particles::Kind::Fluid);
+            let fluid = sim.particles().count(weirsph::sph::particles::Kind::Fluid);
             eprintln!(
                 "bench {name} H/dx={n}, {th} thread(s): {particles} particles, {} steps",
                 opts.steps

@@ -1,24 +1,29 @@
-//! Small, dependency-free chart renderer producing PNG images.
+//! Small chart renderer producing PNG images and the same drawing as SVG.
 //!
-//! * [`Chart`](crate::io::plot::Chart): line / marker charts with linear
+//! * [`Chart`](crate::plot::Chart): line / marker charts with linear
 //!   or logarithmic axes, "nice" 1-2-5 ticks (decades on log axes), grid,
 //!   legend and titles.
-//! * [`FieldPlot`](crate::io::plot::FieldPlot): particle scatter coloured by
+//! * [`FieldPlot`](crate::plot::FieldPlot): particle scatter coloured by
 //!   a scalar with a colour bar and equal aspect ratio, for SPH snapshots,
 //!   with optional overlay curves.
 //!
 //! Text uses the embedded 5x7 bitmap font of
-//! [`font5x7`](crate::io::font5x7), drawn at an integer scale (2x at the
+//! [`font5x7`](crate::plot::font5x7), drawn at an integer scale (2x at the
 //! default 900x600 size). Non-finite data points, and non-positive ones on
 //! log axes, are skipped; rendering never panics.
 
 mod axes;
 mod canvas;
+/// Embedded 5x7 bitmap font used by the chart renderer.
+pub mod font5x7;
+/// The particle figure of a run (pressure over walls and buffers).
+pub mod particle_figure;
+/// PNG output for 8-bit RGB images (the `png` crate).
+pub mod png;
 mod ticks;
 
-pub use ticks::{format_ticks, log_ticks, nice_ticks};
+pub use ticks::{format_ticks, nice_ticks};
 
-use super::png;
 use axes::{draw_legend, draw_series, scale_for, Layout};
 use canvas::{text_w, Canvas};
 use std::path::Path;
@@ -246,15 +251,20 @@ impl Chart {
 
     /// Renders to a row-major RGB buffer of `dims().0 * dims().1 * 3` bytes.
     pub fn render(&self) -> Vec<u8> {
-        let (mut c, l) = self.frame(&[], 0);
-        self.finish(&mut c, &l);
-        c.buf
+        self.draw().buf
     }
 
-    /// Renders and writes a PNG file.
-    pub fn save_png(&self, path: &Path) -> std::io::Result<()> {
-        let (w, h) = self.dims();
-        png::write_rgb(path, w, h, &self.render())
+    /// Draws the chart (raster and SVG at once).
+    fn draw(&self) -> Canvas {
+        let (mut c, l) = self.frame(&[], 0);
+        self.finish(&mut c, &l);
+        c
+    }
+
+    /// Writes the chart as a PNG file at `path` and as SVG beside it (the
+    /// same name with `.svg`), for reports.
+    pub fn save(&self, path: &Path) -> std::io::Result<()> {
+        save_both(&self.draw(), path)
     }
 
     /// Computes the layout (ranges also covering `extra` points) leaving
@@ -391,24 +401,6 @@ impl FieldPlot {
         self
     }
 
-    /// Adds an overlay curve (e.g. a reference nappe profile), drawn above
-    /// the particles; labelled curves appear in a legend.
-    pub fn add_line(&mut self, s: Series) {
-        self.chart.add(s);
-    }
-
-    /// Fixes the x range (it may still widen to keep the aspect ratio).
-    pub fn x_range(mut self, lo: f64, hi: f64) -> Self {
-        self.chart.x_range = Some((lo, hi));
-        self
-    }
-
-    /// Fixes the z (vertical) range (it may still widen for the aspect ratio).
-    pub fn y_range(mut self, lo: f64, hi: f64) -> Self {
-        self.chart.y_range = Some((lo, hi));
-        self
-    }
-
     /// Sets the image size in pixels.
     pub fn size(mut self, w: u32, h: u32) -> Self {
         self.chart = self.chart.size(w, h);
@@ -470,7 +462,18 @@ impl FieldPlot {
     }
 
     /// Renders to a row-major RGB buffer of `dims().0 * dims().1 * 3` bytes.
+    #[cfg(test)]
     pub fn render(&self) -> Vec<u8> {
+        self.draw().buf
+    }
+
+    /// Writes the figure as a PNG file at `path` and as SVG beside it.
+    pub fn save(&self, path: &Path) -> std::io::Result<()> {
+        save_both(&self.draw(), path)
+    }
+
+    /// Draws the figure (raster and SVG at once).
+    fn draw(&self) -> Canvas {
         let s = scale_for(self.dims());
         let (vlo, vhi) = self.color_range();
         let (bar_ticks, bar_labels, lab_w, extra) = self.colorbar_layout();
@@ -508,14 +511,14 @@ impl FieldPlot {
         let lx = bx1 + TICK + 8 + lab_w + 10;
         let yc = (l.y0 + l.y1) / 2 + text_w(&self.cb_label, s) / 2;
         c.text_up(lx, yc, &self.cb_label, s, BLACK);
-        c.buf
+        c
     }
+}
 
-    /// Renders and writes a PNG file.
-    pub fn save_png(&self, path: &Path) -> std::io::Result<()> {
-        let (w, h) = self.dims();
-        png::write_rgb(path, w, h, &self.render())
-    }
+/// Writes a drawing as PNG at `path` and as SVG at `path` with `.svg`.
+fn save_both(c: &Canvas, path: &Path) -> std::io::Result<()> {
+    png::write_rgb(path, c.w as u32, c.h as u32, &c.buf)?;
+    std::fs::write(path.with_extension("svg"), c.to_svg())
 }
 
 #[cfg(test)]
@@ -583,7 +586,7 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("weirsph_plot_{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("chart.png");
-        ch.save_png(&path).unwrap();
+        ch.save(&path).unwrap();
         let bytes = std::fs::read(&path).unwrap();
         let _ = std::fs::remove_dir_all(&dir);
         assert_eq!(&bytes[..8], &png::PNG_SIGNATURE);
@@ -610,6 +613,61 @@ mod tests {
         // Frame is black, background corner white.
         assert_eq!(px(&buf, 900, l.x0, (l.y0 + l.y1) / 2), BLACK);
         assert_eq!(px(&buf, 900, 899, 599), WHITE);
+    }
+
+    /// The SVG beside the PNG holds the same drawing: the title as
+    /// escaped text, the series as lines clipped to the plot box, the
+    /// markers as circles, and it is well-formed XML (checked with
+    /// Python's parser where python3 is installed).
+    #[test]
+    fn chart_svg_beside_the_png() {
+        let mut ch = Chart::new("h < 0.3 & Δx", "x", "y")
+            .x_range(0.0, 10.0)
+            .y_range(0.0, 10.0);
+        ch.add(Series::new(
+            "dashed",
+            vec![0.0, 5.0, 20.0],
+            vec![0.0, 5.0, 20.0],
+            PALETTE[1],
+            Style::Dashed { width: 2 },
+        ));
+        ch.add(Series::new(
+            "pts",
+            vec![1.0, 2.0],
+            vec![8.0, 9.0],
+            PALETTE[0],
+            Style::Markers { radius: 4 },
+        ));
+        let dir = std::env::temp_dir().join(format!("weirsph_svg_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("chart.png");
+        ch.save(&path).unwrap();
+        let svg = std::fs::read_to_string(dir.join("chart.svg")).unwrap();
+        assert!(std::fs::metadata(&path).unwrap().len() > 1000);
+        assert!(svg.starts_with("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"900\" height=\"600\""));
+        assert!(svg.ends_with("</svg>\n"));
+        assert!(svg.contains(">h &lt; 0.3 &amp; Δx</text>"), "title");
+        let dashed = svg.lines().filter(|l| l.starts_with("<line") && l.contains("stroke-dasharray"));
+        // The series' segments clipped to the plot box, the legend's sample not.
+        let clipped = dashed.clone().filter(|l| l.contains("clip-path=\"url(#clip0)\""));
+        assert!(clipped.count() >= 2);
+        assert_eq!(dashed.filter(|l| !l.contains("clip-path")).count(), 1);
+        // Two markers plus their legend sample.
+        let markers = svg.lines().filter(|l| l.starts_with("<circle") && l.contains("r=\"4.5\""));
+        assert!(markers.count() >= 2);
+        let have_python = std::process::Command::new("python3")
+            .arg("--version")
+            .output()
+            .is_ok_and(|o| o.status.success());
+        if have_python {
+            let out = std::process::Command::new("python3")
+                .args(["-c", "import sys, xml.etree.ElementTree as E; E.parse(sys.argv[1])"])
+                .arg(dir.join("chart.svg"))
+                .output()
+                .unwrap();
+            assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        }
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]

@@ -1,18 +1,18 @@
 //! Packaging of the FMI 2.0 Co-Simulation FMU (`weirsph fmu`).
 //!
 //! The archive holds `modelDescription.xml` (generated from the variable
-//! table, see [`crate::ffi::model_description`]), the crate's cdylib as
+//! table, see [`weirsph::ffi::model_description`]), the crate's cdylib as
 //! `binaries/<platform>/weirsph.<ext>`, the default scene as
 //! `resources/scene.toml`, and `documentation/index.html` (from the
 //! template `fmu/documentation.html` and the same variable table).
 
-use crate::error::{Error, Result};
-use crate::ffi::model_description::{guid, model_description_xml, variables_html_table};
-use crate::ffi::{default_scene, default_scene_name, MODEL_IDENTIFIER};
-use crate::io::zip::ZipWriter;
+use weirsph::error::{Error, Result};
+use weirsph::ffi::model_description::{guid, model_description_xml, variables_html_table};
+use weirsph::ffi::{default_scene, default_scene_name, MODEL_IDENTIFIER};
+use crate::fmu::zip::ZipWriter;
 use std::path::{Path, PathBuf};
 
-const DOC_TEMPLATE: &str = include_str!("../fmu/documentation.html");
+const DOC_TEMPLATE: &str = include_str!("../../../fmu/documentation.html");
 
 /// FMI platform folder and shared-library extension of this build.
 pub fn platform() -> (&'static str, &'static str) {

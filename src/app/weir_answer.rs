@@ -28,7 +28,7 @@ pub const TOL_WEIR_Q: f64 = 0.01;
 pub const TOL_OUTFLOW_Q: f64 = 0.015;
 /// Accepted relative change of the mean head from the previous window.
 pub const TOL_HEAD: f64 = 0.005;
-pub use crate::sph::gauges::MIN_HEAD_OVER_DX;
+pub use weirsph::sph::gauges::MIN_HEAD_OVER_DX;
 
 /// The weir's answer over a window (`summary.json` → `weir`).
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
@@ -138,7 +138,11 @@ pub fn answer(series: &[Sample], window: f64, w: f64, g: f64, has_outflow: bool)
         }
     }
     let dh = head / head_before - 1.0;
-    if head > 0.0 && !within(dh, TOL_HEAD) {
+    if head > 0.0 && head_before.is_nan() {
+        why.push(format!(
+            "no window of {window:.2} s before this one to compare the head with"
+        ));
+    } else if head > 0.0 && !within(dh, TOL_HEAD) {
         why.push(format!(
             "head changed {:+.2} % from the window before (> {:.1} %)",
             100.0 * dh,

@@ -2,8 +2,8 @@
 //! `weirsph sweep heads` and `sweep envelope` (docs/VALIDATION.md,
 //! "Operating envelope").
 
-use weirsph::envelope::{self, Drive};
-use weirsph::rating_curve::{self, W};
+use crate::studies::envelope::{self, Drive};
+use crate::studies::rating_curve::{self, W};
 use weirsph::scene::{rehbock_head, DischargeLine};
 use weirsph::sph::particles::Kind;
 use weirsph::{Scene, Simulation};

@@ -9,6 +9,7 @@
 //! settling; with the double-precision loop +1.4 %, −4.1 %, 0.046 h0); the
 //! bounds are about twice the full run's errors.
 
+use crate::studies::reference::{WEIR_H0, WEIR_W};
 use weirsph::{scene::rehbock_head, Scene, Simulation};
 
 fn weir(n: f64) -> Simulation {
@@ -44,11 +45,11 @@ fn coarse_weir_head_discharge_and_ledger() {
         "inflow {}",
         o.inflow_discharge
     );
-    assert!((head - 0.22).abs() < 0.06 * 0.22, "head {head}");
+    assert!((head - WEIR_H0).abs() < 0.06 * WEIR_H0, "head {head}");
     let cd = q / (2.0 / 3.0 * (2.0f64 * 9.81).sqrt() * head.powf(1.5));
     let cd_law = 0.611 + 0.075 * head / 0.3;
     assert!((cd - cd_law).abs() < 0.08 * cd_law, "Cd {cd} vs {cd_law}");
-    let ((upper, nu), _, _) = weirsph::validate::nappe_errors(&mut sim, 1.5, 0.3, 0.22);
+    let ((upper, nu), _, _) = crate::studies::validate::nappe_errors(&mut sim, 1.5, WEIR_W, WEIR_H0);
     assert!(
         nu > 5 && upper < 0.08,
         "upper nappe error {upper} over {nu} columns"
@@ -88,7 +89,7 @@ fn coarse_drain_follows_the_analytic_head_and_stalls_without_correction() {
             let t = 0.1 * k as f64;
             sim.advance_to(t).unwrap();
             let h = sim.outputs().weir_head.max(0.0);
-            let ha = weirsph::reference::drain_head(t, 1.0, 0.4, 0.1, 9.81);
+            let ha = crate::studies::reference::drain_head(t, 1.0, 0.4, 0.1, 9.81);
             worst = worst.max((h - ha).abs() / 0.1);
         }
         (worst, sim.outputs().weir_head / 0.1)

@@ -1,12 +1,12 @@
-//! The reports of the stability study ([`crate::stability`]):
+//! The reports of the stability study ([`crate::studies::stability`]):
 //! `stability.csv`, `stability.md` (a markdown table ready for the docs) and
 //! `stability.png` (one panel per factor and case: the case's accuracy
 //! metric against the factor's value, marker colour by outcome; failed and
 //! rejected runs marked along the top of the panel with their stop time).
 
-use crate::error::{Error, Result};
-use crate::io::plot::{Chart, Series, Style};
-use crate::stability::{Case, Factor, RunRecord, Tolerances, BASE_C0_FACTOR, BASE_CFL};
+use weirsph::error::{Error, Result};
+use crate::plot::{Chart, Series, Style};
+use crate::studies::stability::{Case, Factor, RunRecord, Tolerances, BASE_C0_FACTOR, BASE_CFL};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -297,9 +297,9 @@ pub fn write_all(out: &Path, records: &[RunRecord], tol: &Tolerances) -> Result<
     std::fs::write(&p, csv(records)).map_err(|e| io(&p, e))?;
     let p = out.join("stability.md");
     std::fs::write(&p, markdown(records, tol)).map_err(|e| io(&p, e))?;
-    let base_n = |case| crate::stability::baseline(case, false).h_over_dx;
+    let base_n = |case| crate::studies::stability::baseline(case, false).h_over_dx;
     let (w, h, img) = chart(records, tol, [base_n(Case::Tank), base_n(Case::Weir)]);
     let p = out.join("stability.png");
-    crate::io::png::write_rgb(&p, w, h, &img).map_err(|e| io(&p, e))?;
+    crate::plot::png::write_rgb(&p, w, h, &img).map_err(|e| io(&p, e))?;
     Ok(())
 }

@@ -1,13 +1,13 @@
 //! `weirsph validate <case>`: the paper's cases at its resolutions, with a
 //! table against its reported values and its figures as PNG.
 
-use crate::error::{Error, Result};
-use crate::io::particle_figure::fluid_pressure_png;
-use crate::io::plot::{Chart, Series, Style, PALETTE};
-use crate::reference;
+use weirsph::error::{Error, Result};
+use crate::plot::particle_figure::fluid_pressure_png;
+use crate::plot::{Chart, Series, Style, PALETTE};
+use crate::studies::reference;
 use crate::runner::{self, RunOptions, Summary};
-use crate::scene::Scene;
-use crate::sph::particles::Kind;
+use weirsph::scene::Scene;
+use weirsph::sph::particles::Kind;
 use crate::weir_answer::discharge_coefficients;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -82,7 +82,7 @@ fn time_chart(
             Style::Line { width: 2 },
         ));
     }
-    c.save_png(path).map_err(|e| io_err(path, e))
+    c.save(path).map_err(|e| io_err(path, e))
 }
 
 fn drift_series(series: &[crate::runner::Sample], t_scale: f64) -> (Vec<f64>, Vec<f64>) {
@@ -128,11 +128,9 @@ pub fn tank(opts: &ValidateOptions) -> Result<Vec<TankRow>> {
             };
             let t_scale = scene.t_scale();
             let (s, series) = runner::run(scene, &ro)?;
-            if let Some(e) = &s.error {
-                return Err(Error::Unstable {
-                    t: s.t_reached,
-                    cause: format!("tank H/dx = {n}: {e}"),
-                });
+            if let Some(e) = s.stop {
+                eprintln!("validate tank: the run at H/dx = {n} stopped");
+                return Err(e);
             }
             let (x, y) = drift_series(&series, t_scale);
             let color = PALETTE[k % PALETTE.len()];
@@ -172,7 +170,7 @@ pub fn tank(opts: &ValidateOptions) -> Result<Vec<TankRow>> {
         summaries.extend(pair);
     }
     let png = opts.out.join("tank_epot_drift.png");
-    chart.save_png(&png).map_err(|e| io_err(&png, e))?;
+    chart.save(&png).map_err(|e| io_err(&png, e))?;
     // Final states of the coarsest pair, to show the lifted free surface without Π.
     let mut md = String::new();
     let _ = writeln!(
@@ -223,7 +221,7 @@ pub fn tank_final_states(n: f64, t_end: Option<f64>, out: &Path) -> Result<()> {
         scene.scheme.hydrostatic_correction = corr;
         let h = scene.resolution.reference_depth;
         let rho_g_h = scene.physics.rho0 * scene.physics.g * h;
-        let mut sim = crate::Simulation::new(scene.clone())?;
+        let mut sim = weirsph::Simulation::new(scene.clone())?;
         sim.advance_to(scene.t_end())?;
         let _ = sim.diagnostics();
         let name = if corr { "with" } else { "without" };
@@ -233,7 +231,7 @@ pub fn tank_final_states(n: f64, t_end: Option<f64>, out: &Path) -> Result<()> {
             name
         );
         fluid_pressure_png(
-            &sim,
+            &mut sim,
             rho_g_h,
             &title,
             &out.join(format!("tank_final_{name}.png")),
@@ -318,11 +316,9 @@ pub fn drain(opts: &ValidateOptions) -> Result<serde_json::Value> {
         // With Π a stop is a failure of the validation; without Π (the
         // method the paper improves on) the stop is reported and its curve
         // drawn up to the stop.
-        if let (Some(e), true) = (&s.error, corr) {
-            return Err(Error::Unstable {
-                t: s.t_reached,
-                cause: format!("drain ({label}): {e}"),
-            });
+        if let (Some(e), true) = (&s.stop, corr) {
+            eprintln!("validate drain: the run {label} stopped");
+            return Err(e.clone());
         }
         // Max |h − h_an|/δ of a head reading over the run.
         let max_error = |head: fn(&runner::Sample) -> f64| {
@@ -393,7 +389,7 @@ pub fn drain(opts: &ValidateOptions) -> Result<serde_json::Value> {
         Style::Markers { radius: 4 },
     ));
     let png = opts.out.join("drain_head.png");
-    chart.save_png(&png).map_err(|e| io_err(&png, e))?;
+    chart.save(&png).map_err(|e| io_err(&png, e))?;
     let v = serde_json::json!({ "case": "drain", "h_over_dx": n, "runs": results });
     write_json(&opts.out, &v)?;
     let f = |k: usize, key: &str| v["runs"][k][key].as_f64().unwrap_or(f64::NAN);
@@ -449,11 +445,11 @@ pub struct WeirMetrics {
 
 /// Nappe profile errors (mean |ΔZ| in h0) of the current state; also returns the SPH profile points.
 pub fn nappe_errors(
-    sim: &mut crate::Simulation,
+    sim: &mut weirsph::Simulation,
     crest_x: f64,
     crest_z: f64,
     h0: f64,
-) -> ((f64, usize), (f64, usize), Vec<crate::sph::gauges::Column>) {
+) -> ((f64, usize), (f64, usize), Vec<weirsph::sph::gauges::Column>) {
     let dx = sim.dx();
     // The solid under a column: the highest wall block containing x.
     let walls = sim.scene().wall.clone();
@@ -464,7 +460,7 @@ pub fn nappe_errors(
             .map(|b| b.z[1])
             .fold(f64::NEG_INFINITY, f64::max)
     };
-    let mut prof = crate::sph::gauges::surface_profiles(
+    let mut prof = weirsph::sph::gauges::surface_profiles(
         sim.particles(),
         crest_x - 1.0 * h0,
         crest_x + 2.0 * h0,
@@ -530,7 +526,7 @@ pub fn weir(opts: &ValidateOptions) -> Result<WeirMetrics> {
         .as_ref()
         .and_then(|v| v.first().copied())
         .unwrap_or(80.0);
-    let mut scene = scene_at(crate::scene::PAPER_WEIR, opts, Some(n))?;
+    let mut scene = scene_at(weirsph::scene::PAPER_WEIR, opts, Some(n))?;
     scene.scheme.hydrostatic_correction = opts.correction;
     let t_end = scene.t_end();
     let wcfg = scene
@@ -550,7 +546,7 @@ pub fn weir(opts: &ValidateOptions) -> Result<WeirMetrics> {
         .map(|f| f.q)
         .unwrap_or(reference::WEIR_Q);
     let rho_g_h = scene.physics.rho0 * g * reference::WEIR_LEVEL;
-    let mut sim = crate::Simulation::new(scene.clone())?;
+    let mut sim = weirsph::Simulation::new(scene.clone())?;
     if let Some(t) = opts.threads {
         sim.set_threads(t)?;
     }
@@ -586,7 +582,7 @@ pub fn weir(opts: &ValidateOptions) -> Result<WeirMetrics> {
                 marks.remove(0);
                 let title = format!("Weir H/dx={n}, t = {t:.2} s: p/(rho g H) (Fig. 7)");
                 fluid_pressure_png(
-                    &sim,
+                    &mut sim,
                     rho_g_h,
                     &title,
                     &opts.out.join(format!("weir_pressure_t{t:.2}.png")),
@@ -655,7 +651,7 @@ pub fn weir(opts: &ValidateOptions) -> Result<WeirMetrics> {
         Style::Line { width: 2 },
     ));
     let png = opts.out.join("weir_nappes.png");
-    fig.save_png(&png).map_err(|e| io_err(&png, e))?;
+    fig.save(&png).map_err(|e| io_err(&png, e))?;
     time_chart(
         &format!("Weir H/dx={n}: head and discharge"),
         "head (m), discharge (m2/s)",
@@ -705,7 +701,7 @@ pub fn weir_gate(opts: &ValidateOptions) -> Result<serde_json::Value> {
         .weir
         .clone()
         .ok_or_else(|| Error::Input("weir-gate scene has no [weir]".into()))?;
-    let mut sim = crate::Simulation::new(scene.clone())?;
+    let mut sim = weirsph::Simulation::new(scene.clone())?;
     if let Some(t) = opts.threads {
         sim.set_threads(t)?;
     }
@@ -738,7 +734,7 @@ pub fn weir_gate(opts: &ValidateOptions) -> Result<serde_json::Value> {
     let cw = acc_cw / cnt.max(1) as f64;
     let rho_g_h = scene.physics.rho0 * g * scene.resolution.reference_depth;
     let title = format!("Weir + gate at t = {t_end:.2} s (paper Fig. 5)");
-    fluid_pressure_png(&sim, rho_g_h, &title, &opts.out.join("weir_gate_t0.28.png"))?;
+    fluid_pressure_png(&mut sim, rho_g_h, &title, &opts.out.join("weir_gate_t0.28.png"))?;
     time_chart(
         "Weir + gate: discharges",
         "q (m2/s)",
@@ -764,7 +760,7 @@ pub fn weir_gate(opts: &ValidateOptions) -> Result<serde_json::Value> {
 /// Muralidhar 1971) are not in the crate's reference set; the SPH profiles
 /// are plotted in the paper's normalisation and written to `sections.csv`.
 fn section_profiles(
-    sim: &mut crate::Simulation,
+    sim: &mut weirsph::Simulation,
     prof: &[(f64, f64, Option<f64>)],
     crest_x: f64,
     crest_z: f64,
@@ -852,7 +848,7 @@ fn section_profiles(
         (uc, "weir_sections_velocity.png"),
     ] {
         let p = out.join(f);
-        c.save_png(&p).map_err(|e| io_err(&p, e))?;
+        c.save(&p).map_err(|e| io_err(&p, e))?;
     }
     Ok(())
 }

@@ -7,8 +7,6 @@ pub const TANK_H_OVER_DX: [f64; 4] = [20.0, 30.0, 40.0, 60.0];
 pub const TANK_FLUID_PARTICLES: [usize; 4] = [800, 1800, 3200, 7200];
 /// Case A: relative potential-energy drift [E(100) − E(0)]/E(0) with Π.
 pub const TANK_EPOT_DRIFT: [f64; 4] = [-0.001258, -0.001131, -0.0011, -0.0009062];
-/// Case A: steps the paper took at H/Δx = 40 to t* = 100.
-pub const TANK_STEPS_AT_40: u64 = 68_000;
 
 /// The paper's drift at H/Δx = `n`, if Table 1 has it.
 pub fn tank_drift(n: f64) -> Option<f64> {
@@ -55,8 +53,10 @@ pub fn drain_head(t: f64, l: f64, w: f64, delta: f64, g: f64) -> f64 {
 }
 
 /// Case D: weir height, head, discharge, position (m, m, m²/s, m).
+#[cfg(test)]
 pub const WEIR_W: f64 = 0.3;
 /// Case D: head h̄0 (m).
+#[cfg(test)]
 pub const WEIR_H0: f64 = 0.22;
 /// Case D: inflow discharge (m²/s).
 pub const WEIR_Q: f64 = 0.203;
@@ -90,9 +90,9 @@ mod tests {
 
     #[test]
     fn discharge_law_gives_the_papers_inflow() {
-        let q = crate::scene::rehbock_discharge(9.81, WEIR_W, WEIR_H0);
+        let q = weirsph::scene::rehbock_discharge(9.81, WEIR_W, WEIR_H0);
         assert!((q - WEIR_Q).abs() < 5e-4, "{q}");
-        let h = crate::scene::rehbock_head(9.81, WEIR_W, q);
+        let h = weirsph::scene::rehbock_head(9.81, WEIR_W, q);
         assert!((h - WEIR_H0).abs() < 1e-9);
     }
 }

@@ -1,10 +1,10 @@
 //! Running a scene to its end with outputs: `series.csv`, `summary.json`,
 //! VTK snapshots, progress on the terminal. Used by every CLI verb.
 
-use crate::error::{Error, Result};
-use crate::scene::Scene;
-use crate::simulation::Simulation;
-use crate::sph::particles::Kind;
+use weirsph::error::{Error, Result};
+use weirsph::scene::Scene;
+use weirsph::simulation::Simulation;
+use weirsph::sph::particles::Kind;
 use crate::weir_answer::WeirAnswer;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -76,7 +76,7 @@ pub struct Summary {
     /// Worker threads.
     pub threads: usize,
     /// With `h_over_dx = "auto"`: the target and the H/Δx chosen for it (else null).
-    pub auto_resolution: Option<crate::scene::auto_resolution::Choice>,
+    pub auto_resolution: Option<weirsph::scene::auto_resolution::Choice>,
     /// Error message if the run stopped early (the summary is still written).
     pub error: Option<String>,
     /// Time (s) at which it stopped.
@@ -153,7 +153,8 @@ fn csv_row(s: &Sample, t_scale: f64, dt: f64, has_weir: bool) -> String {
 }
 
 /// Writes a VTK snapshot of the current state.
-pub fn write_snapshot(sim: &Simulation, path: &Path) -> Result<()> {
+pub fn write_snapshot(sim: &mut Simulation, path: &Path) -> Result<()> {
+    sim.evaluate_fields()?;
     let p = sim.particles();
     let kind: Vec<f64> = p.kind.iter().map(|k| *k as u8 as f64).collect();
     let pres = sim.pressures().to_vec();
@@ -164,7 +165,7 @@ pub fn write_snapshot(sim: &Simulation, path: &Path) -> Result<()> {
         ("u", p.u.clone()),
         ("w", p.w.clone()),
     ];
-    crate::io::vtp::write_points(path, &p.x, &p.z, &fields)
+    weirsph::io::vtp::write_points(path, &p.x, &p.z, &fields)
         .map_err(|e| Error::Io(format!("{}: {e}", path.display())))
 }
 
@@ -291,7 +292,7 @@ fn write_weir_chart(
     answer: &WeirAnswer,
     path: &Path,
 ) -> Result<()> {
-    use crate::io::plot::{Chart, Series, Style, PALETTE};
+    use crate::plot::{Chart, Series, Style, PALETTE};
     let Some(w) = &scene.weir else { return Ok(()) };
     let t: Vec<f64> = series.iter().map(|s| s.d.t).collect();
     let t_end = t.last().copied().unwrap_or(0.0);
@@ -320,7 +321,7 @@ fn write_weir_chart(
         Style::Line { width: 2 },
     ));
     if let Some(f) = &scene.inflow {
-        let h_law = crate::scene::rehbock_head(scene.physics.g, w.height, f.q);
+        let h_law = weirsph::scene::rehbock_head(scene.physics.g, w.height, f.q);
         c.add(Series::new(
             &format!("head of (12) for the inflow: {h_law:.4} m"),
             vec![0.0, t_end],
@@ -351,7 +352,7 @@ fn write_weir_chart(
             },
         ));
     }
-    c.save_png(path)
+    c.save(path)
         .map_err(|e| Error::Io(format!("{}: {e}", path.display())))
 }
 
@@ -360,12 +361,12 @@ fn write_weir_chart(
 /// paper's Fig. 3); and the final particles coloured by p/(ρ0 g H).
 fn write_run_charts(
     scene: &Scene,
-    sim: &Simulation,
+    sim: &mut Simulation,
     series: &[Sample],
     answer: Option<&WeirAnswer>,
     dir: &Path,
 ) -> Result<()> {
-    use crate::io::plot::{Chart, Series, Style, PALETTE};
+    use crate::plot::{Chart, Series, Style, PALETTE};
     if let Some(a) = answer {
         write_weir_chart(scene, series, a, &dir.join("weir_head_discharge.png"))?;
         return particles_chart(scene, sim, dir);
@@ -388,17 +389,17 @@ fn write_run_charts(
         Style::Line { width: 2 },
     ));
     let path = dir.join("e_pot_drift.png");
-    c.save_png(&path)
+    c.save(&path)
         .map_err(|e| Error::Io(format!("{}: {e}", path.display())))?;
     particles_chart(scene, sim, dir)
 }
 
 /// The final particles: the fluid coloured by p/(ρ0 g H), the walls and
 /// buffers grey.
-fn particles_chart(scene: &Scene, sim: &Simulation, dir: &Path) -> Result<()> {
+fn particles_chart(scene: &Scene, sim: &mut Simulation, dir: &Path) -> Result<()> {
     let rho_g_h = scene.physics.rho0 * scene.physics.g * scene.resolution.reference_depth;
     let title = format!("{} at t = {:.3} s, p/(rho0 g H)", scene.name, sim.time());
-    crate::io::particle_figure::fluid_pressure_png(
+    crate::plot::particle_figure::fluid_pressure_png(
         sim,
         rho_g_h,
         &title,
@@ -445,7 +446,7 @@ pub fn run(scene: Scene, opts: &RunOptions) -> Result<(Summary, Vec<Sample>)> {
     let mut snap_k = 0;
     if opts.snapshots {
         if let Some(dir) = &opts.out {
-            write_snapshot(&sim, &dir.join(format!("{}_{snap_k:04}.vtp", scene.name)))?;
+            write_snapshot(&mut sim, &dir.join(format!("{}_{snap_k:04}.vtp", scene.name)))?;
             snap_k += 1;
         }
     }
@@ -485,7 +486,7 @@ pub fn run(scene: Scene, opts: &RunOptions) -> Result<(Summary, Vec<Sample>)> {
             next_out = (next_out + out_every).min(t_end);
             if sim.time() >= next_snap * (1.0 - 1e-9) {
                 if let (true, Some(dir)) = (opts.snapshots, &opts.out) {
-                    write_snapshot(&sim, &dir.join(format!("{}_{snap_k:04}.vtp", scene.name)))?;
+                    write_snapshot(&mut sim, &dir.join(format!("{}_{snap_k:04}.vtp", scene.name)))?;
                     snap_k += 1;
                 }
                 next_snap += snap_every;
@@ -501,7 +502,7 @@ pub fn run(scene: Scene, opts: &RunOptions) -> Result<(Summary, Vec<Sample>)> {
     }
     if let Some(dir) = &opts.out {
         if opts.snapshots {
-            write_snapshot(&sim, &dir.join(format!("{}_{snap_k:04}.vtp", scene.name)))?;
+            write_snapshot(&mut sim, &dir.join(format!("{}_{snap_k:04}.vtp", scene.name)))?;
         }
         std::fs::write(dir.join("series.csv"), &csv)?;
     }
@@ -549,7 +550,7 @@ pub fn run(scene: Scene, opts: &RunOptions) -> Result<(Summary, Vec<Sample>)> {
         stop: error,
     };
     if let Some(dir) = &opts.out {
-        write_run_charts(&scene, &sim, &series, summary.weir.as_ref(), dir)?;
+        write_run_charts(&scene, &mut sim, &series, summary.weir.as_ref(), dir)?;
         let json = serde_json::to_string_pretty(&summary).map_err(|e| Error::Io(e.to_string()))?;
         std::fs::write(dir.join("summary.json"), json)?;
     }

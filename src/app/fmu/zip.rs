@@ -10,7 +10,6 @@
 //! below 4 GiB.
 
 use std::io::{Cursor, Write};
-use std::path::Path;
 use zip::write::SimpleFileOptions;
 use zip::{CompressionMethod, DateTime};
 
@@ -77,11 +76,13 @@ impl ZipWriter {
         }
     }
 
+    #[cfg(test)]
     /// Number of entries (files and directories) added so far.
     pub fn len(&self) -> usize {
         self.entries
     }
 
+    #[cfg(test)]
     /// Returns `true` if no entry has been added yet.
     pub fn is_empty(&self) -> bool {
         self.entries == 0
@@ -141,11 +142,12 @@ impl ZipWriter {
     }
 }
 
+#[cfg(test)]
 /// Writes a ZIP archive containing `entries` (name, contents) to `path`.
 /// Names ending in `/` become directory entries (their data is ignored).
 /// Returns `InvalidInput` instead of panicking for a duplicate name or when
 /// the ZIP64 limits would be exceeded.
-pub fn write_zip(path: &Path, entries: &[(String, Vec<u8>)]) -> std::io::Result<()> {
+pub fn write_zip(path: &std::path::Path, entries: &[(String, Vec<u8>)]) -> std::io::Result<()> {
     let invalid = |e: zip::result::ZipError| match e {
         zip::result::ZipError::Io(e) => e,
         e => std::io::Error::new(std::io::ErrorKind::InvalidInput, e),

@@ -1,7 +1,7 @@
 //! Runs pushed past the method's limits stop with the solver's own error
 //! (time and cause), never a panic or NaN outputs.
 
-use weirsph::{Error, Scene, Simulation};
+use weirsph::{Error, Instability, Scene, Simulation};
 
 fn tank(n: f64) -> Scene {
     let mut s = Scene::builtin("tank").unwrap();
@@ -9,13 +9,13 @@ fn tank(n: f64) -> Scene {
     s
 }
 
-fn assert_stops(mut s: Scene, t_end: f64, cause_part: &str) {
+fn assert_stops(mut s: Scene, t_end: f64, class: FailureClass) {
     s.set_t_end(t_end).unwrap();
     let mut sim = Simulation::new(s).unwrap();
     match sim.advance_to(t_end) {
         Err(Error::Unstable { t, cause }) => {
             assert!(t > 0.0 && t < t_end, "t = {t}");
-            assert!(cause.contains(cause_part), "cause: {cause}");
+            assert_eq!(FailureClass::of(&cause), class, "cause: {cause}");
         }
         other => panic!("expected the solver to stop, got {other:?}"),
     }
@@ -46,7 +46,7 @@ fn cfl_beyond_the_rk4_limit_stops_with_a_density_error() {
     // Measured: the tank at H/Δx = 10 stops within 0.1 s for CFL ≥ 1.5.
     let mut s = tank(10.0);
     s.scheme.cfl = 3.0;
-    assert_stops(s, 1.0, "density deviation");
+    assert_stops(s, 1.0, FailureClass::DensityBound);
 }
 
 #[test]
@@ -73,7 +73,7 @@ fn a_well_posed_run_does_not_trip_the_detector() {
     assert!(sim.diagnostics().max_density_variation < 0.01);
 }
 
-use weirsph::stability::{
+use crate::studies::stability::{
     self, classify, Baseline, Case, Factor, FailureClass, Inaccuracy, Metrics, Outcome, Tolerances,
     Variant,
 };
@@ -143,36 +143,60 @@ fn without_density_diffusion_the_tank_is_noisier() {
 
 #[test]
 fn the_stop_cause_maps_to_its_class() {
+    let at = [0.1, 0.2];
     let cases = [
         (
-            "density deviation 25.0 % at (0.0833, 0.0164) exceeds the bound 10.0 %",
+            Instability::DensityBound {
+                deviation: 0.25,
+                bound: 0.1,
+                at,
+            },
             FailureClass::DensityBound,
+            "density deviation 25.0 % at (0.1000, 0.2000) exceeds the bound 10.0 %",
         ),
         (
-            "a fluid particle penetrated a wall at (2.1635, -0.0521)",
+            Instability::WallPenetration { at },
             FailureClass::WallPenetration,
+            "a fluid particle penetrated a wall at (0.1000, 0.2000)",
         ),
         (
-            "a fluid particle left the domain at (1.2000, 0.5000)",
+            Instability::LeftDomain { at },
             FailureClass::LeftDomain,
+            "a fluid particle left the domain at (0.1000, 0.2000)",
         ),
-        ("non-finite state of particle 17", FailureClass::NonFinite),
-        ("non-finite outflow particle", FailureClass::NonFinite),
-        ("time step is NaN", FailureClass::NonFinite),
         (
-            "particles clustered at (0.1, 0.2): more than 96 neighbours",
-            FailureClass::Clustered,
+            Instability::NonFiniteState { particle: Some(17) },
+            FailureClass::NonFinite,
+            "non-finite state of particle 17",
         ),
-        ("something new", FailureClass::Other),
+        (
+            Instability::NonFiniteState { particle: None },
+            FailureClass::NonFinite,
+            "non-finite outflow particle",
+        ),
+        (
+            Instability::TimeStep { dt: f64::NAN },
+            FailureClass::NonFinite,
+            "time step is NaN",
+        ),
+        (
+            Instability::Clustered {
+                at,
+                max_neighbours: 96,
+            },
+            FailureClass::Clustered,
+            "particles clustered at (0.1000, 0.2000): more than 96 neighbours",
+        ),
     ];
-    for (cause, class) in cases {
-        assert_eq!(FailureClass::from_cause(cause), class, "{cause}");
+    for (cause, class, text) in &cases {
+        assert_eq!(FailureClass::of(cause), *class, "{cause}");
+        assert_eq!(cause.to_string(), *text);
     }
     let m = Metrics::default();
     let t = tol();
     let stop = Error::Unstable {
         t: 0.5,
-        cause: cases[1].0.into(),
+        cause: cases[1].0.clone(),
     };
     assert_eq!(
         classify(Case::Weir, Some(&stop), &m, &t),

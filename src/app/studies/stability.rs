@@ -14,11 +14,11 @@
 //! passes to [`run`] (the CLI passes `stability_report::write_all`), so
 //! that the study does not depend on its reports.
 
-use crate::error::{Error, Result};
-use crate::scene::Scene;
-use crate::simulation::Simulation;
-use crate::sph::monaghan1994_eos::Eos;
-use crate::sph::particles::Kind;
+use weirsph::error::{Error, Instability, Result};
+use weirsph::scene::Scene;
+use weirsph::simulation::Simulation;
+use weirsph::sph::monaghan1994_eos::Eos;
+use weirsph::sph::particles::Kind;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -45,7 +45,7 @@ impl Case {
     pub fn scene(self) -> &'static str {
         match self {
             Case::Tank => "tank",
-            Case::Weir => crate::scene::PAPER_WEIR,
+            Case::Weir => weirsph::scene::PAPER_WEIR,
         }
     }
 }
@@ -240,39 +240,32 @@ impl Default for Metrics {
     }
 }
 
-/// The class of a solver stop, from the cause text of [`Error::Unstable`].
+/// The class of a solver stop ([`Error::Unstable`]'s [`Instability`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 pub enum FailureClass {
-    /// "density deviation … exceeds the bound".
+    /// The density deviation exceeded the bound.
     DensityBound,
-    /// "a fluid particle penetrated a wall".
+    /// A fluid particle penetrated a wall.
     WallPenetration,
-    /// "a fluid particle left the domain".
+    /// A fluid particle left the domain.
     LeftDomain,
-    /// "non-finite state …" or a non-finite time step (blow-up).
+    /// A non-finite state, time step or output (a blow-up).
     NonFinite,
-    /// "particles clustered …".
+    /// Particles clustered beyond the neighbour lists.
     Clustered,
-    /// A cause this mapping does not know.
-    Other,
 }
 
 impl FailureClass {
-    /// Maps the solver's cause text to its class.
-    pub fn from_cause(cause: &str) -> FailureClass {
-        let c = cause.to_ascii_lowercase();
-        if c.contains("density deviation") {
-            FailureClass::DensityBound
-        } else if c.contains("penetrated a wall") {
-            FailureClass::WallPenetration
-        } else if c.contains("left the domain") {
-            FailureClass::LeftDomain
-        } else if c.contains("non-finite") || c.contains("time step is") {
-            FailureClass::NonFinite
-        } else if c.contains("clustered") {
-            FailureClass::Clustered
-        } else {
-            FailureClass::Other
+    /// The class of a solver stop.
+    pub fn of(cause: &Instability) -> FailureClass {
+        match cause {
+            Instability::DensityBound { .. } => FailureClass::DensityBound,
+            Instability::WallPenetration { .. } => FailureClass::WallPenetration,
+            Instability::LeftDomain { .. } => FailureClass::LeftDomain,
+            Instability::NonFiniteState { .. }
+            | Instability::TimeStep { .. }
+            | Instability::NonFiniteOutput { .. } => FailureClass::NonFinite,
+            Instability::Clustered { .. } => FailureClass::Clustered,
         }
     }
 
@@ -284,7 +277,6 @@ impl FailureClass {
             FailureClass::LeftDomain => "left domain",
             FailureClass::NonFinite => "non-finite (blow-up)",
             FailureClass::Clustered => "clustered",
-            FailureClass::Other => "other",
         }
     }
 }
@@ -393,7 +385,7 @@ impl Tolerances {
 pub fn classify(case: Case, stop: Option<&Error>, m: &Metrics, tol: &Tolerances) -> Outcome {
     match stop {
         Some(Error::Unstable { cause, .. }) => {
-            return Outcome::Failed(FailureClass::from_cause(cause))
+            return Outcome::Failed(FailureClass::of(cause))
         }
         Some(Error::Scene { .. }) => return Outcome::Rejected,
         Some(e) => return Outcome::Bug(format!("unexpected error: {e}")),
@@ -564,7 +556,7 @@ pub fn simulate(case: Case, scene: Scene, b: &Baseline, threads: usize) -> Resul
         let k = acc_n as f64;
         let (level, head, q) = (acc_level / k, acc_head / k, acc_q / k);
         let (cd_sph, cd_law) = crate::weir_answer::discharge_coefficients(q, head, w.height, g);
-        m.level_error = (level - crate::reference::WEIR_LEVEL) / crate::reference::WEIR_LEVEL;
+        m.level_error = (level - crate::studies::reference::WEIR_LEVEL) / crate::studies::reference::WEIR_LEVEL;
         m.cd_error = (cd_sph - cd_law) / cd_law;
     }
     Ok(Trace {
@@ -621,7 +613,7 @@ pub fn run_one(v: &Variant, b: &Baseline, tol: &Tolerances, threads: usize) -> R
             rec.wall_s = tr.wall_s;
             if let Some(Error::Unstable { t, cause }) = &tr.stop {
                 rec.stop_t = Some(*t);
-                rec.cause = Some(cause.clone());
+                rec.cause = Some(cause.to_string());
             }
             rec.outcome = match tr.non_finite {
                 Some(msg) => Outcome::Bug(msg),

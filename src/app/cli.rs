@@ -3,9 +3,9 @@
 //! (`--threads 2.7` is refused), and `weirsph <verb> --help` describes the
 //! verb.
 
-use crate::error::{Error, Result};
+use weirsph::error::Result;
 use crate::runner::{self, RunOptions};
-use crate::scene::Scene;
+use weirsph::scene::Scene;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::ffi::OsString;
 use std::path::PathBuf;
@@ -90,7 +90,7 @@ struct Quiet {
 #[derive(Debug, Args)]
 struct RunArgs {
     /// Built-in scene name or a scene file (TOML)
-    #[arg(value_name = "SCENE|FILE.toml", default_value = crate::scene::DEFAULT_SCENE)]
+    #[arg(value_name = "SCENE|FILE.toml", default_value = weirsph::scene::DEFAULT_SCENE)]
     scene: String,
     /// Output folder [default: out/<scene>]
     #[arg(long, value_name = "DIR")]
@@ -361,7 +361,7 @@ fn validate(a: ValidateArgs) -> Result<()> {
     let out = out_or(&a.out, || {
         PathBuf::from("out").join(format!("validate-{case}"))
     });
-    let opts = crate::validate::ValidateOptions {
+    let opts = crate::studies::validate::ValidateOptions {
         out: out.clone(),
         h_over_dx: a.h_over_dx.map(|n| vec![n]),
         threads: a.threads.threads,
@@ -372,17 +372,17 @@ fn validate(a: ValidateArgs) -> Result<()> {
     };
     match a.case {
         Case::Tank => {
-            let rows = crate::validate::tank(&opts)?;
-            crate::validate::tank_final_states(rows[0].h_over_dx, a.t_end, &out)?;
+            let rows = crate::studies::validate::tank(&opts)?;
+            crate::studies::validate::tank_final_states(rows[0].h_over_dx, a.t_end, &out)?;
         }
         Case::Drain => {
-            crate::validate::drain(&opts)?;
+            crate::studies::validate::drain(&opts)?;
         }
         Case::Weir => {
-            crate::validate::weir(&opts)?;
+            crate::studies::validate::weir(&opts)?;
         }
         Case::WeirGate => {
-            crate::validate::weir_gate(&opts)?;
+            crate::studies::validate::weir_gate(&opts)?;
         }
     }
     eprintln!("validation outputs in {}", out.display());
@@ -390,7 +390,7 @@ fn validate(a: ValidateArgs) -> Result<()> {
 }
 
 fn bench(a: BenchArgs) -> Result<()> {
-    let mut o = crate::bench::BenchOptions::default();
+    let mut o = crate::studies::bench::BenchOptions::default();
     if let Some(out) = a.out {
         o.out = out;
     }
@@ -404,25 +404,25 @@ fn bench(a: BenchArgs) -> Result<()> {
         o.threads = vec![1, t];
         o.threads.dedup();
     }
-    crate::bench::run(&o)?;
+    crate::studies::bench::run(&o)?;
     eprintln!("bench outputs in {}", o.out.display());
     Ok(())
 }
 
 /// `sweep tank|drain|weir`: accuracy against cost.
 fn ladder_sweep(case: &str, a: LadderArgs) -> Result<()> {
-    let o = crate::sweep::SweepOptions {
+    let o = crate::studies::sweep::SweepOptions {
         out: out_or(&a.out.out, || {
             PathBuf::from("out").join(format!("sweep-{case}"))
         }),
         case: case.to_string(),
         ladder: a
             .ladder
-            .unwrap_or_else(|| crate::sweep::default_ladder(case)),
+            .unwrap_or_else(|| crate::studies::sweep::default_ladder(case)),
         t_end: a.t_end,
         threads: a.threads.threads,
     };
-    let rows = crate::sweep::run(&o)?;
+    let rows = crate::studies::sweep::run(&o)?;
     for r in rows {
         println!(
             "{} H/dx={} Pi={} error={:.4e} error2={:.4e} wall={:.1}s {}",
@@ -441,19 +441,19 @@ fn ladder_sweep(case: &str, a: LadderArgs) -> Result<()> {
 
 /// `sweep heads`: the rating curve.
 fn heads(a: HeadsArgs) -> Result<()> {
-    let o = crate::rating_curve::HeadsOptions {
+    let o = crate::studies::rating_curve::HeadsOptions {
         heads: a
             .heads
-            .unwrap_or_else(|| crate::rating_curve::DEFAULT_HEADS.to_vec()),
+            .unwrap_or_else(|| crate::studies::rating_curve::DEFAULT_HEADS.to_vec()),
         ladder: a
             .ladder
-            .unwrap_or_else(|| crate::rating_curve::DEFAULT_LADDER.to_vec()),
+            .unwrap_or_else(|| crate::studies::rating_curve::DEFAULT_LADDER.to_vec()),
         t_max: a.t_end,
         out: out_or(&a.out.out, || PathBuf::from("out/sweep-heads")),
         threads: a.threads.threads,
         progress: !a.quiet.quiet,
     };
-    let rows = crate::rating_curve::run(&o)?;
+    let rows = crate::studies::rating_curve::run(&o)?;
     for r in &rows {
         println!(
             "h/w={} H/dx={} head={:.4} q={:.4} Cd={:.4} (12)={:.4} err={:+.2}% settled={} t={:.1}s wall={:.1}s {}",
@@ -476,10 +476,10 @@ fn heads(a: HeadsArgs) -> Result<()> {
 
 /// `sweep envelope`: the robustness matrix.
 fn envelope(a: EnvelopeArgs) -> Result<()> {
-    let o = crate::envelope::EnvelopeOptions {
+    let o = crate::studies::envelope::EnvelopeOptions {
         heads: a
             .heads
-            .unwrap_or_else(|| crate::rating_curve::DEFAULT_HEADS.to_vec()),
+            .unwrap_or_else(|| crate::studies::rating_curve::DEFAULT_HEADS.to_vec()),
         ladder: a.ladder.unwrap_or_else(|| vec![10.0, 15.0, 20.0, 40.0]),
         t_steady: a.t_end,
         steady: !a.unsteady_only,
@@ -488,37 +488,37 @@ fn envelope(a: EnvelopeArgs) -> Result<()> {
         threads: a.threads.threads,
         progress: !a.quiet.quiet,
     };
-    let rows = crate::envelope::run(&o)?;
+    let rows = crate::studies::envelope::run(&o)?;
     let stopped = rows.iter().filter(|r| r.failure.is_some()).count();
     println!("{} runs, {} stopped", rows.len(), stopped);
-    print!("{}", crate::envelope::table(&rows, &o));
+    print!("{}", crate::studies::envelope::table(&rows, &o));
     eprintln!("sweep outputs in {}", o.out.display());
     Ok(())
 }
 
 /// `sweep domain`: case D on trimmed domains.
 fn domain(a: DomainArgs) -> Result<()> {
-    let o = crate::domain_study::DomainOptions {
+    let o = crate::studies::domain_study::DomainOptions {
         h_over_dx: a.h_over_dx,
         t_end: a.t_end,
         window: 1.0,
         out: out_or(&a.out.out, || PathBuf::from("out/sweep-domain")),
         threads: a.threads.threads,
     };
-    crate::domain_study::run(&Scene::builtin(crate::scene::PAPER_WEIR)?, &o)?;
+    crate::studies::domain_study::run(&Scene::builtin(weirsph::scene::PAPER_WEIR)?, &o)?;
     eprintln!("sweep outputs in {}", o.out.display());
     Ok(())
 }
 
 /// `sweep stability`: the stability matrix, then a one-line summary per outcome group.
 fn stability(a: StabilityArgs) -> Result<()> {
-    let o = crate::stability::StudyOptions {
+    let o = crate::studies::stability::StudyOptions {
         out: a.out,
         threads: a.threads,
         t_end: a.t_end,
         quick: a.quick,
     };
-    let rows = crate::stability::run(&o, &crate::stability_report::write_all)?;
+    let rows = crate::studies::stability::run(&o, &crate::studies::stability_report::write_all)?;
     for g in ["accurate", "inaccurate", "failed", "rejected"] {
         let n = rows.iter().filter(|r| r.outcome.group() == g).count();
         println!("{g}: {n}");
@@ -547,9 +547,9 @@ fn sweep(a: SweepArgs) -> Result<()> {
 }
 
 fn fmu(a: FmuArgs) -> Result<()> {
-    let out = out_or(&a.out, crate::fmu_package::default_output);
-    let lib = crate::fmu_package::default_cdylib()?;
-    crate::fmu_package::build_fmu(&out, &lib)?;
+    let out = out_or(&a.out, crate::fmu::package::default_output);
+    let lib = crate::fmu::package::default_cdylib()?;
+    crate::fmu::package::build_fmu(&out, &lib)?;
     println!("{}", out.display());
     Ok(())
 }
@@ -612,24 +612,22 @@ where
     }
 }
 
-/// Parses and runs a command line (without the program name) in-process.
-/// `--help` prints the verb's help and returns `Ok`; a command-line error
-/// is [`Error::Input`] with clap's message.
-pub fn main(args: &[String]) -> Result<()> {
-    match parse(args) {
-        Ok(cli) => execute(cli),
-        Err(e) if is_help(&e) => {
-            let _ = e.print();
-            Ok(())
-        }
-        Err(e) => Err(Error::Input(e.render().to_string())),
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use clap::CommandFactory;
+    use weirsph::Error;
+
+    /// Parses and runs a command line (without the program name)
+    /// in-process, as `entry` does: `--help` is `Ok`, a command-line error
+    /// is [`Error::Input`] with clap's message.
+    fn main(args: &[String]) -> Result<()> {
+        match parse(args) {
+            Ok(cli) => execute(cli),
+            Err(e) if is_help(&e) => Ok(()),
+            Err(e) => Err(Error::Input(e.render().to_string())),
+        }
+    }
 
     fn args(a: &[&str]) -> Vec<String> {
         a.iter().map(|s| s.to_string()).collect()

@@ -6,11 +6,11 @@
 //! deviation, the deepest wall contact and the head's range. Writes
 //! `envelope.csv`, `envelope.md` and `envelope.png`.
 
-use crate::error::{Error, Result};
-use crate::io::plot::{Chart, Series, Style, PALETTE};
-use crate::rating_curve::{self, W};
-use crate::scene::{rehbock_discharge, rehbock_head};
-use crate::Simulation;
+use weirsph::error::{Error, Result};
+use crate::plot::{Chart, Series, Style, PALETTE};
+use crate::studies::rating_curve::{self, W};
+use weirsph::scene::{rehbock_discharge, rehbock_head};
+use weirsph::Simulation;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -331,7 +331,7 @@ pub fn chart(rows: &[EnvelopeRow], opts: &EnvelopeOptions) -> Result<()> {
         );
     }
     let p = opts.out.join("envelope.png");
-    c.save_png(&p)
+    c.save(&p)
         .map_err(|e| Error::Io(format!("{}: {e}", p.display())))
 }
 

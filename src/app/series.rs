@@ -2,7 +2,7 @@
 //! loop records and what the studies (the weir's answer, the rating curve,
 //! the validation cases) read.
 
-use crate::simulation::{Diagnostics, Ledger, Outputs};
+use weirsph::simulation::{Diagnostics, Ledger, Outputs};
 
 /// One row of `series.csv`.
 #[derive(Clone, Debug, Default)]

@@ -6,12 +6,12 @@
 //! mean upper-nappe distance / h0 and the discharge-coefficient error
 //! against (12).
 
-use crate::error::{Error, Result};
-use crate::io::plot::{Chart, Series, Style, PALETTE};
-use crate::reference;
+use weirsph::error::{Error, Result};
+use crate::plot::{Chart, Series, Style, PALETTE};
+use crate::studies::reference;
 use crate::runner::{self, RunOptions};
-use crate::scene::Scene;
-use crate::validate::{self, ValidateOptions};
+use weirsph::scene::Scene;
+use crate::studies::validate::{self, ValidateOptions};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
@@ -196,7 +196,7 @@ pub fn run(opts: &SweepOptions) -> Result<Vec<SweepRow>> {
         .with_point_labels(sel.iter().map(|r| format!("{}", r.h_over_dx)).collect());
         c.add(s);
     }
-    c.save_png(&opts.out.join("sweep.png"))?;
+    c.save(&opts.out.join("sweep.png"))?;
     Ok(rows)
 }
 

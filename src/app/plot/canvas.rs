@@ -1,6 +1,9 @@
-//! Bounds-checked RGB raster with lines, discs, rectangles and bitmap text.
+//! Bounds-checked RGB raster with lines, discs, rectangles and bitmap text,
+//! which records the same drawing as SVG elements (for figures that go into
+//! reports): rectangles, circles, lines (with their dashes) and text in a
+//! monospace font sized to the bitmap font's cell, clipped as the raster is.
 
-use super::super::font5x7;
+use super::font5x7;
 use super::WHITE;
 
 /// Width in pixels of `s` drawn at font scale `k`.
@@ -23,6 +26,23 @@ pub(super) struct Canvas {
     pub(super) buf: Vec<u8>,
     /// Inclusive clip rectangle (x0, y0, x1, y1).
     pub(super) clip: (i64, i64, i64, i64),
+    /// The SVG elements drawn so far.
+    svg: String,
+    /// The clip rectangles the SVG elements refer to (`clip{k}`).
+    clips: Vec<(i64, i64, i64, i64)>,
+}
+
+/// `rgb(r,g,b)` of a colour.
+fn rgb(c: [u8; 3]) -> String {
+    format!("rgb({},{},{})", c[0], c[1], c[2])
+}
+
+/// Text escaped for XML.
+fn xml_text(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
 }
 
 impl Canvas {
@@ -33,7 +53,49 @@ impl Canvas {
             h,
             buf,
             clip: (0, 0, w - 1, h - 1),
+            svg: String::new(),
+            clips: Vec::new(),
         }
+    }
+
+    /// Appends an SVG element (`<tag attrs/>` or, with `text`, an element
+    /// with content), clipped like the raster if a clip is set.
+    fn emit(&mut self, tag: &str, attrs: &str, text: Option<&str>) {
+        use std::fmt::Write;
+        let clip = if self.clip == (0, 0, self.w - 1, self.h - 1) {
+            String::new()
+        } else {
+            let k = match self.clips.iter().position(|c| *c == self.clip) {
+                Some(k) => k,
+                None => {
+                    self.clips.push(self.clip);
+                    self.clips.len() - 1
+                }
+            };
+            format!(" clip-path=\"url(#clip{k})\"")
+        };
+        let _ = match text {
+            Some(t) => writeln!(self.svg, "<{tag} {attrs}{clip}>{}</{tag}>", xml_text(t)),
+            None => writeln!(self.svg, "<{tag} {attrs}{clip}/>"),
+        };
+    }
+
+    /// The drawing as an SVG document of the raster's size.
+    pub(super) fn to_svg(&self) -> String {
+        let mut defs = String::new();
+        for (k, &(x0, y0, x1, y1)) in self.clips.iter().enumerate() {
+            defs.push_str(&format!(
+                "<clipPath id=\"clip{k}\"><rect x=\"{x0}\" y=\"{y0}\" width=\"{}\" height=\"{}\"/></clipPath>\n",
+                x1 - x0 + 1,
+                y1 - y0 + 1
+            ));
+        }
+        format!(
+            "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\">\n<defs>\n{defs}</defs>\n<rect width=\"{w}\" height=\"{h}\" fill=\"white\"/>\n{}</svg>\n",
+            self.svg,
+            w = self.w,
+            h = self.h
+        )
     }
 
     pub(super) fn set(&mut self, x: i64, y: i64, c: [u8; 3]) {
@@ -54,6 +116,18 @@ impl Canvas {
 
     /// Fills the inclusive rectangle spanned by two corners.
     pub(super) fn fill(&mut self, xa: i64, ya: i64, xb: i64, yb: i64, c: [u8; 3]) {
+        self.emit(
+            "rect",
+            &format!(
+                "x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"{}\"",
+                xa.min(xb),
+                ya.min(yb),
+                (xb - xa).abs() + 1,
+                (yb - ya).abs() + 1,
+                rgb(c)
+            ),
+            None,
+        );
         let (x0, x1) = (xa.min(xb).max(-1), xa.max(xb).min(self.w));
         let (y0, y1) = (ya.min(yb).max(-1), ya.max(yb).min(self.h));
         for y in y0..=y1 {
@@ -72,6 +146,17 @@ impl Canvas {
     }
 
     pub(super) fn disk(&mut self, cx: i64, cy: i64, r: i64, c: [u8; 3]) {
+        self.emit(
+            "circle",
+            &format!(
+                "cx=\"{}\" cy=\"{}\" r=\"{}\" fill=\"{}\"",
+                cx as f64 + 0.5,
+                cy as f64 + 0.5,
+                r as f64 + 0.5,
+                rgb(c)
+            ),
+            None,
+        );
         for dy in -r..=r {
             for dx in -r..=r {
                 if dx * dx + dy * dy <= r * r + r {
@@ -81,8 +166,9 @@ impl Canvas {
         }
     }
 
-    /// Round brush of diameter `w` pixels centred on (x, y).
-    pub(super) fn brush(&mut self, x: i64, y: i64, w: u32, c: [u8; 3]) {
+    /// Round brush of diameter `w` pixels centred on (x, y) (raster only:
+    /// the SVG line is one element).
+    fn brush(&mut self, x: i64, y: i64, w: u32, c: [u8; 3]) {
         let w = w.max(1) as i64;
         let off = (w - 1) as f64 / 2.0;
         let r2 = (w * w) as f64 / 4.0 + 0.5;
@@ -114,6 +200,25 @@ impl Canvas {
         let Some((a, b)) = clip_segment(a, b, rect) else {
             return;
         };
+        let dasharray = match dash {
+            Some((on, off)) => format!(
+                " stroke-dasharray=\"{on} {off}\" stroke-dashoffset=\"{}\"",
+                *phase % (on + off)
+            ),
+            None => String::new(),
+        };
+        self.emit(
+            "line",
+            &format!(
+                "x1=\"{:.1}\" y1=\"{:.1}\" x2=\"{:.1}\" y2=\"{:.1}\" stroke=\"{}\" stroke-width=\"{w}\" stroke-linecap=\"round\"{dasharray}",
+                a.0 + 0.5,
+                a.1 + 0.5,
+                b.0 + 0.5,
+                b.1 + 0.5,
+                rgb(c)
+            ),
+            None,
+        );
         let (mut x, mut y) = (a.0.round() as i64, a.1.round() as i64);
         let (xe, ye) = (b.0.round() as i64, b.1.round() as i64);
         let (dx, dy) = ((xe - x).abs(), -(ye - y).abs());
@@ -145,12 +250,33 @@ impl Canvas {
 
     /// Draws `s` with its top-left corner at (x, y), font scale `k`.
     pub(super) fn text(&mut self, x: i64, y: i64, s: &str, k: i64, c: [u8; 3]) {
+        self.svg_text(&format!("translate({x},{y})"), s, k, c);
         self.glyphs(s, k, c, |gx, gy| (x + gx, y + gy));
+    }
+
+    /// The SVG text element of [`Self::text`] and [`Self::text_up`]: a
+    /// monospace font whose advance (0.6 em) is the bitmap font's, on the
+    /// baseline 7 font pixels below the top, in the frame `transform`.
+    fn svg_text(&mut self, transform: &str, s: &str, k: i64, c: [u8; 3]) {
+        if s.is_empty() {
+            return;
+        }
+        let em = font5x7::ADVANCE as f64 * k as f64 / 0.6;
+        self.emit(
+            "text",
+            &format!(
+                "transform=\"{transform}\" y=\"{}\" font-family=\"DejaVu Sans Mono, Menlo, Consolas, monospace\" font-size=\"{em:.1}\" fill=\"{}\" xml:space=\"preserve\"",
+                7 * k,
+                rgb(c)
+            ),
+            Some(s),
+        );
     }
 
     /// Draws `s` rotated 90° anticlockwise (reading upwards), starting at
     /// (x, y) = bottom-left corner of the rotated text.
     pub(super) fn text_up(&mut self, x: i64, y: i64, s: &str, k: i64, c: [u8; 3]) {
+        self.svg_text(&format!("translate({x},{y}) rotate(-90)"), s, k, c);
         self.glyphs(s, k, c, |gx, gy| (x + gy, y - gx));
     }
 

@@ -7,12 +7,12 @@
 //! resolution labelled with its wall time) and `heads_cost.png` (|Cd error|
 //! against wall time).
 
-use crate::error::{Error, Result};
-use crate::io::plot::{Chart, Series, Style, PALETTE};
+use weirsph::error::{Error, Result};
+use crate::plot::{Chart, Series, Style, PALETTE};
 use crate::runner::{self, Sample};
-use crate::scene::{rehbock_discharge, Scene};
+use weirsph::scene::{rehbock_discharge, Scene};
 use crate::weir_answer::{self, WeirAnswer};
-use crate::Simulation;
+use weirsph::Simulation;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -357,7 +357,7 @@ pub fn charts(rows: &[HeadRow], opts: &HeadsOptions) -> Result<()> {
     for (chart, name) in [(c, "heads.png"), (cost, "heads_cost.png")] {
         let p = opts.out.join(name);
         chart
-            .save_png(&p)
+            .save(&p)
             .map_err(|e| Error::Io(format!("{}: {e}", p.display())))?;
     }
     Ok(())

@@ -8,14 +8,12 @@
 //!
 //! Letters with descenders (`g p q y µ ρ`) are stored with their x-height
 //! body in rows 0..=4 and must be drawn
-//! [`DESCENT`](crate::io::font5x7::DESCENT) rows lower than other glyphs
-//! (see [`descent`](crate::io::font5x7::descent)), so text occupies
-//! `GLYPH_H + DESCENT` rows.
+//! [`DESCENT`](crate::plot::font5x7::DESCENT) rows lower than other glyphs
+//! (see [`descent`](crate::plot::font5x7::descent)), so text occupies
+//! 7 + `DESCENT` rows.
 
 /// Glyph width in font pixels.
 pub const GLYPH_W: u32 = 5;
-/// Glyph height in font pixels.
-pub const GLYPH_H: u32 = 7;
 /// Horizontal advance per character in font pixels (glyph plus 1 px gap).
 pub const ADVANCE: u32 = 6;
 /// Extra rows below the baseline used by descender glyphs.
@@ -162,6 +160,7 @@ pub fn descent(c: char) -> u32 {
     }
 }
 
+#[cfg(test)]
 /// Returns `true` if `c` has its own glyph (is not drawn as `?`).
 pub fn has_glyph(c: char) -> bool {
     (32..127).contains(&(c as u32)) || EXTRA.iter().any(|(e, _)| *e == c)

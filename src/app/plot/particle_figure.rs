@@ -1,10 +1,10 @@
 //! The particle figure of a run: the fluid coloured by pressure over the
-//! walls and buffers, drawn from a [`crate::Simulation`] (used by `run`
+//! walls and buffers, drawn from a [`weirsph::Simulation`] (used by `run`
 //! and by the validation cases).
 
-use crate::error::{Error, Result};
-use crate::io::plot::FieldPlot;
-use crate::sph::particles::Kind;
+use weirsph::error::{Error, Result};
+use crate::plot::FieldPlot;
+use weirsph::sph::particles::Kind;
 use std::path::Path;
 
 /// Wall particles' colour in the particle figures.
@@ -17,11 +17,12 @@ pub const BUFFER_COLOR: [u8; 3] = [200, 200, 200];
 /// plate, gate) dark grey and the inflow and outflow buffers light grey
 /// beneath it.
 pub fn fluid_pressure_png(
-    sim: &crate::Simulation,
+    sim: &mut weirsph::Simulation,
     p_scale: f64,
     title: &str,
     path: &Path,
 ) -> Result<()> {
+    sim.evaluate_fields()?;
     let p = sim.particles();
     let of = |keep: &dyn Fn(Kind) -> bool| -> (Vec<f64>, Vec<f64>) {
         (0..p.len())
@@ -43,6 +44,6 @@ pub fn fluid_pressure_png(
     fp.solid_points(&wx, &wz, WALL_COLOR, 2);
     fp.solid_points(&bx, &bz, BUFFER_COLOR, 2);
     fp.points(&x, &z, &v, 2);
-    fp.save_png(path)
+    fp.save(path)
         .map_err(|e| Error::Io(format!("{}: {e}", path.display())))
 }

@@ -5,6 +5,7 @@
 
 use std::path::Path;
 
+#[cfg(test)]
 /// The eight-byte PNG file signature.
 pub const PNG_SIGNATURE: [u8; 8] = [0x89, b'P', b'N', b'G', 0x0D, 0x0A, 0x1A, 0x0A];
 
@@ -36,6 +37,7 @@ fn exact(width: u32, height: u32, rgb: &[u8]) -> std::borrow::Cow<'_, [u8]> {
     }
 }
 
+#[cfg(test)]
 /// Encodes an 8-bit RGB image as a PNG file in memory.
 ///
 /// `rgb` holds `width * height` pixels, row-major from the top-left, three
