@@ -73,9 +73,10 @@ fn a_well_posed_run_does_not_trip_the_detector() {
     assert!(sim.diagnostics().max_density_variation < 0.01);
 }
 
+use crate::studies::stability::classify::{FailureClass, Inaccuracy};
+use crate::studies::stability::runs::{run_one, simulate};
 use crate::studies::stability::{
-    self, classify, Baseline, Case, Factor, FailureClass, Inaccuracy, Metrics, Outcome, Tolerances,
-    Variant,
+    self, classify, Baseline, Case, Factor, Metrics, Outcome, Tolerances, Variant,
 };
 
 fn coarse(h_over_dx: f64, t_end: f64) -> Baseline {
@@ -98,7 +99,7 @@ fn a_run_past_the_limit_is_classified_as_the_solvers_failure_with_finite_metrics
         factor: Factor::Cfl,
         value: 3.0,
     };
-    let r = stability::run_one(&v, &coarse(10.0, 1.0), &tol(), 1);
+    let r = run_one(&v, &coarse(10.0, 1.0), &tol(), 1);
     assert_eq!(
         r.outcome,
         Outcome::Failed(FailureClass::DensityBound),
@@ -129,7 +130,7 @@ fn without_density_diffusion_the_tank_is_noisier() {
         };
         let b = coarse(10.0, 1.5);
         let s = stability::scene_for(&v, &b).unwrap();
-        let tr = stability::simulate(Case::Tank, s, &b, 1).unwrap();
+        let tr = simulate(Case::Tank, s, &b, 1).unwrap();
         assert!(tr.stop.is_none() && tr.non_finite.is_none(), "{tr:?}");
         tr.metrics.pressure_noise
     };
@@ -275,7 +276,7 @@ fn a_sound_speed_below_the_still_columns_compression_is_rejected_up_front() {
         factor: Factor::C0Factor,
         value: 0.8,
     };
-    let r = stability::run_one(&v, &stability::baseline(Case::Weir, true), &tol(), 1);
+    let r = run_one(&v, &stability::baseline(Case::Weir, true), &tol(), 1);
     assert_eq!(r.outcome, Outcome::Rejected);
     assert_eq!(r.steps, 0);
     assert!(
