@@ -14,8 +14,10 @@ const WEIR: &str = include_str!("../../examples/scenes/weir.toml");
 
 const WEIR_PAPER: &str = include_str!("../../examples/scenes/weir-paper.toml");
 
+const DAMBREAK: &str = include_str!("../../examples/scenes/dambreak.toml");
+
 /// Names of the embedded scenes.
-pub const BUILTIN: &[&str] = &["weir", "tank", "drain", "weir-gate", "weir-paper"];
+pub const BUILTIN: &[&str] = &["weir", "tank", "drain", "weir-gate", "weir-paper", "dambreak"];
 
 /// The built-in scene with case D on the paper's full domain (what
 /// `validate weir` and the domain study start from).
@@ -33,6 +35,7 @@ impl Scene {
             "weir-gate" => WEIR_GATE,
             "weir" => WEIR,
             "weir-paper" => WEIR_PAPER,
+            "dambreak" => DAMBREAK,
             _ => {
                 return Err(Error::Input(format!(
                     "no built-in scene `{name}` (built-in: {})",
