@@ -1,20 +1,52 @@
 #!/usr/bin/env bash
 # Builds the FMI 2.0 Co-Simulation FMU: target/fmu/weirsph.fmu
 #   fmu/build.sh [OUT.fmu]
-# Runs `cargo build --release`, then packages target/release/libweirsph.so
-# with `weirsph fmu --out OUT` (falls back to the package_fmu example while
-# the CLI verb is not wired).
+#   WEIRSPH_PLATFORMS=linux64,win64 fmu/build.sh [OUT.fmu]
+# Runs `cargo build --release` (and, for win64, `cargo build --release
+# --lib --target x86_64-pc-windows-gnu`, linked by MinGW-w64 as set in
+# .cargo/config.toml), then packages the libraries with
+# `weirsph fmu --out OUT --platforms LIST` (WEIRSPH_PLATFORMS, default
+# linux64; falls back to the package_fmu example while the CLI verb is not
+# wired). If a requested platform cannot be built, it says what to
+# install, still writes the linux64 FMU, and exits 1.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 TARGET="${CARGO_TARGET_DIR:-target}"
 OUT="${1:-$TARGET/fmu/weirsph.fmu}"
+PLATFORMS="${WEIRSPH_PLATFORMS:-linux64}"
+WIN_TRIPLE=x86_64-pc-windows-gnu
 cargo build --release --quiet
-if "$TARGET/release/weirsph" fmu --out "$OUT" 2>"$TARGET/fmu-cli.err"; then
-  :
-elif grep -qE "unknown verb|unrecognized subcommand" "$TARGET/fmu-cli.err"; then
-  cargo run --release --quiet --example package_fmu -- --out "$OUT" \
-    --cdylib "$TARGET/release/libweirsph.so"
-else
-  cat "$TARGET/fmu-cli.err" >&2
+
+package() { # PLATFORMS
+  if "$TARGET/release/weirsph" fmu --out "$OUT" --platforms "$1" 2>"$TARGET/fmu-cli.err"; then
+    :
+  elif grep -qE "unknown verb|unrecognized subcommand|unexpected argument" "$TARGET/fmu-cli.err" \
+    && [ "$1" = linux64 ]; then
+    cargo run --release --quiet --example package_fmu -- --out "$OUT" \
+      --cdylib "$TARGET/release/libweirsph.so"
+  else
+    cat "$TARGET/fmu-cli.err" >&2
+    return 1
+  fi
+}
+
+win64_failed=""
+case ",$PLATFORMS," in
+  *,win64,*)
+    if ! command -v x86_64-w64-mingw32-gcc > /dev/null \
+      || [ ! -d "$(rustc --print sysroot)/lib/rustlib/$WIN_TRIPLE" ]; then
+      win64_failed="the MinGW-w64 toolchain is missing"
+    elif ! cargo build --release --quiet --lib --target "$WIN_TRIPLE"; then
+      win64_failed="cargo build --release --lib --target $WIN_TRIPLE failed"
+    fi
+    ;;
+esac
+if [ -n "$win64_failed" ]; then
+  echo "fmu/build.sh: win64: $win64_failed. Install it with" >&2
+  echo "  rustup target add $WIN_TRIPLE && apt-get install gcc-mingw-w64-x86-64   (or tests/win64/setup.sh)" >&2
+  echo "then build with: cargo build --release --lib --target $WIN_TRIPLE (or WEIRSPH_PLATFORMS=$PLATFORMS fmu/build.sh)" >&2
+  package linux64
+  echo "fmu/build.sh: wrote $OUT for linux64 only" >&2
   exit 1
 fi
+package "$PLATFORMS"

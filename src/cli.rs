@@ -312,6 +312,9 @@ struct FmuArgs {
     /// Where to write the FMU [default: target/fmu/weirsph.fmu, under CARGO_TARGET_DIR if set]
     #[arg(long, value_name = "PATH")]
     out: Option<PathBuf>,
+    /// Platforms to package, e.g. linux64,win64 [default: this one and those whose libraries are built]
+    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    platforms: Vec<crate::fmu_platforms::Platform>,
 }
 
 /// `--out` or `default`.
@@ -548,9 +551,10 @@ fn sweep(a: SweepArgs) -> Result<()> {
 
 fn fmu(a: FmuArgs) -> Result<()> {
     let out = out_or(&a.out, crate::fmu_package::default_output);
-    let lib = crate::fmu_package::default_cdylib()?;
-    crate::fmu_package::build_fmu(&out, &lib)?;
-    println!("{}", out.display());
+    let binaries = crate::fmu_platforms::for_cli(&a.platforms)?;
+    crate::fmu_package::build_fmu_for(&out, &binaries)?;
+    let names: Vec<&str> = binaries.iter().map(|b| b.platform.name()).collect();
+    println!("{} ({})", out.display(), names.join(", "));
     Ok(())
 }
 
@@ -680,6 +684,7 @@ mod tests {
             "sweep stability --quick --t-end 1 --out s",
             "fmu",
             "fmu --out x.fmu",
+            "fmu --platforms linux64,win64",
         ] {
             if let Err(e) = parse(line.split_whitespace()) {
                 panic!("`{line}`: {e}");
@@ -721,6 +726,7 @@ mod tests {
             "run --steady-only",
             "bench --quiet",
             "fmu --threads 2",
+            "fmu --platforms linux64,win32",
             "sweep tank --heads 0.2",
             "sweep envelope --steady-only --unsteady-only",
         ] {

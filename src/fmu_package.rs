@@ -9,6 +9,7 @@
 use crate::error::{Error, Result};
 use crate::ffi::model_description::{guid, model_description_xml, variables_html_table};
 use crate::ffi::{default_scene, default_scene_name, MODEL_IDENTIFIER};
+use crate::fmu_platforms::{check_library, Binary, Platform};
 use crate::io::zip::ZipWriter;
 use std::path::{Path, PathBuf};
 
@@ -75,30 +76,36 @@ pub fn documentation_html() -> Result<String> {
 }
 
 /// Builds the FMU at `out` (parent folders are created) from the shared
-/// library `cdylib` (the crate's `cdylib`, e.g. `target/release/libweirsph.so`;
-/// build it with `cargo build --release`).
+/// library `cdylib` of this build's platform (the crate's `cdylib`, e.g.
+/// `target/release/libweirsph.so`; build it with `cargo build --release`).
 pub fn build_fmu(out: &Path, cdylib: &Path) -> Result<()> {
-    let lib = std::fs::read(cdylib).map_err(|e| {
-        Error::Io(format!(
-            "{}: {e} (build the shared library first: cargo build --release)",
-            cdylib.display()
-        ))
+    let host = Platform::host().ok_or_else(|| {
+        Error::Io(format!("{}: no FMI platform for this build", platform().0))
     })?;
-    let exported = lib
-        .windows(b"fmi2Instantiate".len())
-        .any(|w| w == b"fmi2Instantiate");
-    if !exported {
-        return Err(Error::Io(format!(
-            "{} does not export fmi2Instantiate: not the weirsph shared library",
-            cdylib.display()
-        )));
+    build_fmu_for(
+        out,
+        &[Binary {
+            platform: host,
+            path: cdylib.to_path_buf(),
+        }],
+    )
+}
+
+/// Builds the FMU at `out` with one library per platform, each checked
+/// ([`crate::fmu_platforms::check_library`]); nothing is written if one
+/// is missing or wrong.
+pub fn build_fmu_for(out: &Path, binaries: &[Binary]) -> Result<()> {
+    let mut libs = Vec::new();
+    for b in binaries {
+        libs.push((b.platform, check_library(b.platform, &b.path)?));
     }
-    let (plat, ext) = platform();
     let mut z = ZipWriter::new();
     z.add_file("modelDescription.xml", model_description_xml()?.as_bytes());
     z.add_dir("binaries");
-    z.add_dir(&format!("binaries/{plat}"));
-    z.add_file(&format!("binaries/{plat}/{MODEL_IDENTIFIER}.{ext}"), &lib);
+    for (plat, lib) in &libs {
+        z.add_dir(&format!("binaries/{}", plat.name()));
+        z.add_file(&plat.fmu_path(), lib);
+    }
     z.add_dir("resources");
     z.add_file(
         "resources/scene.toml",

@@ -21,6 +21,7 @@ pub mod envelope;
 pub mod error;
 pub mod ffi;
 pub mod fmu_package;
+pub mod fmu_platforms;
 pub mod io;
 pub mod rating_curve;
 pub mod reference;

@@ -427,6 +427,29 @@ pub fn fluid_rates_block(v: &PairView, prm: &Params, first: usize, out: &mut [Ra
     }
 }
 
+/// The code path [`fluid_rates_block`] runs on this CPU: `avx512`, `avx2`,
+/// `avx` or `baseline`. Logged at initialization, so that runs on two
+/// platforms can be checked to have taken the same one.
+pub fn simd_path() -> &'static str {
+    ["baseline", "avx", "avx2", "avx512"][simd_level()]
+}
+
+/// The index into [`simd_path`]'s names of the target the run-time
+/// dispatch picks: the same target list as [`fluid_rates_block`], so the
+/// same choice.
+#[multiversion(targets(
+    "x86_64+avx512f+avx512dq+avx512vl+avx2+avx",
+    "x86_64+avx2+avx",
+    "x86_64+avx"
+))]
+fn simd_level() -> usize {
+    let t = multiversion::target::selected_target!();
+    ["avx", "avx2", "avx512f"]
+        .iter()
+        .filter(|f| t.supports_feature_str(f))
+        .count()
+}
+
 /// Pressure extrapolation for a wall or inflow-buffer particle `i`, the
 /// hydrostatic form (11): returns `(Σ_f (p_f + ρ_f g (z_f − z_i)) W V_f, Σ_f W V_f)`
 /// over fluid neighbours f; the caller divides (and decides what an empty

@@ -358,10 +358,11 @@ pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Sta
             inst.phase = Phase::StepComplete;
             if let Some(sim) = inst.model.simulation() {
                 let msg = format!(
-                    "initialized: scene `{}`, dx = {} m, {} threads",
+                    "initialized: scene `{}`, dx = {} m, {} threads, SIMD path {}",
                     sim.scene().name,
                     sim.dx(),
-                    sim.threads()
+                    sim.threads(),
+                    crate::sph::operators::simd_path()
                 );
                 inst.info(&msg);
             }
