@@ -79,9 +79,8 @@ pub fn documentation_html() -> Result<String> {
 /// library `cdylib` of this build's platform (the crate's `cdylib`, e.g.
 /// `target/release/libweirsph.so`; build it with `cargo build --release`).
 pub fn build_fmu(out: &Path, cdylib: &Path) -> Result<()> {
-    let host = Platform::host().ok_or_else(|| {
-        Error::Io(format!("{}: no FMI platform for this build", platform().0))
-    })?;
+    let host = Platform::host()
+        .ok_or_else(|| Error::Io(format!("{}: no FMI platform for this build", platform().0)))?;
     build_fmu_for(
         out,
         &[Binary {
@@ -145,6 +144,28 @@ mod tests {
         ] {
             assert!(text.contains(name), "{name}");
         }
+        let dll = dir.join("fake.dll");
+        std::fs::write(&dll, b"MZ...fmi2Instantiate...").unwrap();
+        let both = [
+            Binary {
+                platform: Platform::Linux64,
+                path: fake.clone(),
+            },
+            Binary {
+                platform: Platform::Win64,
+                path: dll.clone(),
+            },
+        ];
+        build_fmu_for(&out, &both).unwrap();
+        let text = String::from_utf8_lossy(&std::fs::read(&out).unwrap()).into_owned();
+        assert!(text.contains("binaries/linux64/weirsph.so"));
+        assert!(text.contains("binaries/win64/weirsph.dll"));
+        let swapped = [Binary {
+            platform: Platform::Win64,
+            path: fake.clone(),
+        }];
+        assert!(build_fmu_for(&out, &swapped).is_err(), "an ELF file is no dll");
+        assert!(String::from_utf8_lossy(&std::fs::read(&out).unwrap()).contains("win64"));
         std::fs::write(&fake, b"nothing").unwrap();
         assert!(build_fmu(&out, &fake).is_err());
         assert!(build_fmu(&out, &dir.join("missing.so")).is_err());

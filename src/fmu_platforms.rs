@@ -173,9 +173,7 @@ pub fn binaries(platforms: &[Platform], target_dir: &Path) -> Result<Vec<Binary>
 pub fn default_platforms(target_dir: &Path) -> (Vec<Platform>, Vec<String>) {
     let host = Platform::host().unwrap_or(Platform::Linux64);
     let host_lib = host.library_in(target_dir);
-    let host_time = std::fs::metadata(&host_lib)
-        .and_then(|m| m.modified())
-        .ok();
+    let host_time = std::fs::metadata(&host_lib).and_then(|m| m.modified()).ok();
     let mut platforms = vec![host];
     let mut notes = Vec::new();
     for p in Platform::ALL.into_iter().filter(|&p| p != host) {

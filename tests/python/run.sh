@@ -5,8 +5,13 @@
 #   2. the FMU (fmu/build.sh: cargo build --release + packaging),
 #   3. the C example (gcc), run, and run under valgrind --leak-check=full
 #      when valgrind is installed,
-#   4. the ctypes example,
-#   5. pytest tests/python (fmpy), extra arguments are passed to pytest.
+#   4. the FMI 2.0 conformance client tests/c/fmi2_client.c (gcc, against
+#      fmpy's FMI 2.0 headers, tests/c/run.sh), then the same client and the
+#      win64 FMU binary under wine, compared bit for bit (tests/win64/run.sh;
+#      skipped with one line when MinGW-w64, the rust target or wine is
+#      missing: tests/win64/setup.sh installs them),
+#   5. the ctypes example,
+#   6. pytest tests/python (fmpy), extra arguments are passed to pytest.
 # Usage: tests/python/run.sh [PYTEST_ARGS...]
 set -euo pipefail
 ROOT="$(cd "$(dirname "$0")/../.." && pwd)"
@@ -41,6 +46,12 @@ if command -v valgrind > /dev/null; then
 else
   step "valgrind not installed: skipping the leak check of the C example"
 fi
+
+step "FMI 2.0 conformance client (C, native)"
+bash tests/c/run.sh "$FMU" "$PY" "$TARGET/c/fmi2"
+
+step "win64 FMU under wine"
+bash tests/win64/run.sh "$PY"
 
 step "ctypes example"
 "$PY" examples/python/ctypes_example.py --lib "$TARGET/release/libweirsph.so" | tail -n 3
