@@ -21,7 +21,7 @@ run: $(PROGRAM)
 	$(PROGRAM) $(ARGS)
 
 valgrind: $(PROGRAM)
-	valgrind --leak-check=full --error-exitcode=1 --suppressions=valgrind.supp $(PROGRAM) $(ARGS)
+	valgrind --leak-check=full --num-callers=50 --error-exitcode=1 --suppressions=valgrind.supp $(PROGRAM) $(ARGS)
 
 clean:
 	rm -f $(PROGRAM)

@@ -40,7 +40,7 @@ make -s -C examples/c build LIBDIR="$TARGET/release" OUT="$TARGET/c"
 tail -n 4 "$TARGET/c/weirsph_example.log"
 if command -v valgrind > /dev/null; then
   step "C example under valgrind"
-  valgrind --quiet --leak-check=full --error-exitcode=1 \
+  valgrind --quiet --leak-check=full --num-callers=50 --error-exitcode=1 \
     --suppressions=examples/c/valgrind.supp "$TARGET/c/weirsph_example" > /dev/null
   echo "valgrind: no leaks, no errors"
 else
