@@ -164,7 +164,10 @@ mod tests {
             platform: Platform::Win64,
             path: fake.clone(),
         }];
-        assert!(build_fmu_for(&out, &swapped).is_err(), "an ELF file is no dll");
+        assert!(
+            build_fmu_for(&out, &swapped).is_err(),
+            "an ELF file is no dll"
+        );
         assert!(String::from_utf8_lossy(&std::fs::read(&out).unwrap()).contains("win64"));
         std::fs::write(&fake, b"nothing").unwrap();
         assert!(build_fmu(&out, &fake).is_err());
