@@ -315,6 +315,9 @@ struct FmuArgs {
     /// Where to write the FMU [default: target/fmu/weirsph.fmu, under CARGO_TARGET_DIR if set]
     #[arg(long, value_name = "PATH")]
     out: Option<PathBuf>,
+    /// Platforms to package, e.g. linux64,win64 [default: this one and those whose libraries are built]
+    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    platforms: Vec<crate::fmu::platforms::Platform>,
 }
 
 fn execute(cli: Cli) -> Result<()> {
@@ -441,6 +444,7 @@ mod tests {
             "sweep stability --quick --t-end 1 --out s",
             "fmu",
             "fmu --out x.fmu",
+            "fmu --platforms linux64,win64",
         ] {
             if let Err(e) = parse(line.split_whitespace()) {
                 panic!("`{line}`: {e}");
@@ -482,6 +486,7 @@ mod tests {
             "run --steady-only",
             "bench --quiet",
             "fmu --threads 2",
+            "fmu --platforms linux64,win32",
             "sweep tank --heads 0.2",
             "sweep envelope --steady-only --unsteady-only",
         ] {

@@ -236,8 +236,9 @@ pub(super) fn sweep(a: SweepArgs) -> Result<()> {
 
 pub(super) fn fmu(a: FmuArgs) -> Result<()> {
     let out = out_or(&a.out, crate::fmu::package::default_output);
-    let lib = crate::fmu::package::default_cdylib()?;
-    crate::fmu::package::build_fmu(&out, &lib)?;
-    println!("{}", out.display());
+    let binaries = crate::fmu::platforms::for_cli(&a.platforms)?;
+    crate::fmu::package::build_fmu_for(&out, &binaries)?;
+    let names: Vec<&str> = binaries.iter().map(|b| b.platform.name()).collect();
+    println!("{} ({})", out.display(), names.join(", "));
     Ok(())
 }

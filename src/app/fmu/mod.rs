@@ -2,4 +2,5 @@
 //! the deflated ZIP writer in [`zip`].
 
 pub mod package;
+pub mod platforms;
 pub mod zip;
