@@ -9,7 +9,7 @@
 use weirsph::error::{Error, Result};
 use weirsph::ffi::model_description::{guid, model_description_xml, variables_html_table};
 use weirsph::ffi::{default_scene, default_scene_name, MODEL_IDENTIFIER};
-use crate::fmu::platforms::{check_library, Binary, Platform};
+use crate::fmu::platforms::{check_library, Binary};
 use crate::fmu::zip::ZipWriter;
 use std::path::{Path, PathBuf};
 
@@ -80,7 +80,7 @@ pub fn documentation_html() -> Result<String> {
 /// `target/release/libweirsph.so`; build it with `cargo build --release`).
 #[cfg(test)]
 pub fn build_fmu(out: &Path, cdylib: &Path) -> Result<()> {
-    let host = Platform::host()
+    let host = crate::fmu::platforms::Platform::host()
         .ok_or_else(|| Error::Io(format!("{}: no FMI platform for this build", platform().0)))?;
     build_fmu_for(
         out,
