@@ -37,4 +37,4 @@ pub mod weir_answer;
 
 pub use error::{Error, Result};
 pub use scene::Scene;
-pub use simulation::{Diagnostics, Ledger, Outputs, Simulation, StepInfo};
+pub use simulation::{Diagnostics, Ledger, Outputs, PlateLoads, Simulation, StepInfo};

@@ -26,6 +26,8 @@ mod open;
 mod outputs;
 mod passes;
 mod persistence;
+mod plate;
+pub use plate::PlateLoads;
 mod setup;
 pub mod state;
 #[cfg(test)]

@@ -93,7 +93,7 @@ impl Simulation {
     }
 
     /// Evaluates a point operator on the current, derived state.
-    fn at_points<T>(
+    pub(super) fn at_points<T>(
         &mut self,
         pts: &[(f64, f64)],
         op: impl Fn(&View, &Params, f64, f64) -> T,
