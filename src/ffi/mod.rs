@@ -17,10 +17,13 @@
 //! `unsafe_op_in_unsafe_fn`, so an `unsafe fn`'s body is not one).
 #![warn(clippy::undocumented_unsafe_blocks)]
 
+pub mod arrays;
 pub mod c_api;
 pub mod fmi2;
+pub mod fmi3;
 pub mod model;
 pub mod model_description;
+pub(crate) mod seal;
 pub mod variables;
 
 use crate::error::Result;

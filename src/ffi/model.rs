@@ -27,6 +27,8 @@ use crate::scene::{Probe, Scene};
 use crate::simulation::Simulation;
 use std::path::{Path, PathBuf};
 
+#[path = "model_arrays.rs"]
+mod arrays;
 #[path = "model_state.rs"]
 mod state;
 
@@ -63,6 +65,11 @@ pub struct Model {
     low_head: bool,
     /// The declared range of each row of [`VARIABLES`] ([`Var::range`]).
     ranges: Vec<(Option<f64>, Option<f64>)>,
+    /// The values of [`super::arrays::ARRAYS`], row by row.
+    arrays: Vec<Vec<f64>>,
+    /// Whether [`Model::arrays`] are those of the simulation's state
+    /// (false after a restore until next read).
+    arrays_current: bool,
 }
 
 fn input_err(msg: impl Into<String>) -> Error {
@@ -101,6 +108,8 @@ impl Model {
             warnings: Vec::new(),
             low_head: false,
             ranges,
+            arrays: vec![Vec::new(); super::arrays::ARRAYS.len()],
+            arrays_current: false,
         })
     }
 
@@ -263,6 +272,7 @@ impl Model {
         }
         self.sim = Some(sim);
         self.dirty = false;
+        self.arrays_current = false;
         self.time = self.start_time;
         self.inflow = Inflow::Unknown;
         self.applied = None;
@@ -460,6 +470,8 @@ impl Model {
         ];
         let (vol_in, vol_out, _) = sim.cumulative_volumes();
         new.extend([(Role::InflowVolume, vol_in), (Role::OutflowVolume, vol_out)]);
+        let (force, moment) = self.refresh_arrays()?;
+        new.extend([(Role::PlateForce, force), (Role::PlateMoment, moment)]);
         for k in 0..PROBE_SLOTS {
             new.push((
                 Role::ProbePressure(k),

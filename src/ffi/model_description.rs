@@ -23,7 +23,15 @@ pub const LOG_CATEGORIES: &[(&str, &str)] = &[
     ("logInfo", "Progress: initialization, state save/restore"),
 ];
 
-const GUID_PLACEHOLDER: &str = "@GUID@";
+/// Stands for the GUID (instantiation token) while it is computed.
+pub(crate) const GUID_PLACEHOLDER: &str = "@GUID@";
+
+/// The rows of [`VARIABLES`] FMI 2.0 has: all but the structural
+/// parameters (FMI 3.0 only; they are the last rows, so the FMI 2.0
+/// indices are the table's).
+pub fn fmi2_variables() -> impl Iterator<Item = &'static super::variables::Var> {
+    VARIABLES.iter().filter(|v| !v.is_structural())
+}
 
 /// Escapes text for an XML attribute or element.
 pub fn xml_escape(s: &str) -> String {
@@ -51,32 +59,13 @@ fn fnv1a(seed: u64, data: &[u8]) -> u64 {
     h
 }
 
-fn description_with(guid: &str) -> Result<String> {
-    let scene = default_scene()?;
-    let name = default_scene_name();
+/// `<UnitDefinitions>` of `units`, `<LogCategories>` and
+/// `<DefaultExperiment>`: the same in the FMI 2.0 and 3.0 descriptions.
+pub(crate) fn units_categories_experiment(units: &[(&str, [i32; 3])]) -> String {
     let mut x = String::new();
     let (t0, t1, dt) = DEFAULT_EXPERIMENT;
-    x.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
-    x.push_str(&format!(
-        "<fmiModelDescription fmiVersion=\"2.0\" modelName=\"{MODEL_IDENTIFIER}\" guid=\"{guid}\"\n  \
-         description=\"{}\"\n  version=\"{}\" generationTool=\"weirsph {}\"\n  \
-         variableNamingConvention=\"flat\" numberOfEventIndicators=\"0\">\n",
-        xml_escape(&format!(
-            "2-D SPH flow over a sharp-crested weir (default scene: {name})"
-        )),
-        env!("CARGO_PKG_VERSION"),
-        env!("CARGO_PKG_VERSION"),
-    ));
-    x.push_str(&format!(
-        "  <CoSimulation modelIdentifier=\"{MODEL_IDENTIFIER}\" needsExecutionTool=\"false\"\n    \
-         canHandleVariableCommunicationStepSize=\"true\" canInterpolateInputs=\"false\"\n    \
-         maxOutputDerivativeOrder=\"0\" canRunAsynchronuously=\"false\"\n    \
-         canBeInstantiatedOnlyOncePerProcess=\"false\" canNotUseMemoryManagementFunctions=\"true\"\n    \
-         canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\"\n    \
-         providesDirectionalDerivative=\"false\"/>\n"
-    ));
     x.push_str("  <UnitDefinitions>\n");
-    for (n, [kg, m, s]) in UNITS {
+    for (n, [kg, m, s]) in units {
         let mut b = String::new();
         for (k, e) in [("kg", kg), ("m", m), ("s", s)] {
             if *e != 0 {
@@ -99,8 +88,35 @@ fn description_with(guid: &str) -> Result<String> {
     x.push_str(&format!(
         "  <DefaultExperiment startTime=\"{t0:?}\" stopTime=\"{t1:?}\" stepSize=\"{dt:?}\"/>\n"
     ));
+    x
+}
+
+fn description_with(guid: &str) -> Result<String> {
+    let scene = default_scene()?;
+    let name = default_scene_name();
+    let mut x = String::new();
+    x.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+    x.push_str(&format!(
+        "<fmiModelDescription fmiVersion=\"2.0\" modelName=\"{MODEL_IDENTIFIER}\" guid=\"{guid}\"\n  \
+         description=\"{}\"\n  version=\"{}\" generationTool=\"weirsph {}\"\n  \
+         variableNamingConvention=\"flat\" numberOfEventIndicators=\"0\">\n",
+        xml_escape(&format!(
+            "2-D SPH flow over a sharp-crested weir (default scene: {name})"
+        )),
+        env!("CARGO_PKG_VERSION"),
+        env!("CARGO_PKG_VERSION"),
+    ));
+    x.push_str(&format!(
+        "  <CoSimulation modelIdentifier=\"{MODEL_IDENTIFIER}\" needsExecutionTool=\"false\"\n    \
+         canHandleVariableCommunicationStepSize=\"true\" canInterpolateInputs=\"false\"\n    \
+         maxOutputDerivativeOrder=\"0\" canRunAsynchronuously=\"false\"\n    \
+         canBeInstantiatedOnlyOncePerProcess=\"false\" canNotUseMemoryManagementFunctions=\"true\"\n    \
+         canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\"\n    \
+         providesDirectionalDerivative=\"false\"/>\n"
+    ));
+    x.push_str(&units_categories_experiment(UNITS));
     x.push_str("  <ModelVariables>\n");
-    for (i, v) in VARIABLES.iter().enumerate() {
+    for (i, v) in fmi2_variables().enumerate() {
         x.push_str(&format!(
             "    <!-- index {} -->\n    <ScalarVariable name=\"{}\" valueReference=\"{}\" causality=\"{}\" variability=\"{}\"\n      description=\"{}\">\n",
             i + 1,
@@ -138,8 +154,7 @@ fn description_with(guid: &str) -> Result<String> {
     }
     x.push_str("  </ModelVariables>\n  <ModelStructure>\n    <Outputs>\n");
     let index = |pred: &dyn Fn(Causality) -> bool| -> Vec<usize> {
-        VARIABLES
-            .iter()
+        fmi2_variables()
             .enumerate()
             .filter(|(_, v)| pred(v.causality))
             .map(|(i, _)| i + 1)
@@ -158,17 +173,21 @@ fn description_with(guid: &str) -> Result<String> {
 
 /// The GUID: a 128-bit hash of the model description (without the GUID).
 pub fn guid() -> Result<String> {
-    let x = description_with(GUID_PLACEHOLDER)?;
+    Ok(token_of(&description_with(GUID_PLACEHOLDER)?))
+}
+
+/// A 128-bit hash of `x`, formatted as a GUID `{8-4-4-4-12}`.
+pub(crate) fn token_of(x: &str) -> String {
     let a = fnv1a(0xcbf2_9ce4_8422_2325, x.as_bytes());
     let b = fnv1a(0x6c62_272e_07bb_0142, x.as_bytes());
-    Ok(format!(
+    format!(
         "{{{:08x}-{:04x}-{:04x}-{:04x}-{:012x}}}",
         a >> 32,
         (a >> 16) & 0xffff,
         a & 0xffff,
         b >> 48,
         b & 0xffff_ffff_ffff
-    ))
+    )
 }
 
 /// The complete `modelDescription.xml`.
@@ -221,10 +240,13 @@ mod tests {
         assert!(x.contains(&format!("guid=\"{g}\"")));
         assert_eq!(x, model_description_xml().unwrap());
         assert_eq!(g.len(), 38);
-        for v in VARIABLES {
+        for v in fmi2_variables() {
             assert!(x.contains(&format!("name=\"{}\"", v.name)));
         }
-        assert_eq!(x.matches("<ScalarVariable").count(), VARIABLES.len());
-        assert_eq!(x.matches("</ScalarVariable>").count(), VARIABLES.len());
+        let n = fmi2_variables().count();
+        assert_eq!(n, VARIABLES.len() - 2);
+        assert!(!x.contains("n_face"));
+        assert_eq!(x.matches("<ScalarVariable").count(), n);
+        assert_eq!(x.matches("</ScalarVariable>").count(), n);
     }
 }

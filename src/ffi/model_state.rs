@@ -125,6 +125,7 @@ impl Model {
         // values in force is a no-op otherwise).
         let _ = (has_applied, q, h);
         self.applied = None;
+        self.arrays_current = false;
         Ok(())
     }
 }

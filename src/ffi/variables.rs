@@ -164,6 +164,14 @@ pub enum Role {
     HasInflow,
     /// Particle spacing Δx (m).
     Dx,
+    /// `PlateLoads::force` (N/m).
+    PlateForce,
+    /// `PlateLoads::moment` (N·m/m).
+    PlateMoment,
+    /// Structural parameter: points of the face pressure array (FMI 3.0).
+    NFace,
+    /// Structural parameter: stations of the surface array (FMI 3.0).
+    NSurface,
 }
 
 /// One scalar variable.
@@ -243,7 +251,8 @@ const Q: Option<&str> = Some("m2/s");
 const PA: Option<&str> = Some("Pa");
 
 /// The table. Value references: inputs 0.., outputs 100.., parameters
-/// 200.., probe positions 300.., calculated parameters 400...
+/// 200.., probe positions 300.., calculated parameters 400.., structural
+/// parameters (FMI 3.0) 500.. (arrays: [`super::arrays::ARRAYS`]).
 #[rustfmt::skip]
 pub const VARIABLES: &[Var] = &[
     ranged(var(0, "q_in", R::QIn, Real, Input, Continuous, Q,
@@ -299,6 +308,14 @@ pub const VARIABLES: &[Var] = &[
     var(400, "has_inflow", R::HasInflow, Boolean, Calc, Fixed, None,
         "Whether the scene has an inflow boundary, i.e. whether q_in and h_in act"),
     var(401, "dx", R::Dx, Real, Calc, Fixed, M, "Particle spacing"),
+    var(112, "plate_force", R::PlateForce, Real, Output, Continuous, Some("N/m"),
+        "Horizontal force per unit width on the weir plate's upstream face (positive downstream), the integral of the pressure from the bed to the crest sampled half a spacing upstream of the face; 0 without a weir"),
+    var(113, "plate_moment", R::PlateMoment, Real, Output, Continuous, Some("N.m/m"),
+        "Overturning moment per unit width about the weir plate's foot, the integral of the face pressure times the height above the bed; 0 without a weir"),
+    ranged(var(500, "n_face", R::NFace, Integer, Parameter, Fixed, None,
+        "Structural parameter (FMI 3.0 only): number of points of p_face, the midpoints of equal segments from the bed to the crest"), 1.0, 1024.0),
+    ranged(var(501, "n_surface", R::NSurface, Integer, Parameter, Fixed, None,
+        "Structural parameter (FMI 3.0 only): number of stations of surface_z, evenly from the head gauge to the plate's upstream face"), 1.0, 1024.0),
 ];
 
 /// Units used by the table: (name, SI base-unit exponents kg, m, s).
@@ -307,7 +324,14 @@ pub const UNITS: &[(&str, [i32; 3])] = &[
     ("m2", [0, 2, 0]),
     ("m2/s", [0, 2, -1]),
     ("Pa", [1, -1, -2]),
+    ("N/m", [1, 0, -2]),
+    ("N.m/m", [1, 1, -2]),
 ];
+
+/// Default of `n_face`.
+pub const DEFAULT_N_FACE: i32 = 16;
+/// Default of `n_surface`.
+pub const DEFAULT_N_SURFACE: i32 = 8;
 
 /// Position in [`VARIABLES`] of a value reference.
 pub fn index_of(vr: u32) -> Option<usize> {
@@ -371,6 +395,8 @@ impl Var {
             R::HOverDx => Value::Real(DEFAULT_H_OVER_DX),
             R::HydrostaticCorrection => Value::Boolean(default_scene.scheme.hydrostatic_correction),
             R::Threads => Value::Integer(1),
+            R::NFace => Value::Integer(DEFAULT_N_FACE),
+            R::NSurface => Value::Integer(DEFAULT_N_SURFACE),
             R::WeirHeight | R::WeirX | R::FlumeLength => Value::Real(0.0),
             R::ProbeX(k) => Value::Real(probe(k).map_or(0.0, |p| p.x)),
             R::ProbeZ(k) => Value::Real(probe(k).map_or(0.0, |p| p.z)),
@@ -386,6 +412,12 @@ impl Var {
             VarType::Boolean => Value::Boolean(false),
             VarType::String => Value::String(String::new()),
         }
+    }
+
+    /// Whether it is a structural parameter (an array size): FMI 3.0
+    /// only, neither in the FMI 2.0 description nor settable through FMI 2.0.
+    pub fn is_structural(&self) -> bool {
+        matches!(self.role, Role::NFace | Role::NSurface)
     }
 
     /// Whether the importer may set it in the given phase.

@@ -342,7 +342,7 @@ impl Instance {
 
     /// The table row of a value reference of type `ty`, readable now.
     fn lookup(&self, func: &str, vr: fmi2ValueReference, ty: &str) -> Result<usize, fmi2Status> {
-        let Some(i) = index_of(vr) else {
+        let Some(i) = index_of(vr).filter(|&i| !VARIABLES[i].is_structural()) else {
             return Err(self.error(&format!("{func}: unknown value reference {vr}")));
         };
         let v = &VARIABLES[i];

@@ -42,7 +42,7 @@
 //! corrupted or truncated bytes.
 #![allow(non_snake_case, clippy::missing_safety_doc)]
 
-mod instance;
+pub(crate) mod instance;
 pub mod state;
 pub mod types;
 

@@ -11,78 +11,24 @@ use crate::ffi::model::Model;
 use std::ffi::c_int;
 use std::ptr;
 
-/// Tags the bytes of a sealed FMU state ([`seal`]).
+/// Tags the bytes of a sealed FMI 2.0 FMU state ([`seal`]).
 const SEAL_MAGIC: &[u8; 8] = b"WSPHFMI2";
-/// Format version of sealed FMU states; bump it when the layout of the
-/// seal or of [`Model::save`] changes.
-pub const STATE_FORMAT_VERSION: u32 = 1;
-/// magic, version, phase, payload length.
-const SEAL_HEAD: usize = 8 + 4 + 4 + 8;
-/// The checksum after the payload.
-const SEAL_TAIL: usize = 8;
+pub use crate::ffi::seal::{fnv1a64, STATE_FORMAT_VERSION};
 
-/// FNV-1a 64 of `bytes` (the checksum of a sealed state).
-pub fn fnv1a64(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
-        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
-    })
-}
-
-/// The bytes of an FMU state (what fmi2SerializeFMUstate writes):
-/// `WSPHFMI2`, the format version (u32 LE), the phase the state was taken
-/// in (u32 LE), the length (u64 LE) of the model's state bytes
-/// ([`Model::save`]), those bytes, and the FNV-1a 64 (u64 LE) of
-/// everything before it.
+/// The bytes of an FMU state (what fmi2SerializeFMUstate writes): the
+/// phase the state was taken in and the model's state bytes
+/// ([`Model::save`]), sealed by [`crate::ffi::seal::seal`] with `WSPHFMI2`.
 pub(crate) fn seal(phase: Phase, model: &[u8]) -> Vec<u8> {
-    let mut out = Vec::with_capacity(SEAL_HEAD + model.len() + SEAL_TAIL);
-    out.extend_from_slice(SEAL_MAGIC);
-    out.extend_from_slice(&STATE_FORMAT_VERSION.to_le_bytes());
-    out.extend_from_slice(&u32::from(phase as u8).to_le_bytes());
-    out.extend_from_slice(&(model.len() as u64).to_le_bytes());
-    out.extend_from_slice(model);
-    let sum = fnv1a64(&out);
-    out.extend_from_slice(&sum.to_le_bytes());
-    out
+    crate::ffi::seal::seal(SEAL_MAGIC, phase as u8, model)
 }
 
 /// The phase and the model's state bytes of [`seal`]ed bytes; an error
 /// for anything else (another format or version, truncated, padded,
 /// corrupted).
 pub(crate) fn unseal(bytes: &[u8]) -> Result<(Phase, &[u8]), String> {
-    let n = bytes.len();
-    if n < SEAL_HEAD + SEAL_TAIL {
-        return Err(format!("truncated FMU state ({n} bytes)"));
-    }
-    if &bytes[..8] != SEAL_MAGIC {
-        return Err("not a weirsph FMI 2.0 FMU state".into());
-    }
-    let u32_at = |i: usize| u32::from_le_bytes(bytes[i..i + 4].try_into().expect("4 bytes"));
-    let version = u32_at(8);
-    if version != STATE_FORMAT_VERSION {
-        return Err(format!(
-            "FMU state format version {version}; this FMU reads version {STATE_FORMAT_VERSION}"
-        ));
-    }
-    let len = u64::from_le_bytes(bytes[16..24].try_into().expect("8 bytes"));
-    let expected = usize::try_from(len)
-        .ok()
-        .and_then(|l| l.checked_add(SEAL_HEAD + SEAL_TAIL));
-    if expected != Some(n) {
-        return Err(format!(
-            "FMU state of {n} bytes, its header says {} (truncated or padded)",
-            len.saturating_add((SEAL_HEAD + SEAL_TAIL) as u64)
-        ));
-    }
-    let (body, tail) = bytes.split_at(n - SEAL_TAIL);
-    let sum = u64::from_le_bytes(tail.try_into().expect("8 bytes"));
-    if fnv1a64(body) != sum {
-        return Err("FMU state checksum mismatch (corrupted bytes)".into());
-    }
-    let phase = u8::try_from(u32_at(12))
-        .ok()
-        .and_then(Phase::from_u8)
-        .ok_or("bad phase in the FMU state")?;
-    Ok((phase, &body[SEAL_HEAD..]))
+    let (phase, body) = crate::ffi::seal::unseal(SEAL_MAGIC, "FMI 2.0", bytes)?;
+    let phase = Phase::from_u8(phase).ok_or("bad phase in the FMU state")?;
+    Ok((phase, body))
 }
 
 /// Not supported (fmi2DoStep is synchronous): fmi2Error, and not allowed
