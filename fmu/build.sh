@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Builds the FMI 2.0 Co-Simulation FMU: target/fmu/weirsph.fmu
+# Builds the FMI 2.0 Co-Simulation FMU target/fmu/weirsph.fmu and, beside it,
+# the FMI 3.0 one target/fmu/weirsph-fmi3.fmu (OUT.fmu → OUT-fmi3.fmu).
 #   fmu/build.sh [OUT.fmu]
 # Runs `cargo build --release`, then packages target/release/libweirsph.so
 # with `weirsph fmu --out OUT` (falls back to the package_fmu example while

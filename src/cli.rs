@@ -551,6 +551,9 @@ fn fmu(a: FmuArgs) -> Result<()> {
     let lib = crate::fmu_package::default_cdylib()?;
     crate::fmu_package::build_fmu(&out, &lib)?;
     println!("{}", out.display());
+    let out3 = crate::fmu_package::fmi3_output(&out);
+    crate::fmu_package::build_fmu3(&out3, &lib)?;
+    println!("{}", out3.display());
     Ok(())
 }
 

@@ -116,6 +116,47 @@ pub fn build_fmu(out: &Path, cdylib: &Path) -> Result<()> {
     Ok(())
 }
 
+/// The FMI 3.0 FMU beside an FMI 2.0 one: `x.fmu` → `x-fmi3.fmu`.
+pub fn fmi3_output(fmi2_out: &Path) -> PathBuf {
+    let stem = fmi2_out.file_stem().and_then(|s| s.to_str()).unwrap_or(MODEL_IDENTIFIER);
+    fmi2_out.with_file_name(format!("{stem}-fmi3.fmu"))
+}
+
+/// Builds the FMI 3.0 Co-Simulation FMU at `out` from the same cdylib
+/// (it exports both `fmi2*` and `fmi3*`): the FMI 3.0
+/// `modelDescription.xml` ([`crate::ffi::fmi3::model_description`]), the
+/// library as `binaries/<arch>-<os>/weirsph.<ext>` (FMI 3.0 platform
+/// tuple, e.g. `x86_64-linux`) and `resources/scene.toml`.
+pub fn build_fmu3(out: &Path, cdylib: &Path) -> Result<()> {
+    use crate::ffi::fmi3::model_description::model_description_xml as xml3;
+    let lib = std::fs::read(cdylib).map_err(|e| Error::Io(format!("{}: {e}", cdylib.display())))?;
+    let symbol = b"fmi3InstantiateCoSimulation";
+    if !lib.windows(symbol.len()).any(|w| w == symbol) {
+        return Err(Error::Io(format!(
+            "{} does not export fmi3InstantiateCoSimulation",
+            cdylib.display()
+        )));
+    }
+    let (_, ext) = platform();
+    let os = match std::env::consts::OS {
+        "macos" => "darwin",
+        os => os,
+    };
+    let tuple = format!("{}-{os}", std::env::consts::ARCH);
+    let mut z = ZipWriter::new();
+    z.add_file("modelDescription.xml", xml3()?.as_bytes());
+    z.add_dir("binaries");
+    z.add_dir(&format!("binaries/{tuple}"));
+    z.add_file(&format!("binaries/{tuple}/{MODEL_IDENTIFIER}.{ext}"), &lib);
+    z.add_dir("resources");
+    z.add_file("resources/scene.toml", default_scene()?.to_toml_string().as_bytes());
+    let bytes = z.finish();
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| Error::Io(format!("{}: {e}", dir.display())))?;
+    }
+    std::fs::write(out, &bytes).map_err(|e| Error::Io(format!("{}: {e}", out.display())))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -142,6 +183,16 @@ mod tests {
         assert!(build_fmu(&out, &fake).is_err());
         assert!(build_fmu(&out, &dir.join("missing.so")).is_err());
         assert!(!documentation_html().unwrap().contains("{{"));
+        // FMI 3.0: needs the fmi3 symbols; the FMI 3.0 platform tuple.
+        let out3 = fmi3_output(&out);
+        assert_eq!(out3.file_name().unwrap(), "x-fmi3.fmu");
+        std::fs::write(&fake, b"\x7fELF...fmi2Instantiate...").unwrap();
+        assert!(build_fmu3(&out3, &fake).is_err());
+        std::fs::write(&fake, b"\x7fELF...fmi3InstantiateCoSimulation...").unwrap();
+        build_fmu3(&out3, &fake).unwrap();
+        let text = String::from_utf8_lossy(&std::fs::read(&out3).unwrap()).into_owned();
+        assert!(text.contains("fmiVersion=\"3.0\""));
+        assert!(text.contains(&format!("binaries/{}-", std::env::consts::ARCH)));
         std::fs::remove_dir_all(&dir).ok();
     }
 }

@@ -225,6 +225,19 @@ pub fn variables_html_table() -> Result<String> {
             xml_escape(v.description)
         ));
     }
+    for a in super::arrays::ARRAYS {
+        let size = VARIABLES.iter().find(|v| v.role == a.size).map_or("", |v| v.name);
+        h.push_str(&format!(
+            "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>Float64[{size}] \
+             (FMI 3.0 only)</td><td>{}</td><td>(calculated)</td><td></td><td></td><td>{}</td></tr>\n",
+            a.name,
+            a.vr,
+            a.causality.as_str(),
+            a.variability.as_str(),
+            a.unit,
+            xml_escape(a.description)
+        ));
+    }
     h.push_str("</table>\n");
     Ok(h)
 }

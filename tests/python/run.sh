@@ -2,7 +2,10 @@
 # End-to-end tests of the FMU and the C API:
 #   1. a Python venv at .venv with fmpy, pytest, numpy (created on first use;
 #      matplotlib is optional),
-#   2. the FMU (fmu/build.sh: cargo build --release + packaging),
+#   2. the FMUs (fmu/build.sh: cargo build --release + packaging of the
+#      FMI 2.0 weirsph.fmu and the FMI 3.0 weirsph-fmi3.fmu),
+#   2b. the FMI 3.0 C client tests/c/fmi3_client.c (gcc, against fmpy's
+#      official FMI 3.0 headers) on the unpacked FMI 3.0 FMU,
 #   3. the C example (gcc), run, and run under valgrind --leak-check=full
 #      when valgrind is installed,
 #   4. the ctypes example,
@@ -16,6 +19,7 @@ case "$TARGET" in /*) ;; *) TARGET="$ROOT/$TARGET" ;; esac
 VENV="${WEIRSPH_VENV:-$ROOT/.venv}"
 PY="$VENV/bin/python"
 FMU="$TARGET/fmu/weirsph.fmu"
+FMU3="$TARGET/fmu/weirsph-fmi3.fmu"
 
 step() { printf '\n== %s\n' "$*"; }
 
@@ -27,6 +31,17 @@ step "Python environment ($VENV)"
 
 step "FMU"
 fmu/build.sh "$FMU"
+
+step "FMI 3.0 C client"
+UNPACKED="$TARGET/fmi3_unpacked"
+rm -rf "$UNPACKED"
+"$PY" -c "import sys, zipfile; zipfile.ZipFile(sys.argv[1]).extractall(sys.argv[2])" "$FMU3" "$UNPACKED"
+HEADERS="$("$PY" -c 'import fmpy, os; print(os.path.join(os.path.dirname(fmpy.__file__), "c-code"))')"
+mkdir -p "$TARGET/c"
+gcc -std=c11 -Wall -Wextra -Werror -O1 -I"$HEADERS" tests/c/fmi3_client.c \
+  -o "$TARGET/c/fmi3_client" -ldl -lm
+"$TARGET/c/fmi3_client" "$UNPACKED" 2> "$TARGET/c/fmi3_client.log" \
+  || { cat "$TARGET/c/fmi3_client.log"; exit 1; }
 
 step "C example"
 make -s -C examples/c build LIBDIR="$TARGET/release" OUT="$TARGET/c"
@@ -46,4 +61,4 @@ step "ctypes example"
 "$PY" examples/python/ctypes_example.py --lib "$TARGET/release/libweirsph.so" | tail -n 3
 
 step "pytest (fmpy)"
-WEIRSPH_FMU="$FMU" "$PY" -m pytest -q -p no:cacheprovider tests/python "$@"
+WEIRSPH_FMU="$FMU" WEIRSPH_FMU3="$FMU3" "$PY" -m pytest -q -p no:cacheprovider tests/python "$@"
