@@ -118,7 +118,10 @@ pub fn build_fmu(out: &Path, cdylib: &Path) -> Result<()> {
 
 /// The FMI 3.0 FMU beside an FMI 2.0 one: `x.fmu` → `x-fmi3.fmu`.
 pub fn fmi3_output(fmi2_out: &Path) -> PathBuf {
-    let stem = fmi2_out.file_stem().and_then(|s| s.to_str()).unwrap_or(MODEL_IDENTIFIER);
+    let stem = fmi2_out
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or(MODEL_IDENTIFIER);
     fmi2_out.with_file_name(format!("{stem}-fmi3.fmu"))
 }
 
@@ -149,7 +152,10 @@ pub fn build_fmu3(out: &Path, cdylib: &Path) -> Result<()> {
     z.add_dir(&format!("binaries/{tuple}"));
     z.add_file(&format!("binaries/{tuple}/{MODEL_IDENTIFIER}.{ext}"), &lib);
     z.add_dir("resources");
-    z.add_file("resources/scene.toml", default_scene()?.to_toml_string().as_bytes());
+    z.add_file(
+        "resources/scene.toml",
+        default_scene()?.to_toml_string().as_bytes(),
+    );
     let bytes = z.finish();
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| Error::Io(format!("{}: {e}", dir.display())))?;

@@ -110,7 +110,11 @@ fn still_water_loads_the_plate_hydrostatically() {
     // 16 points: within the rule's error at the kink at the surface).
     let dz = 0.4 / 16.0;
     let f16: f64 = l.p_face.iter().sum::<f64>() * dz;
-    assert!((f16 - l.force).abs() < 0.02 * f_exact, "{f16} vs {}", l.force);
+    assert!(
+        (f16 - l.force).abs() < 0.02 * f_exact,
+        "{f16} vs {}",
+        l.force
+    );
     // The surface stations see the still level H (within Δx/2).
     let xs = sim.surface_stations(8);
     assert_eq!(xs.len(), 8);

@@ -109,6 +109,33 @@ pub(crate) unsafe fn write_c_buf(buf: *mut c_char, len: usize, msg: &str) {
     }
 }
 
+/// fmi2/fmi3SetDebugLogging: switches the categories named by the C
+/// strings `cats` (every category but errors, which are always logged, when
+/// there are none) in `enabled` (indexed like
+/// [`model_description::LOG_CATEGORIES`]).
+///
+/// # Safety
+/// Each of `cats` is NULL or a NUL-terminated string alive for the call.
+pub(crate) unsafe fn enable_categories(
+    enabled: &mut [bool; 3],
+    on: bool,
+    cats: &[*const c_char],
+) -> std::result::Result<(), String> {
+    if cats.is_empty() {
+        *enabled = [true, on, on];
+    }
+    for &cat in cats {
+        // SAFETY: NULL or NUL-terminated, alive during the call (contract).
+        let name = unsafe { c_str(cat, "category") }?;
+        let i = model_description::LOG_CATEGORIES
+            .iter()
+            .position(|(n, _)| *n == name)
+            .ok_or_else(|| format!("unknown category `{name}`"))?;
+        enabled[i] = on;
+    }
+    Ok(())
+}
+
 /// Keeps this shared library mapped until the process exits, even when the
 /// importer `dlclose`s it (fmpy does on fmi2FreeInstance): worker threads
 /// of a just-dropped thread pool may still be running code from it.

@@ -53,7 +53,12 @@ impl Model {
             .zip(ARRAYS)
             .find(|(v, _)| v.iter().any(|x| !x.is_finite()))
             .map(|(_, a)| a.name)
-            .or_else(|| scalars.iter().any(|x| !x.is_finite()).then_some("plate loads"));
+            .or_else(|| {
+                scalars
+                    .iter()
+                    .any(|x| !x.is_finite())
+                    .then_some("plate loads")
+            });
         if let Some(name) = bad {
             return Err(Error::Unstable {
                 t: sim.time(),

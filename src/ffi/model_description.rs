@@ -226,7 +226,10 @@ pub fn variables_html_table() -> Result<String> {
         ));
     }
     for a in super::arrays::ARRAYS {
-        let size = VARIABLES.iter().find(|v| v.role == a.size).map_or("", |v| v.name);
+        let size = VARIABLES
+            .iter()
+            .find(|v| v.role == a.size)
+            .map_or("", |v| v.name);
         h.push_str(&format!(
             "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>Float64[{size}] \
              (FMI 3.0 only)</td><td>{}</td><td>(calculated)</td><td></td><td></td><td>{}</td></tr>\n",

@@ -192,6 +192,26 @@ impl FmuState {
     }
 }
 
+/// The index in `states` of the state the handle `s` points to (handles
+/// are only compared with the boxes' addresses, never dereferenced).
+#[allow(clippy::vec_box)]
+pub(crate) fn state_index(states: &[Box<FmuState>], s: *mut std::ffi::c_void) -> Option<usize> {
+    let p = s.cast::<FmuState>().cast_const();
+    states.iter().position(|b| std::ptr::eq(&**b, p))
+}
+
+/// Keeps `state` in `states`; returns its handle for the importer (the
+/// box's address, stable while the vector grows).
+#[allow(clippy::vec_box)]
+pub(crate) fn track(
+    states: &mut Vec<Box<FmuState>>,
+    state: Box<FmuState>,
+) -> *mut std::ffi::c_void {
+    states.push(state);
+    let b = states.last_mut().expect("just pushed");
+    std::ptr::from_mut::<FmuState>(b).cast()
+}
+
 #[cfg(test)]
 impl Drop for FmuState {
     fn drop(&mut self) {
@@ -300,15 +320,12 @@ impl Instance {
 
     /// The index in [`Instance::states`] of the state `s` points to.
     pub fn state_index(&self, s: fmi2FMUstate) -> Option<usize> {
-        let p = s.cast::<FmuState>().cast_const();
-        self.states.iter().position(|b| std::ptr::eq(&**b, p))
+        state_index(&self.states, s)
     }
 
     /// Takes ownership of a new state; returns the handle for the importer.
     pub fn track(&mut self, state: Box<FmuState>) -> fmi2FMUstate {
-        self.states.push(state);
-        let b = self.states.last_mut().expect("just pushed");
-        std::ptr::from_mut::<FmuState>(b).cast()
+        track(&mut self.states, state)
     }
 
     /// Whether an error of a model call ends the simulation (a solver

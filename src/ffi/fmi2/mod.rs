@@ -47,9 +47,9 @@ pub mod state;
 pub mod types;
 
 use crate::ffi::model::Model;
-use crate::ffi::model_description::{guid, LOG_CATEGORIES};
+use crate::ffi::model_description::guid;
 use crate::ffi::variables::Value;
-use crate::ffi::{c_str, c_string, guard};
+use crate::ffi::{c_str, c_string, enable_categories, guard};
 use instance::*;
 use std::ffi::{c_char, c_int, CString};
 use std::ptr;
@@ -145,23 +145,11 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
         let Some(cats) = (unsafe { slice(categories, nCategories) }) else {
             return inst.error("fmi2SetDebugLogging: categories is NULL");
         };
-        if cats.is_empty() {
-            inst.log.enabled = [true, loggingOn != 0, loggingOn != 0];
+        // SAFETY: each category is NULL or NUL-terminated (calling convention).
+        match unsafe { enable_categories(&mut inst.log.enabled, loggingOn != 0, cats) } {
+            Ok(()) => fmi2Status::fmi2OK,
+            Err(m) => inst.error(&format!("fmi2SetDebugLogging: {m}")),
         }
-        for &cat in cats {
-            // SAFETY: NULL or NUL-terminated, alive during the call.
-            let name = match unsafe { c_str(cat, "category") } {
-                Ok(n) => n,
-                Err(m) => return inst.error(&format!("fmi2SetDebugLogging: {m}")),
-            };
-            match LOG_CATEGORIES.iter().position(|(n, _)| *n == name) {
-                Some(i) => inst.log.enabled[i] = loggingOn != 0,
-                None => {
-                    return inst.error(&format!("fmi2SetDebugLogging: unknown category `{name}`"))
-                }
-            }
-        }
-        fmi2Status::fmi2OK
     };
     // SAFETY: `c` is NULL or a live instance (calling convention).
     unsafe { with_instance(c, Call::SetDebugLogging, f) }

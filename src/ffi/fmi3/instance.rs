@@ -268,15 +268,12 @@ impl Instance {
 
     /// The index in [`Instance::states`] of the state `s` points to.
     pub fn state_index(&self, s: fmi3FMUState) -> Option<usize> {
-        let p = s.cast::<FmuState>().cast_const();
-        self.states.iter().position(|b| std::ptr::eq(&**b, p))
+        crate::ffi::fmi2::instance::state_index(&self.states, s)
     }
 
     /// Takes ownership of a new state; returns the handle for the importer.
     pub fn track(&mut self, state: Box<FmuState>) -> fmi3FMUState {
-        self.states.push(state);
-        let b = self.states.last_mut().expect("just pushed");
-        std::ptr::from_mut::<FmuState>(b).cast()
+        crate::ffi::fmi2::instance::track(&mut self.states, state)
     }
 
     /// Result of a model call: OK/Warning, or fmi3Error (a solver failure
@@ -329,7 +326,12 @@ impl Instance {
 
     /// Reads Float64 values (scalars, `time`, arrays flattened in order)
     /// into `out`, which must hold exactly their total number of elements.
-    pub fn get_f64(&mut self, func: &str, vrs: &[fmi3ValueReference], out: &mut [f64]) -> fmi3Status {
+    pub fn get_f64(
+        &mut self,
+        func: &str,
+        vrs: &[fmi3ValueReference],
+        out: &mut [f64],
+    ) -> fmi3Status {
         let mut at = 0;
         for &vr in vrs {
             let slot = match self.lookup(func, vr, "Float64") {
@@ -420,9 +422,7 @@ impl Instance {
         for (vr, value) in vrs.iter().zip(values) {
             let i = match self.lookup(func, *vr, ty) {
                 Ok(Slot::Scalar(i)) => i,
-                Ok(_) => {
-                    return self.error(&format!("{func}: value reference {vr} cannot be set"))
-                }
+                Ok(_) => return self.error(&format!("{func}: value reference {vr} cannot be set")),
                 Err(s) => return s,
             };
             let var = &VARIABLES[i];

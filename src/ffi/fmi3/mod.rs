@@ -41,9 +41,8 @@ pub mod unsupported;
 
 use crate::ffi::fmi2::{slice, slice_mut};
 use crate::ffi::model::Model;
-use crate::ffi::model_description::LOG_CATEGORIES;
 use crate::ffi::variables::Value;
-use crate::ffi::{c_str, c_string, guard};
+use crate::ffi::{c_str, c_string, enable_categories, guard};
 use instance::*;
 use model_description::instantiation_token;
 use std::path::PathBuf;
@@ -109,23 +108,11 @@ pub unsafe extern "C" fn fmi3SetDebugLogging(
         let Some(cats) = (unsafe { slice(categories, nCategories) }) else {
             return inst.error("fmi3SetDebugLogging: categories is NULL");
         };
-        if cats.is_empty() {
-            inst.log.enabled = [true, on, on];
+        // SAFETY: each category is NULL or NUL-terminated (calling convention).
+        match unsafe { enable_categories(&mut inst.log.enabled, on, cats) } {
+            Ok(()) => fmi3Status::fmi3OK,
+            Err(m) => inst.error(&format!("fmi3SetDebugLogging: {m}")),
         }
-        for &cat in cats {
-            // SAFETY: NULL or NUL-terminated, alive during the call.
-            let name = match unsafe { c_str(cat, "category") } {
-                Ok(n) => n,
-                Err(m) => return inst.error(&format!("fmi3SetDebugLogging: {m}")),
-            };
-            match LOG_CATEGORIES.iter().position(|(n, _)| *n == name) {
-                Some(i) => inst.log.enabled[i] = on,
-                None => {
-                    return inst.error(&format!("fmi3SetDebugLogging: unknown category `{name}`"))
-                }
-            }
-        }
-        fmi3Status::fmi3OK
     };
     // SAFETY: `instance` is NULL or live (calling convention).
     unsafe { with_instance(instance, Call::SetDebugLogging, f) }
@@ -155,7 +142,9 @@ unsafe fn instantiate(log: &Log, r: &Request) -> Result<Box<Instance>, String> {
         ));
     }
     if r.event_mode_used {
-        return Err("eventModeUsed = true, but this FMU has no Event Mode (hasEventMode=false)".into());
+        return Err(
+            "eventModeUsed = true, but this FMU has no Event Mode (hasEventMode=false)".into(),
+        );
     }
     if r.n_intermediate > 0 {
         return Err(

@@ -128,9 +128,9 @@ fn description_with(token: &str) -> Result<String> {
     for (vr, _) in outputs().filter(|(_, c)| *c == Causality::Output) {
         x.push_str(&format!("    <Output valueReference=\"{vr}\"/>\n"));
     }
-    for (vr, _) in outputs().filter(|(_, c)| {
-        matches!(c, Causality::Output | Causality::CalculatedParameter)
-    }) {
+    for (vr, _) in
+        outputs().filter(|(_, c)| matches!(c, Causality::Output | Causality::CalculatedParameter))
+    {
         x.push_str(&format!("    <InitialUnknown valueReference=\"{vr}\"/>\n"));
     }
     x.push_str("  </ModelStructure>\n</fmiModelDescription>\n");

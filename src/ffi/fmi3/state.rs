@@ -54,7 +54,9 @@ pub unsafe extern "C" fn fmi3GetFMUState(
                 inst.states[i].bytes = bytes;
                 fmi3Status::fmi3OK
             }
-            None => inst.error("fmi3GetFMUState: *FMUState is not NULL nor a state of this instance"),
+            None => {
+                inst.error("fmi3GetFMUState: *FMUState is not NULL nor a state of this instance")
+            }
         }
     };
     // SAFETY: `instance` is NULL or live (calling convention).
@@ -64,7 +66,10 @@ pub unsafe extern "C" fn fmi3GetFMUState(
 /// Restores a state of this instance, its phase included. On error
 /// nothing changes.
 #[no_mangle]
-pub unsafe extern "C" fn fmi3SetFMUState(instance: fmi3Instance, FMUState: fmi3FMUState) -> fmi3Status {
+pub unsafe extern "C" fn fmi3SetFMUState(
+    instance: fmi3Instance,
+    FMUState: fmi3FMUState,
+) -> fmi3Status {
     let f = |inst: &mut Instance| {
         let Some(i) = inst.state_index(FMUState) else {
             return inst.error("fmi3SetFMUState: not an FMU state of this instance");
@@ -182,8 +187,9 @@ pub unsafe extern "C" fn fmi3DeserializeFMUState(
         if FMUState.is_null() {
             return inst.error("fmi3DeserializeFMUState: FMUState is NULL");
         }
-        let checked = unseal(bytes)
-            .and_then(|(_, model)| Model::check_state(model, &inst.token).map_err(|e| e.to_string()));
+        let checked = unseal(bytes).and_then(|(_, model)| {
+            Model::check_state(model, &inst.token).map_err(|e| e.to_string())
+        });
         if let Err(e) = checked {
             return inst.error(&format!("fmi3DeserializeFMUState: {e}"));
         }

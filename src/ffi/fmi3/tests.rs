@@ -16,7 +16,12 @@ use std::ptr::{null, null_mut};
 fn vr(name: &str) -> u32 {
     by_name(name)
         .map(|v| v.vr)
-        .or_else(|| crate::ffi::arrays::ARRAYS.iter().find(|a| a.name == name).map(|a| a.vr))
+        .or_else(|| {
+            crate::ffi::arrays::ARRAYS
+                .iter()
+                .find(|a| a.name == name)
+                .map(|a| a.vr)
+        })
         .unwrap()
 }
 
@@ -59,7 +64,10 @@ fn logged_since(n: usize) -> Vec<String> {
 fn set_scene(c: fmi3Instance, scene: &str) {
     let s = CString::new(scene).unwrap();
     let r = vr("scene");
-    assert_eq!(unsafe { fmi3SetString(c, &r, 1, &s.as_ptr(), 1) }, fmi3Status::fmi3OK);
+    assert_eq!(
+        unsafe { fmi3SetString(c, &r, 1, &s.as_ptr(), 1) },
+        fmi3Status::fmi3OK
+    );
 }
 
 /// Instantiated → Step Mode with `scene`, stop time `stop` if given.
@@ -67,7 +75,8 @@ fn initialized(name: &str, scene: &str, stop: Option<f64>) -> fmi3Instance {
     let c = instantiate(name);
     set_scene(c, scene);
     unsafe {
-        let s = fmi3EnterInitializationMode(c, 0, 0.0, 0.0, stop.is_some() as u8, stop.unwrap_or(0.0));
+        let s =
+            fmi3EnterInitializationMode(c, 0, 0.0, 0.0, stop.is_some() as u8, stop.unwrap_or(0.0));
         assert_eq!(s, fmi3Status::fmi3OK);
         assert_ne!(fmi3ExitInitializationMode(c), fmi3Status::fmi3Error);
     }
@@ -142,9 +151,15 @@ fn invoke(call: Call, c: fmi3Instance, st: fmi3FMUState, ser: &[u8]) -> fmi3Stat
             Call::GetNumberOfVariableDependencies => {
                 fmi3GetNumberOfVariableDependencies(c, 100, &mut sz)
             }
-            Call::GetVariableDependencies => {
-                fmi3GetVariableDependencies(c, 100, null_mut(), null_mut(), null_mut(), null_mut(), 0)
-            }
+            Call::GetVariableDependencies => fmi3GetVariableDependencies(
+                c,
+                100,
+                null_mut(),
+                null_mut(),
+                null_mut(),
+                null_mut(),
+                0,
+            ),
             Call::GetFMUState => fmi3GetFMUState(c, &mut handle),
             Call::SetFMUState => fmi3SetFMUState(c, st),
             Call::FreeFMUState => fmi3FreeFMUState(c, &mut handle),
@@ -194,7 +209,13 @@ fn the_table_is_the_standards() {
     assert_eq!(names.len(), Call::ALL.len());
     // Spot checks against the FMI 3.0 Co-Simulation state machine.
     for p in Phase::ALL {
-        for call in [FreeInstance, Reset, SetDebugLogging, FreeFMUState, SerializeFMUState] {
+        for call in [
+            FreeInstance,
+            Reset,
+            SetDebugLogging,
+            FreeFMUState,
+            SerializeFMUState,
+        ] {
             assert!(call.allows(p), "{call:?} in {p:?}");
         }
         // Without Event Mode: never (eventModeUsed=false).
@@ -230,7 +251,11 @@ fn every_function_in_every_phase_follows_the_state_table() {
     for &call in Call::ALL {
         for phase in Phase::ALL {
             let own = matches!(call, Call::FreeInstance | Call::Reset);
-            let target = if own { initialized("throwaway", "tank", None) } else { c };
+            let target = if own {
+                initialized("throwaway", "tank", None)
+            } else {
+                c
+            };
             inst(target).phase = phase;
             let n = logged();
             let status = invoke(call, target, st, &ser);
@@ -243,7 +268,10 @@ fn every_function_in_every_phase_follows_the_state_table() {
                 );
             } else {
                 assert_eq!(status, fmi3Status::fmi3Error, "{call:?} in {phase:?}");
-                assert!(msgs.iter().any(|m| m.contains(&refusal)), "{call:?} in {phase:?}: {msgs:?}");
+                assert!(
+                    msgs.iter().any(|m| m.contains(&refusal)),
+                    "{call:?} in {phase:?}: {msgs:?}"
+                );
             }
             if own && call != Call::FreeInstance {
                 unsafe { fmi3FreeInstance(target) };
@@ -264,25 +292,57 @@ fn arrays_follow_their_structural_parameters_and_states_round_trip() {
     unsafe {
         // Configuration Mode: only structural parameters.
         assert_eq!(fmi3EnterConfigurationMode(c), fmi3Status::fmi3OK);
-        assert_eq!(fmi3SetUInt64(c, [nf, ns].as_ptr(), 2, [5u64, 3].as_ptr(), 2), fmi3Status::fmi3OK);
+        assert_eq!(
+            fmi3SetUInt64(c, [nf, ns].as_ptr(), 2, [5u64, 3].as_ptr(), 2),
+            fmi3Status::fmi3OK
+        );
         let q = vr("q_in");
         assert_eq!(fmi3SetFloat64(c, &q, 1, &0.1, 1), fmi3Status::fmi3Error);
-        assert_eq!(fmi3SetUInt64(c, &nf, 1, &0, 1), fmi3Status::fmi3Error, "n_face >= 1");
+        assert_eq!(
+            fmi3SetUInt64(c, &nf, 1, &0, 1),
+            fmi3Status::fmi3Error,
+            "n_face >= 1"
+        );
         assert_eq!(fmi3ExitConfigurationMode(c), fmi3Status::fmi3OK);
-        assert_eq!(fmi3EnterInitializationMode(c, 0, 0.0, 0.0, 1, 0.05), fmi3Status::fmi3OK);
-        assert_eq!(fmi3SetUInt64(c, &nf, 1, &7, 1), fmi3Status::fmi3Error, "fixed after init");
+        assert_eq!(
+            fmi3EnterInitializationMode(c, 0, 0.0, 0.0, 1, 0.05),
+            fmi3Status::fmi3OK
+        );
+        assert_eq!(
+            fmi3SetUInt64(c, &nf, 1, &7, 1),
+            fmi3Status::fmi3Error,
+            "fixed after init"
+        );
         assert_ne!(fmi3ExitInitializationMode(c), fmi3Status::fmi3Error);
         assert_eq!(step(c, 0.0, 0.02), (fmi3Status::fmi3OK, 0.02, false));
         // p_face (5), surface_z (3), plate_force, plate_moment, time: 11 values.
-        let vrs = [vr("p_face"), vr("surface_z"), vr("plate_force"), vr("plate_moment"), 999];
+        let vrs = [
+            vr("p_face"),
+            vr("surface_z"),
+            vr("plate_force"),
+            vr("plate_moment"),
+            999,
+        ];
         let mut out = [0.0f64; 11];
-        assert_eq!(fmi3GetFloat64(c, vrs.as_ptr(), 5, out.as_mut_ptr(), 11), fmi3Status::fmi3OK);
-        assert_eq!(fmi3GetFloat64(c, vrs.as_ptr(), 5, out.as_mut_ptr(), 10), fmi3Status::fmi3Error);
+        assert_eq!(
+            fmi3GetFloat64(c, vrs.as_ptr(), 5, out.as_mut_ptr(), 11),
+            fmi3Status::fmi3OK
+        );
+        assert_eq!(
+            fmi3GetFloat64(c, vrs.as_ptr(), 5, out.as_mut_ptr(), 10),
+            fmi3Status::fmi3Error
+        );
         let p = &out[..5];
         assert!(p.iter().all(|x| x.is_finite() && *x >= 0.0), "{p:?}");
-        assert!(p[0] > p[4] && p[0] > 1000.0, "pressure falls with height: {p:?}");
+        assert!(
+            p[0] > p[4] && p[0] > 1000.0,
+            "pressure falls with height: {p:?}"
+        );
         let (force, moment) = (out[8], out[9]);
-        assert!(force > 0.0 && moment > 0.0 && moment < force * 0.3, "{force} {moment}");
+        assert!(
+            force > 0.0 && moment > 0.0 && moment < force * 0.3,
+            "{force} {moment}"
+        );
         assert_eq!(out[10], 0.02);
         for z in &out[5..8] {
             assert!((0.3..0.9).contains(z), "surface {z}");
@@ -291,16 +351,25 @@ fn arrays_follow_their_structural_parameters_and_states_round_trip() {
         let mut st: fmi3FMUState = null_mut();
         assert_eq!(fmi3GetFMUState(c, &mut st), fmi3Status::fmi3OK);
         let mut size = 0;
-        assert_eq!(fmi3SerializedFMUStateSize(c, st, &mut size), fmi3Status::fmi3OK);
+        assert_eq!(
+            fmi3SerializedFMUStateSize(c, st, &mut size),
+            fmi3Status::fmi3OK
+        );
         let mut ser = vec![0u8; size];
-        assert_eq!(fmi3SerializeFMUState(c, st, ser.as_mut_ptr(), size), fmi3Status::fmi3OK);
+        assert_eq!(
+            fmi3SerializeFMUState(c, st, ser.as_mut_ptr(), size),
+            fmi3Status::fmi3OK
+        );
         assert_eq!(step(c, 0.02, 0.02).0, fmi3Status::fmi3OK);
         let mut a = [0.0f64; 11];
         fmi3GetFloat64(c, vrs.as_ptr(), 5, a.as_mut_ptr(), 11);
         // Past the stop time 0.05: refused, nothing changes.
         assert_eq!(step(c, 0.04, 0.02), (fmi3Status::fmi3Error, 0.04, false));
         let mut d: fmi3FMUState = null_mut();
-        assert_eq!(fmi3DeserializeFMUState(c, ser.as_ptr(), size, &mut d), fmi3Status::fmi3OK);
+        assert_eq!(
+            fmi3DeserializeFMUState(c, ser.as_ptr(), size, &mut d),
+            fmi3Status::fmi3OK
+        );
         assert_eq!(fmi3SetFMUState(c, d), fmi3Status::fmi3OK);
         let mut back = [0.0f64; 11];
         fmi3GetFloat64(c, vrs.as_ptr(), 5, back.as_mut_ptr(), 11);
@@ -314,15 +383,25 @@ fn arrays_follow_their_structural_parameters_and_states_round_trip() {
         let mut bad = ser.clone();
         bad[size / 2] ^= 0x01;
         let mut e: fmi3FMUState = null_mut();
-        assert_eq!(fmi3DeserializeFMUState(c, bad.as_ptr(), size, &mut e), fmi3Status::fmi3Error);
-        assert_eq!(fmi3DeserializeFMUState(c, ser.as_ptr(), size - 9, &mut e), fmi3Status::fmi3Error);
+        assert_eq!(
+            fmi3DeserializeFMUState(c, bad.as_ptr(), size, &mut e),
+            fmi3Status::fmi3Error
+        );
+        assert_eq!(
+            fmi3DeserializeFMUState(c, ser.as_ptr(), size - 9, &mut e),
+            fmi3Status::fmi3Error
+        );
         assert!(e.is_null());
         let msgs = logged_since(n);
         assert!(msgs[0].contains("checksum"), "{msgs:?}");
         assert!(msgs[1].contains("truncated"), "{msgs:?}");
         // An FMI 2.0 state is not an FMI 3.0 one.
-        let fmi2 = crate::ffi::fmi2::state::seal(crate::ffi::fmi2::instance::Phase::Terminated, &[]);
-        assert_eq!(unseal(&fmi2), Err("not a weirsph FMI 3.0 FMU state".to_string()));
+        let fmi2 =
+            crate::ffi::fmi2::state::seal(crate::ffi::fmi2::instance::Phase::Terminated, &[]);
+        assert_eq!(
+            unseal(&fmi2),
+            Err("not a weirsph FMI 3.0 FMU state".to_string())
+        );
         fmi3FreeInstance(c);
     }
 }
@@ -335,7 +414,18 @@ fn instantiation_checks_the_token_and_refuses_event_mode() {
     let n = logged();
     let make = |token: &CString, event: u8| unsafe {
         fmi3InstantiateCoSimulation(
-            name.as_ptr(), token.as_ptr(), null(), 0, 0, event, 0, null(), 0, null_mut(), None, None,
+            name.as_ptr(),
+            token.as_ptr(),
+            null(),
+            0,
+            0,
+            event,
+            0,
+            null(),
+            0,
+            null_mut(),
+            None,
+            None,
         )
     };
     assert!(make(&bad, 0).is_null());
@@ -348,10 +438,16 @@ fn instantiation_checks_the_token_and_refuses_event_mode() {
     // Int32 getter on a Float64 reference: a type error.
     let q = vr("q_in");
     unsafe {
-        assert_eq!(fmi3EnterInitializationMode(c, 0, 0.0, 0.0, 0, 0.0), fmi3Status::fmi3OK);
+        assert_eq!(
+            fmi3EnterInitializationMode(c, 0, 0.0, 0.0, 0, 0.0),
+            fmi3Status::fmi3OK
+        );
         let mut i = 0;
         assert_eq!(fmi3GetInt32(c, &q, 1, &mut i, 1), fmi3Status::fmi3Error);
         fmi3FreeInstance(c);
     }
-    assert_eq!(unsafe { std::ffi::CStr::from_ptr(fmi3GetVersion()) }, c"3.0");
+    assert_eq!(
+        unsafe { std::ffi::CStr::from_ptr(fmi3GetVersion()) },
+        c"3.0"
+    );
 }

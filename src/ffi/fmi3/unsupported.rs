@@ -120,7 +120,12 @@ unsupported!(fmi3SetShiftDecimal, SetShiftDecimal, "no clocks",
 unsupported!(fmi3SetShiftFraction, SetShiftFraction, "no clocks",
     (valueReferences: *const fmi3ValueReference, nValueReferences: usize,
      counters: *const fmi3UInt64, resolutions: *const fmi3UInt64));
-unsupported!(fmi3EvaluateDiscreteStates, EvaluateDiscreteStates, "hasEventMode=false", ());
+unsupported!(
+    fmi3EvaluateDiscreteStates,
+    EvaluateDiscreteStates,
+    "hasEventMode=false",
+    ()
+);
 unsupported!(fmi3UpdateDiscreteStates, UpdateDiscreteStates, "hasEventMode=false",
     (discreteStatesNeedUpdate: *mut fmi3Boolean, terminateSimulation: *mut fmi3Boolean,
      nominalsOfContinuousStatesChanged: *mut fmi3Boolean,
@@ -128,8 +133,16 @@ unsupported!(fmi3UpdateDiscreteStates, UpdateDiscreteStates, "hasEventMode=false
      nextEventTime: *mut fmi3Float64));
 
 /// Logs `msg` as an error to `logMessage` (if any) and returns NULL.
-fn refuse(env: fmi3InstanceEnvironment, logMessage: fmi3LogMessageCallback, msg: &str) -> fmi3Instance {
-    let log = Log { callback: logMessage, env, enabled: [true; 3] };
+fn refuse(
+    env: fmi3InstanceEnvironment,
+    logMessage: fmi3LogMessageCallback,
+    msg: &str,
+) -> fmi3Instance {
+    let log = Log {
+        callback: logMessage,
+        env,
+        enabled: [true; 3],
+    };
     guard(|| log.send(fmi3Status::fmi3Error, CAT_ERROR, msg), |_| ());
     ptr::null_mut()
 }
