@@ -8,6 +8,7 @@ use super::instance::*;
 use super::state::*;
 use super::types::*;
 use super::unsupported::*;
+use super::values::*;
 use super::*;
 use crate::ffi::variables::by_name;
 use std::ffi::CString;
