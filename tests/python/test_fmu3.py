@@ -68,10 +68,10 @@ def test_simulate_fmu3_records_the_arrays(fmu3):
     # plate_force is the integral of the face pressure (finer internally).
     assert force == pytest.approx(np.sum(p) * dz, rel=0.03)
     assert moment == pytest.approx(np.sum(p * (z - (z[0] - dz / 2))) * dz, rel=0.03)
-    # Near hydrostatic against the water level by the face: the bottom
-    # pressure is rho g (level - z) within 10 % (0.1 s into the discharge-law
+    # Near hydrostatic against the level at the head gauge: the bottom
+    # (near-stagnation) pressure is rho g (level - z) within 10 % (0.1 s into the discharge-law
     # start at H/dx = 10).
-    level = res["surface_z"][-1][-1]
+    level = res["surface_z"][-1][0]
     assert p[0] == pytest.approx(RHO_G * (level - z[0]), rel=0.10)
     xs = res["surface_x"][-1]
     assert xs.shape == (8,) and np.all(np.diff(xs) > 0)

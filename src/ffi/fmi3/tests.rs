@@ -281,7 +281,7 @@ fn every_function_in_every_phase_follows_the_state_table() {
         }
     }
     assert_eq!(checked, Call::ALL.len() * 6);
-    assert_eq!(Call::ALL.len(), 61);
+    assert_eq!(Call::ALL.len(), 60);
     unsafe { fmi3FreeInstance(c) };
 }
 
