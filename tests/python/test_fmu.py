@@ -59,7 +59,7 @@ def test_model_description(md):
     names = {v.name: v for v in md.modelVariables}
     expected = ["q_in", "h_in", "weir_head", "weir_discharge", "upstream_level", "outflow_discharge",
                 "fluid_particles", "h_over_dx", "weir_height", "weir_x", "flume_length",
-                "hydrostatic_correction", "threads", "scene", "has_inflow"]
+                "hydrostatic_correction", "threads", "scene", "has_inflow", "plate_force", "plate_moment"]
     expected += [f"p_probe_{k}" for k in range(1, 5)]
     expected += [f"probe_{k}_{c}" for k in range(1, 5) for c in "xz"]
     for n in expected:
@@ -68,6 +68,8 @@ def test_model_description(md):
     assert names["q_in"].causality == "input" and names["q_in"].unit == "m2/s"
     assert names["weir_head"].causality == "output" and names["weir_head"].unit == "m"
     assert names["p_probe_1"].unit == "Pa"
+    assert names["plate_force"].unit == "N/m" and names["plate_moment"].unit == "N.m/m"
+    assert "n_face" not in names, "structural parameters are FMI 3.0 only"
     assert names["fluid_particles"].type == "Integer"
     assert names["hydrostatic_correction"].type == "Boolean"
     assert names["threads"].type == "Integer"
