@@ -33,7 +33,7 @@ def test_model_description_fmi3(fmu3, md):
     md3 = read_model_description(fmu3)
     assert md3.fmiVersion == "3.0"
     assert md3.coSimulation.modelIdentifier == "weirsph"
-    assert md3.coSimulation.canGetAndSetFMUState and md3.coSimulation.canSerializeFMUState
+    assert md3.coSimulation.canGetAndSetFMUstate and md3.coSimulation.canSerializeFMUstate
     names = {v.name: v for v in md3.modelVariables}
     # Every FMI 2.0 variable, with the same value reference.
     for v in md.modelVariables:

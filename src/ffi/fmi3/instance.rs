@@ -102,6 +102,10 @@ calls! {
     SetIntervalDecimal, SetIntervalFraction, SetShiftDecimal, SetShiftFraction,
     EvaluateDiscreteStates, UpdateDiscreteStates,
     EnterStepMode, GetOutputDerivatives, DoStep,
+    EnterContinuousTimeMode, CompletedIntegratorStep, SetTime, SetContinuousStates,
+    GetContinuousStateDerivatives, GetEventIndicators, GetContinuousStates,
+    GetNominalsOfContinuousStates, GetNumberOfEventIndicators, GetNumberOfContinuousStates,
+    ActivateModelPartition,
 }
 
 impl Call {
@@ -150,6 +154,13 @@ impl Call {
             GetShiftFraction | EvaluateDiscreteStates | UpdateDiscreteStates => 0,
             // Configuration Mode (clocks' intervals and shifts; no clocks here).
             SetIntervalDecimal | SetIntervalFraction | SetShiftDecimal | SetShiftFraction => K,
+            // Model Exchange and Scheduled Execution: never for a
+            // Co-Simulation instance.
+            EnterContinuousTimeMode | CompletedIntegratorStep | SetTime => 0,
+            SetContinuousStates | GetContinuousStateDerivatives | GetEventIndicators => 0,
+            GetContinuousStates | GetNominalsOfContinuousStates => 0,
+            GetNumberOfEventIndicators | GetNumberOfContinuousStates => 0,
+            ActivateModelPartition => 0,
         }
     }
 

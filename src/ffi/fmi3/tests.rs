@@ -198,6 +198,21 @@ fn invoke(call: Call, c: fmi3Instance, st: fmi3FMUState, ser: &[u8]) -> fmi3Stat
                 let t = inst(c).model.time();
                 step(c, t, 1e-3).0
             }
+            Call::EnterContinuousTimeMode => fmi3EnterContinuousTimeMode(c),
+            Call::CompletedIntegratorStep => fmi3CompletedIntegratorStep(c, 0, &mut b, null_mut()),
+            Call::SetTime => fmi3SetTime(c, 0.0),
+            Call::SetContinuousStates => fmi3SetContinuousStates(c, null(), 0),
+            Call::GetContinuousStateDerivatives => {
+                fmi3GetContinuousStateDerivatives(c, null_mut(), 0)
+            }
+            Call::GetEventIndicators => fmi3GetEventIndicators(c, null_mut(), 0),
+            Call::GetContinuousStates => fmi3GetContinuousStates(c, null_mut(), 0),
+            Call::GetNominalsOfContinuousStates => {
+                fmi3GetNominalsOfContinuousStates(c, null_mut(), 0)
+            }
+            Call::GetNumberOfEventIndicators => fmi3GetNumberOfEventIndicators(c, &mut sz),
+            Call::GetNumberOfContinuousStates => fmi3GetNumberOfContinuousStates(c, &mut sz),
+            Call::ActivateModelPartition => fmi3ActivateModelPartition(c, 0, 0.0),
         }
     }
 }
@@ -220,7 +235,7 @@ fn the_table_is_the_standards() {
             assert!(call.allows(p), "{call:?} in {p:?}");
         }
         // Without Event Mode: never (eventModeUsed=false).
-        for call in [EnterEventMode, EnterStepMode, UpdateDiscreteStates] {
+        for call in [EnterEventMode, EnterStepMode, UpdateDiscreteStates, SetTime] {
             assert!(!call.allows(p), "{call:?} in {p:?}");
         }
         assert_eq!(DoStep.allows(p), p == Step);
@@ -281,7 +296,7 @@ fn every_function_in_every_phase_follows_the_state_table() {
         }
     }
     assert_eq!(checked, Call::ALL.len() * 6);
-    assert_eq!(Call::ALL.len(), 60);
+    assert_eq!(Call::ALL.len(), 71);
     unsafe { fmi3FreeInstance(c) };
 }
 

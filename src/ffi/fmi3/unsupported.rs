@@ -2,7 +2,7 @@
 //! value types other than Float64, Int32, UInt64, Boolean and String
 //! (`nValueReferences` = 0 is fine, any reference is unknown), clocks,
 //! events, dependency information, partial and output derivatives, and
-//! the Model Exchange and Scheduled Execution instantiation. Each returns
+//! the Model Exchange and Scheduled Execution functions. Each returns
 //! fmi3Error (NULL for the instantiation) and logs why. Same safety
 //! contract as [`crate::ffi::fmi3`].
 #![allow(non_snake_case, clippy::missing_safety_doc)]
@@ -131,6 +131,36 @@ unsupported!(fmi3UpdateDiscreteStates, UpdateDiscreteStates, "hasEventMode=false
      nominalsOfContinuousStatesChanged: *mut fmi3Boolean,
      valuesOfContinuousStatesChanged: *mut fmi3Boolean, nextEventTimeDefined: *mut fmi3Boolean,
      nextEventTime: *mut fmi3Float64));
+
+// Model Exchange and Scheduled Execution functions: exported (importers
+// such as fmpy load every function of the standard), never allowed for a
+// Co-Simulation instance.
+unsupported!(
+    fmi3EnterContinuousTimeMode,
+    EnterContinuousTimeMode,
+    "Model Exchange",
+    ()
+);
+unsupported!(fmi3CompletedIntegratorStep, CompletedIntegratorStep, "Model Exchange",
+    (noSetFMUStatePriorToCurrentPoint: fmi3Boolean, enterEventMode: *mut fmi3Boolean,
+     terminateSimulation: *mut fmi3Boolean));
+unsupported!(fmi3SetTime, SetTime, "Model Exchange", (time: fmi3Float64));
+unsupported!(fmi3SetContinuousStates, SetContinuousStates, "Model Exchange",
+    (continuousStates: *const fmi3Float64, nContinuousStates: usize));
+unsupported!(fmi3GetContinuousStateDerivatives, GetContinuousStateDerivatives, "Model Exchange",
+    (derivatives: *mut fmi3Float64, nContinuousStates: usize));
+unsupported!(fmi3GetEventIndicators, GetEventIndicators, "Model Exchange",
+    (eventIndicators: *mut fmi3Float64, nEventIndicators: usize));
+unsupported!(fmi3GetContinuousStates, GetContinuousStates, "Model Exchange",
+    (continuousStates: *mut fmi3Float64, nContinuousStates: usize));
+unsupported!(fmi3GetNominalsOfContinuousStates, GetNominalsOfContinuousStates, "Model Exchange",
+    (nominals: *mut fmi3Float64, nContinuousStates: usize));
+unsupported!(fmi3GetNumberOfEventIndicators, GetNumberOfEventIndicators, "Model Exchange",
+    (nEventIndicators: *mut usize));
+unsupported!(fmi3GetNumberOfContinuousStates, GetNumberOfContinuousStates, "Model Exchange",
+    (nContinuousStates: *mut usize));
+unsupported!(fmi3ActivateModelPartition, ActivateModelPartition, "Scheduled Execution",
+    (clockReference: fmi3ValueReference, activationTime: fmi3Float64));
 
 /// Logs `msg` as an error to `logMessage` (if any) and returns NULL.
 fn refuse(
