@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Builds the FMI 2.0 Co-Simulation FMU: target/fmu/weirsph.fmu
+# Builds the FMI 2.0 Co-Simulation FMU target/fmu/weirsph.fmu and, beside it,
+# the FMI 3.0 one target/fmu/weirsph-fmi3.fmu (OUT.fmu → OUT-fmi3.fmu).
 #   fmu/build.sh [OUT.fmu]
 #   WEIRSPH_PLATFORMS=linux64,win64 fmu/build.sh [OUT.fmu]
 # Runs `cargo build --release` (and, for win64, `cargo build --release

@@ -30,4 +30,4 @@ pub mod sph;
 
 pub use error::{Error, Instability, Result};
 pub use scene::Scene;
-pub use simulation::{Diagnostics, Ledger, Outputs, Simulation, StepInfo};
+pub use simulation::{Diagnostics, Ledger, Outputs, PlateLoads, Simulation, StepInfo};

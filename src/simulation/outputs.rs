@@ -98,7 +98,7 @@ impl Simulation {
     /// Point queries on the current state (read-only: the particles are
     /// indexed by cell without being moved if the open boundaries added or
     /// removed some since the step's sort).
-    fn sampler(&self) -> FluidSampler<'_> {
+    pub(super) fn sampler(&self) -> FluidSampler<'_> {
         FluidSampler::new(&self.p, &self.prm.kernel, &self.eos, &self.grid, !self.stale)
     }
 

@@ -102,6 +102,53 @@ impl<'a> FluidSampler<'a> {
         self.interpolate(x, z).map(|f| f[0])
     }
 
+    /// The linearly corrected SPH interpolation of the fluid pressure at
+    /// (x, z): `a` of the kernel-weighted least-squares fit
+    /// p ≈ a + bₓ (xⱼ − x) + b_z (zⱼ − z) over the fluid particles j in the
+    /// support. Unlike the Shepard mean it reproduces a linear
+    /// (hydrostatic) field where the support is one-sided (at the bed,
+    /// under the surface, beside a wall). Falls back to the Shepard mean
+    /// when the fit is ill-posed (the particles nearly on a line); `None`
+    /// where no fluid particle is within the support.
+    pub fn linear_pressure(&self, x: f64, z: f64) -> Option<f64> {
+        let (k, p) = (self.kernel, self.p);
+        // Moments in units of the smoothing length (well scaled).
+        let inv_d = 1.0 / k.d;
+        let mut m = [[0.0f64; 3]; 3];
+        let mut r = [0.0f64; 3];
+        self.for_fluid_near(x, z, |j, r2| {
+            if r2 >= k.support2 {
+                return;
+            }
+            let (pj, vj) = self.eos.derived(p.rho[j], p.mass[j]);
+            let wv = k.w(r2) * vj;
+            let e = [1.0, (p.x[j] - x) * inv_d, (p.z[j] - z) * inv_d];
+            for (row, ei) in m.iter_mut().zip(e) {
+                for (cell, ej) in row.iter_mut().zip(e) {
+                    *cell += wv * ei * ej;
+                }
+            }
+            for (ri, ei) in r.iter_mut().zip(e) {
+                *ri += wv * pj * ei;
+            }
+        });
+        if m[0][0] <= 0.0 {
+            return None;
+        }
+        let det = det3(&m);
+        // The determinant of a full interior support is O(m00³); a tiny one
+        // means the particles nearly lie on a line: use the Shepard mean.
+        if det.abs() <= 1e-6 * m[0][0].powi(3) {
+            return self.pressure(x, z);
+        }
+        // Cramer's rule for the constant term.
+        let mut m0 = m;
+        for (row, ri) in m0.iter_mut().zip(r) {
+            row[0] = ri;
+        }
+        Some(det3(&m0) / det)
+    }
+
     /// The fluid's colour function Σ_f V_f W(x − x_f): about 1 inside the
     /// water, ½ at a free surface, 0 in air.
     pub fn colour(&self, x: f64, z: f64) -> f64 {
@@ -112,6 +159,12 @@ impl<'a> FluidSampler<'a> {
         });
         sum
     }
+}
+
+fn det3(m: &[[f64; 3]; 3]) -> f64 {
+    m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+        - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+        + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
 }
 
 #[cfg(test)]

@@ -240,5 +240,9 @@ pub(super) fn fmu(a: FmuArgs) -> Result<()> {
     crate::fmu::package::build_fmu_for(&out, &binaries)?;
     let names: Vec<&str> = binaries.iter().map(|b| b.platform.name()).collect();
     println!("{} ({})", out.display(), names.join(", "));
+    let out3 = crate::fmu::package::fmi3_output(&out);
+    crate::fmu::package::build_fmu3_for(&out3, &binaries)?;
+    let tuples: Vec<&str> = binaries.iter().map(|b| b.platform.fmi3_tuple()).collect();
+    println!("{} ({})", out3.display(), tuples.join(", "));
     Ok(())
 }

@@ -123,9 +123,72 @@ pub fn build_fmu_for(out: &Path, binaries: &[Binary]) -> Result<()> {
     Ok(())
 }
 
+/// The FMI 3.0 FMU beside an FMI 2.0 one: `x.fmu` → `x-fmi3.fmu`.
+pub fn fmi3_output(fmi2_out: &Path) -> PathBuf {
+    let stem = fmi2_out
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or(MODEL_IDENTIFIER);
+    fmi2_out.with_file_name(format!("{stem}-fmi3.fmu"))
+}
+
+/// Builds the FMI 3.0 Co-Simulation FMU at `out` from the same libraries
+/// (each exports both `fmi2*` and `fmi3*`): the FMI 3.0
+/// `modelDescription.xml` ([`weirsph::ffi::fmi3::model_description`]), each
+/// library as `binaries/<tuple>/weirsph.<ext>` (the FMI 3.0 platform tuple,
+/// e.g. `x86_64-linux`, `x86_64-windows`) and `resources/scene.toml`.
+pub fn build_fmu3_for(out: &Path, binaries: &[Binary]) -> Result<()> {
+    use weirsph::ffi::fmi3::model_description::model_description_xml as xml3;
+    let mut z = ZipWriter::new();
+    z.add_file("modelDescription.xml", xml3()?.as_bytes());
+    z.add_dir("binaries");
+    for b in binaries {
+        let lib =
+            std::fs::read(&b.path).map_err(|e| Error::Io(format!("{}: {e}", b.path.display())))?;
+        let symbol = b"fmi3InstantiateCoSimulation";
+        if !lib.windows(symbol.len()).any(|w| w == symbol) {
+            return Err(Error::Io(format!(
+                "{} does not export fmi3InstantiateCoSimulation",
+                b.path.display()
+            )));
+        }
+        let tuple = b.platform.fmi3_tuple();
+        z.add_dir(&format!("binaries/{tuple}"));
+        z.add_file(
+            &format!("binaries/{tuple}/{MODEL_IDENTIFIER}.{}", b.platform.extension()),
+            &lib,
+        );
+    }
+    z.add_dir("resources");
+    z.add_file(
+        "resources/scene.toml",
+        default_scene()?.to_toml_string().as_bytes(),
+    );
+    let bytes = z.finish();
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| Error::Io(format!("{}: {e}", dir.display())))?;
+    }
+    std::fs::write(out, &bytes).map_err(|e| Error::Io(format!("{}: {e}", out.display())))
+}
+
+/// [`build_fmu3_for`] this build's platform only (the tests' shorthand).
+#[cfg(test)]
+pub fn build_fmu3(out: &Path, cdylib: &Path) -> Result<()> {
+    let host = crate::fmu::platforms::Platform::host()
+        .ok_or_else(|| Error::Io(format!("{}: no FMI platform for this build", platform().0)))?;
+    build_fmu3_for(
+        out,
+        &[Binary {
+            platform: host,
+            path: cdylib.to_path_buf(),
+        }],
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fmu::platforms::Platform;
 
     #[test]
     fn packages_a_library_and_rejects_others() {
@@ -174,6 +237,16 @@ mod tests {
         assert!(build_fmu(&out, &fake).is_err());
         assert!(build_fmu(&out, &dir.join("missing.so")).is_err());
         assert!(!documentation_html().unwrap().contains("{{"));
+        // FMI 3.0: needs the fmi3 symbols; the FMI 3.0 platform tuple.
+        let out3 = fmi3_output(&out);
+        assert_eq!(out3.file_name().unwrap(), "x-fmi3.fmu");
+        std::fs::write(&fake, b"\x7fELF...fmi2Instantiate...").unwrap();
+        assert!(build_fmu3(&out3, &fake).is_err());
+        std::fs::write(&fake, b"\x7fELF...fmi3InstantiateCoSimulation...").unwrap();
+        build_fmu3(&out3, &fake).unwrap();
+        let text = String::from_utf8_lossy(&std::fs::read(&out3).unwrap()).into_owned();
+        assert!(text.contains("modelDescription.xml"));
+        assert!(text.contains(&format!("binaries/{}-", std::env::consts::ARCH)));
         std::fs::remove_dir_all(&dir).ok();
     }
 }

@@ -46,6 +46,15 @@ impl Platform {
         }
     }
 
+    /// The FMI 3.0 platform tuple (`binaries/<tuple>/` of an FMI 3.0 FMU).
+    pub fn fmi3_tuple(self) -> &'static str {
+        match self {
+            Platform::Linux64 => "x86_64-linux",
+            Platform::Win64 => "x86_64-windows",
+            Platform::Darwin64 => "x86_64-darwin",
+        }
+    }
+
     /// The library's extension in the FMU.
     pub fn extension(self) -> &'static str {
         match self {
