@@ -6,6 +6,9 @@
 #      FMI 2.0 weirsph.fmu and the FMI 3.0 weirsph-fmi3.fmu),
 #   2b. the FMI 3.0 C client tests/c/fmi3_client.c (gcc, against fmpy's
 #      official FMI 3.0 headers) on the unpacked FMI 3.0 FMU,
+#   2c. seeded random FMI 3.0 call sequences (tests/c/fmi3_random.c,
+#      WEIRSPH_FMI3_SEQUENCES, 2000 by default) checked against the client's
+#      own FMI 3.0 Co-Simulation state table, batches in forked children,
 #   3. the C example (gcc), run, and run under valgrind --leak-check=full
 #      when valgrind is installed,
 #   4. the FMI 2.0 conformance client tests/c/fmi2_client.c (gcc, against
@@ -47,6 +50,19 @@ gcc -std=c11 -Wall -Wextra -Werror -O1 -I"$HEADERS" tests/c/fmi3_client.c \
   -o "$TARGET/c/fmi3_client" -ldl -lm
 "$TARGET/c/fmi3_client" "$UNPACKED" 2> "$TARGET/c/fmi3_client.log" \
   || { cat "$TARGET/c/fmi3_client.log"; exit 1; }
+
+step "FMI 3.0 random call sequences (C)"
+SEQUENCES3="${WEIRSPH_FMI3_SEQUENCES:-2000}"
+gcc -std=c99 -D_DEFAULT_SOURCE -O1 -Wall -Wextra -Werror -I"$HEADERS" tests/c/fmi3_random.c \
+  -o "$TARGET/c/fmi3_random" -ldl -lm
+start=$(date +%s%N)
+"$TARGET/c/fmi3_random" "$UNPACKED" 17 "$SEQUENCES3" 250 2> "$TARGET/c/fmi3_random.log" \
+  || { cat "$TARGET/c/fmi3_random.log"; exit 1; }
+ms=$(( ($(date +%s%N) - start) / 1000000 ))
+awk -v ms="$ms" '/calls checked/ { c += $4; r += $7 } END {
+  printf "fmi3_random: %d calls checked (%d of them refusals) in %d.%03d s\n", c, r, ms / 1000, ms % 1000 }' \
+  "$TARGET/c/fmi3_random.log"
+tail -n 1 "$TARGET/c/fmi3_random.log"
 
 step "C example"
 make -s -C examples/c build LIBDIR="$TARGET/release" OUT="$TARGET/c"
