@@ -425,11 +425,14 @@ static void random_call(Seq *q) {
         break;
     }
     case OP_ENTER_INIT: {
+        /* startTime 0 or 0.5 s: the first fmi3DoStep starts there. */
         int defined = next_random(&q->rng) % 2;
-        double stop = 0.004 * (1 + next_random(&q->rng) % 4);
-        s = a->EnterInitializationMode(c, fmi3False, 0.0, 0.0, defined, stop);
+        double start = next_random(&q->rng) % 4 == 0 ? 0.5 : 0.0;
+        double stop = start + 0.004 * (1 + next_random(&q->rng) % 4);
+        s = a->EnterInitializationMode(c, fmi3False, 0.0, start, defined, stop);
         if (expect_op(q, op, s, ok) && ok) {
             q->m.phase = ST_N;
+            q->m.time = start;
             q->stop_defined = defined;
             q->stop = stop;
         }
