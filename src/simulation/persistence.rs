@@ -15,7 +15,19 @@ impl Simulation {
         w.f64(self.time);
         w.u64(self.steps);
         w.u64(self.total_pairs);
-        state::write_particles(&mut w, &self.p);
+        // The walls' and the inflow buffer's densities are derived: they
+        // are extrapolated from the fluid at every stage and again on
+        // restore, never read before. What the last stage left in them
+        // depends in its last bit on the platform's `pow` (glibc's and
+        // msvcrt's differ), so the state carries ρ0 for them and is the
+        // same bytes on every platform.
+        let mut p = self.p.clone();
+        for (rho, kind) in p.rho.iter_mut().zip(&p.kind) {
+            if kind.is_extrapolated() {
+                *rho = self.eos.rho0;
+            }
+        }
+        state::write_particles(&mut w, &p);
         let o = &self.open;
         w.u64(o.next_id);
         w.u64(o.created);
