@@ -37,7 +37,11 @@ fn the_dam_break_conserves_mass_dissipates_energy_and_runs_like_the_experiment()
         let d = sim.diagnostics();
         assert_eq!(d.fluid_particles, d0.fluid_particles, "t = {t}");
         growth = growth.max(d.e_pot + d.e_kin - e0);
-        assert!(d.e_pot + d.e_kin <= e0 + e_el, "t = {t}: energy grew by {}", d.e_pot + d.e_kin - e0);
+        assert!(
+            d.e_pot + d.e_kin <= e0 + e_el,
+            "t = {t}: energy grew by {}",
+            d.e_pot + d.e_kin - e0
+        );
     }
     let p = sim.particles();
     let front = (0..p.len())
@@ -45,6 +49,12 @@ fn the_dam_break_conserves_mass_dissipates_energy_and_runs_like_the_experiment()
         .map(|i| p.x[i])
         .fold(f64::MIN, f64::max);
     let z = front / a;
-    eprintln!("front Z = {z:.3} at T = 1.63; energy growth {:.2} of the elastic energy {e_el:.2} J", growth / e_el);
-    assert!((1.89..=1.2 * 1.89).contains(&z), "front Z = {z} at T = 1.63");
+    eprintln!(
+        "front Z = {z:.3} at T = 1.63; energy growth {:.2} of the elastic energy {e_el:.2} J",
+        growth / e_el
+    );
+    assert!(
+        (1.89..=1.2 * 1.89).contains(&z),
+        "front Z = {z} at T = 1.63"
+    );
 }

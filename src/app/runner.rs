@@ -1,14 +1,14 @@
 //! Running a scene to its end with outputs: `series.csv`, `summary.json`,
 //! VTK snapshots, progress on the terminal. Used by every CLI verb.
 
-use weirsph::error::{Error, Result};
-use weirsph::scene::Scene;
-use weirsph::simulation::Simulation;
-use weirsph::sph::particles::Kind;
 use crate::weir_answer::WeirAnswer;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+use weirsph::error::{Error, Result};
+use weirsph::scene::Scene;
+use weirsph::simulation::Simulation;
+use weirsph::sph::particles::Kind;
 
 /// Options of one run.
 #[derive(Clone, Debug, Default)]
@@ -446,7 +446,10 @@ pub fn run(scene: Scene, opts: &RunOptions) -> Result<(Summary, Vec<Sample>)> {
     let mut snap_k = 0;
     if opts.snapshots {
         if let Some(dir) = &opts.out {
-            write_snapshot(&mut sim, &dir.join(format!("{}_{snap_k:04}.vtp", scene.name)))?;
+            write_snapshot(
+                &mut sim,
+                &dir.join(format!("{}_{snap_k:04}.vtp", scene.name)),
+            )?;
             snap_k += 1;
         }
     }
@@ -486,7 +489,10 @@ pub fn run(scene: Scene, opts: &RunOptions) -> Result<(Summary, Vec<Sample>)> {
             next_out = (next_out + out_every).min(t_end);
             if sim.time() >= next_snap * (1.0 - 1e-9) {
                 if let (true, Some(dir)) = (opts.snapshots, &opts.out) {
-                    write_snapshot(&mut sim, &dir.join(format!("{}_{snap_k:04}.vtp", scene.name)))?;
+                    write_snapshot(
+                        &mut sim,
+                        &dir.join(format!("{}_{snap_k:04}.vtp", scene.name)),
+                    )?;
                     snap_k += 1;
                 }
                 next_snap += snap_every;
@@ -502,7 +508,10 @@ pub fn run(scene: Scene, opts: &RunOptions) -> Result<(Summary, Vec<Sample>)> {
     }
     if let Some(dir) = &opts.out {
         if opts.snapshots {
-            write_snapshot(&mut sim, &dir.join(format!("{}_{snap_k:04}.vtp", scene.name)))?;
+            write_snapshot(
+                &mut sim,
+                &dir.join(format!("{}_{snap_k:04}.vtp", scene.name)),
+            )?;
         }
         std::fs::write(dir.join("series.csv"), &csv)?;
     }

@@ -17,7 +17,14 @@ const WEIR_PAPER: &str = include_str!("../../examples/scenes/weir-paper.toml");
 const DAMBREAK: &str = include_str!("../../examples/scenes/dambreak.toml");
 
 /// Names of the embedded scenes.
-pub const BUILTIN: &[&str] = &["weir", "tank", "drain", "weir-gate", "weir-paper", "dambreak"];
+pub const BUILTIN: &[&str] = &[
+    "weir",
+    "tank",
+    "drain",
+    "weir-gate",
+    "weir-paper",
+    "dambreak",
+];
 
 /// The built-in scene with case D on the paper's full domain (what
 /// `validate weir` and the domain study start from).

@@ -99,7 +99,13 @@ impl Simulation {
     /// indexed by cell without being moved if the open boundaries added or
     /// removed some since the step's sort).
     pub(super) fn sampler(&self) -> FluidSampler<'_> {
-        FluidSampler::new(&self.p, &self.prm.kernel, &self.eos, &self.grid, !self.stale)
+        FluidSampler::new(
+            &self.p,
+            &self.prm.kernel,
+            &self.eos,
+            &self.grid,
+            !self.stale,
+        )
     }
 
     /// Brings [`Simulation::pressures`] (and the walls' and inflow buffer's

@@ -238,13 +238,18 @@ mod tests {
         let pts = [(0.03, 0.02), (0.075, 0.07), (0.12, 0.13), (0.075, 0.145)];
         let unsorted: Vec<_> = {
             let s = FluidSampler::new(&p, &kernel, &eos, &grid, false);
-            pts.iter().map(|&(x, z)| (s.interpolate(x, z), s.colour(x, z))).collect()
+            pts.iter()
+                .map(|&(x, z)| (s.interpolate(x, z), s.colour(x, z)))
+                .collect()
         };
         let mut order = Vec::new();
         grid.sort(&p.x, &p.z, &mut order);
         p.permute(&order, &mut scratch);
         let s = FluidSampler::new(&p, &kernel, &eos, &grid, true);
-        let sorted: Vec<_> = pts.iter().map(|&(x, z)| (s.interpolate(x, z), s.colour(x, z))).collect();
+        let sorted: Vec<_> = pts
+            .iter()
+            .map(|&(x, z)| (s.interpolate(x, z), s.colour(x, z)))
+            .collect();
         assert_eq!(format!("{unsorted:?}"), format!("{sorted:?}"));
     }
 }

@@ -3,13 +3,13 @@
 //! (`--threads 2.7` is refused), and `weirsph <verb> --help` describes the
 //! verb.
 
-use weirsph::error::Result;
 use crate::runner::{self, RunOptions};
-use weirsph::scene::Scene;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::ffi::OsString;
 use std::path::PathBuf;
 use std::process::ExitCode;
+use weirsph::error::Result;
+use weirsph::scene::Scene;
 
 mod verbs;
 use verbs::{bench, fmu, run, sweep, validate};

@@ -6,12 +6,12 @@
 //! `resources/scene.toml`, and `documentation/index.html` (from the
 //! template `fmu/documentation.html` and the same variable table).
 
-use weirsph::error::{Error, Result};
-use weirsph::ffi::model_description::{guid, model_description_xml, variables_html_table};
-use weirsph::ffi::{default_scene, default_scene_name, MODEL_IDENTIFIER};
 use crate::fmu::platforms::{check_library, Binary};
 use crate::fmu::zip::ZipWriter;
 use std::path::{Path, PathBuf};
+use weirsph::error::{Error, Result};
+use weirsph::ffi::model_description::{guid, model_description_xml, variables_html_table};
+use weirsph::ffi::{default_scene, default_scene_name, MODEL_IDENTIFIER};
 
 const DOC_TEMPLATE: &str = include_str!("../../../fmu/documentation.html");
 
@@ -155,7 +155,10 @@ pub fn build_fmu3_for(out: &Path, binaries: &[Binary]) -> Result<()> {
         let tuple = b.platform.fmi3_tuple();
         z.add_dir(&format!("binaries/{tuple}"));
         z.add_file(
-            &format!("binaries/{tuple}/{MODEL_IDENTIFIER}.{}", b.platform.extension()),
+            &format!(
+                "binaries/{tuple}/{MODEL_IDENTIFIER}.{}",
+                b.platform.extension()
+            ),
             &lib,
         );
     }

@@ -9,9 +9,9 @@
 //! Mac user builds from source with `cargo build --release` and
 //! `weirsph fmu`, which packages the host's own library.
 
+use std::path::{Path, PathBuf};
 use weirsph::error::{Error, Result};
 use weirsph::ffi::MODEL_IDENTIFIER;
-use std::path::{Path, PathBuf};
 
 /// An FMI 2.0 platform this crate can package.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

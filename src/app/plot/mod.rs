@@ -476,16 +476,23 @@ mod tests {
         ch.save(&path).unwrap();
         let svg = std::fs::read_to_string(dir.join("chart.svg")).unwrap();
         assert!(std::fs::metadata(&path).unwrap().len() > 1000);
-        assert!(svg.starts_with("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"900\" height=\"600\""));
+        assert!(svg
+            .starts_with("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"900\" height=\"600\""));
         assert!(svg.ends_with("</svg>\n"));
         assert!(svg.contains(">h &lt; 0.3 &amp; Δx</text>"), "title");
-        let dashed = svg.lines().filter(|l| l.starts_with("<line") && l.contains("stroke-dasharray"));
+        let dashed = svg
+            .lines()
+            .filter(|l| l.starts_with("<line") && l.contains("stroke-dasharray"));
         // The series' segments clipped to the plot box, the legend's sample not.
-        let clipped = dashed.clone().filter(|l| l.contains("clip-path=\"url(#clip0)\""));
+        let clipped = dashed
+            .clone()
+            .filter(|l| l.contains("clip-path=\"url(#clip0)\""));
         assert!(clipped.count() >= 2);
         assert_eq!(dashed.filter(|l| !l.contains("clip-path")).count(), 1);
         // Two markers plus their legend sample.
-        let markers = svg.lines().filter(|l| l.starts_with("<circle") && l.contains("r=\"4.5\""));
+        let markers = svg
+            .lines()
+            .filter(|l| l.starts_with("<circle") && l.contains("r=\"4.5\""));
         assert!(markers.count() >= 2);
         let have_python = std::process::Command::new("python3")
             .arg("--version")
@@ -493,11 +500,18 @@ mod tests {
             .is_ok_and(|o| o.status.success());
         if have_python {
             let out = std::process::Command::new("python3")
-                .args(["-c", "import sys, xml.etree.ElementTree as E; E.parse(sys.argv[1])"])
+                .args([
+                    "-c",
+                    "import sys, xml.etree.ElementTree as E; E.parse(sys.argv[1])",
+                ])
                 .arg(dir.join("chart.svg"))
                 .output()
                 .unwrap();
-            assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+            assert!(
+                out.status.success(),
+                "{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
         }
         let _ = std::fs::remove_dir_all(&dir);
     }
@@ -551,6 +565,4 @@ mod tests {
         assert_eq!(fp.render().len(), 900 * 600 * 3);
         assert_eq!(FieldPlot::new("", "", "").color_range(), (0.0, 1.0));
     }
-
-
 }

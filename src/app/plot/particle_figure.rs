@@ -2,10 +2,10 @@
 //! walls and buffers, drawn from a [`weirsph::Simulation`] (used by `run`
 //! and by the validation cases).
 
-use weirsph::error::{Error, Result};
 use crate::plot::FieldPlot;
-use weirsph::sph::particles::Kind;
 use std::path::Path;
+use weirsph::error::{Error, Result};
+use weirsph::sph::particles::Kind;
 
 /// Wall particles' colour in the particle figures.
 pub const WALL_COLOR: [u8; 3] = [96, 96, 96];

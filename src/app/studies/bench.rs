@@ -2,12 +2,12 @@
 //! ratios (1 vs 2 threads, resolution against resolution) are comparable on
 //! a shared machine.
 
-use weirsph::error::Result;
-use weirsph::scene::Scene;
-use weirsph::simulation::Simulation;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
+use weirsph::error::Result;
+use weirsph::scene::Scene;
+use weirsph::simulation::Simulation;
 
 /// Options of a benchmark run.
 #[derive(Clone, Debug)]

@@ -7,12 +7,12 @@
 //! weir discharge, both averaged over the last `window` seconds, with the
 //! paper-sized run. Writes `domain.csv` and `domain.md`.
 
+use std::fmt::Write as _;
+use std::path::PathBuf;
 use weirsph::error::{Error, Result};
 use weirsph::scene::Scene;
 use weirsph::sph::particles::Kind;
 use weirsph::Simulation;
-use std::fmt::Write as _;
-use std::path::PathBuf;
 
 /// Options of the domain study.
 #[derive(Clone, Debug)]

@@ -6,14 +6,14 @@
 //! deviation, the deepest wall contact and the head's range. Writes
 //! `envelope.csv`, `envelope.md` and `envelope.png`.
 
-use weirsph::error::{Error, Result};
 use crate::plot::{Chart, Series, Style, PALETTE};
 use crate::studies::rating_curve::{self, W};
-use weirsph::scene::{rehbock_discharge, rehbock_head};
-use weirsph::Simulation;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
+use weirsph::error::{Error, Result};
+use weirsph::scene::{rehbock_discharge, rehbock_head};
+use weirsph::Simulation;
 
 /// An inflow history q(t) (m²/s); h_in follows as w + h(q) by (12).
 #[derive(Clone, Copy, Debug, PartialEq)]

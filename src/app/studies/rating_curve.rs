@@ -7,15 +7,15 @@
 //! resolution labelled with its wall time) and `heads_cost.png` (|Cd error|
 //! against wall time).
 
-use weirsph::error::{Error, Result};
 use crate::plot::{Chart, Series, Style, PALETTE};
 use crate::runner::{self, Sample};
-use weirsph::scene::{rehbock_discharge, Scene};
 use crate::weir_answer::{self, WeirAnswer};
-use weirsph::Simulation;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
+use weirsph::error::{Error, Result};
+use weirsph::scene::{rehbock_discharge, Scene};
+use weirsph::Simulation;
 
 /// Weir height of the rating-curve scenes (m): the default scene's.
 pub const W: f64 = 0.3;

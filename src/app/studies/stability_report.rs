@@ -4,11 +4,11 @@
 //! metric against the factor's value, marker colour by outcome; failed and
 //! rejected runs marked along the top of the panel with their stop time).
 
-use weirsph::error::{Error, Result};
 use crate::plot::{Chart, Series, Style};
 use crate::studies::stability::{Case, Factor, RunRecord, Tolerances, BASE_C0_FACTOR, BASE_CFL};
 use std::fmt::Write as _;
 use std::path::Path;
+use weirsph::error::{Error, Result};
 
 /// A number, or an empty field where it does not apply (never "NaN").
 fn num(v: f64, prec: usize) -> String {

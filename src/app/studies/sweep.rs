@@ -6,14 +6,14 @@
 //! mean upper-nappe distance / h0 and the discharge-coefficient error
 //! against (12).
 
-use weirsph::error::{Error, Result};
 use crate::plot::{Chart, Series, Style, PALETTE};
-use crate::studies::reference;
 use crate::runner::{self, RunOptions};
-use weirsph::scene::Scene;
+use crate::studies::reference;
 use crate::studies::validate::{self, ValidateOptions};
 use std::fmt::Write as _;
 use std::path::PathBuf;
+use weirsph::error::{Error, Result};
+use weirsph::scene::Scene;
 
 /// Options of a sweep.
 #[derive(Clone, Debug)]

@@ -49,7 +49,8 @@ fn coarse_weir_head_discharge_and_ledger() {
     let cd = q / (2.0 / 3.0 * (2.0f64 * 9.81).sqrt() * head.powf(1.5));
     let cd_law = 0.611 + 0.075 * head / 0.3;
     assert!((cd - cd_law).abs() < 0.08 * cd_law, "Cd {cd} vs {cd_law}");
-    let ((upper, nu), _, _) = crate::studies::validate::weir::nappe_errors(&mut sim, 1.5, WEIR_W, WEIR_H0);
+    let ((upper, nu), _, _) =
+        crate::studies::validate::weir::nappe_errors(&mut sim, 1.5, WEIR_W, WEIR_H0);
     assert!(
         nu > 5 && upper < 0.08,
         "upper nappe error {upper} over {nu} columns"

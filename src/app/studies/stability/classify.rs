@@ -183,9 +183,7 @@ impl Tolerances {
 /// Classifies a run from its stop (if any) and metrics.
 pub fn classify(case: Case, stop: Option<&Error>, m: &Metrics, tol: &Tolerances) -> Outcome {
     match stop {
-        Some(Error::Unstable { cause, .. }) => {
-            return Outcome::Failed(FailureClass::of(cause))
-        }
+        Some(Error::Unstable { cause, .. }) => return Outcome::Failed(FailureClass::of(cause)),
         Some(Error::Scene { .. }) => return Outcome::Rejected,
         Some(e) => return Outcome::Bug(format!("unexpected error: {e}")),
         None => {}

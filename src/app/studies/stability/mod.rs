@@ -14,13 +14,13 @@
 //! passes to [`run`] (the CLI passes `stability_report::write_all`), so
 //! that the study does not depend on its reports.
 
+use std::path::PathBuf;
+use std::time::Instant;
 use weirsph::error::{Error, Instability, Result};
 use weirsph::scene::Scene;
 use weirsph::simulation::Simulation;
 use weirsph::sph::monaghan1994_eos::Eos;
 use weirsph::sph::particles::Kind;
-use std::path::PathBuf;
-use std::time::Instant;
 
 pub mod classify;
 pub mod runs;

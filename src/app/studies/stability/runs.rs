@@ -136,7 +136,8 @@ pub fn simulate(case: Case, scene: Scene, b: &Baseline, threads: usize) -> Resul
         let k = acc_n as f64;
         let (level, head, q) = (acc_level / k, acc_head / k, acc_q / k);
         let (cd_sph, cd_law) = crate::weir_answer::discharge_coefficients(q, head, w.height, g);
-        m.level_error = (level - crate::studies::reference::WEIR_LEVEL) / crate::studies::reference::WEIR_LEVEL;
+        m.level_error =
+            (level - crate::studies::reference::WEIR_LEVEL) / crate::studies::reference::WEIR_LEVEL;
         m.cd_error = (cd_sph - cd_law) / cd_law;
     }
     Ok(Trace {

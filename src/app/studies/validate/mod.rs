@@ -4,16 +4,16 @@
 //! the analytic solution, Figs. 5–6), [`weir_gate`] (case C, Figs. 7–8) and
 //! [`weir`] (case D, the Lodomez nappes, head and discharge, Figs. 9–12).
 
-use weirsph::error::{Error, Result};
 use crate::plot::particle_figure::fluid_pressure_png;
 use crate::plot::{Chart, Series, Style, PALETTE};
-use crate::studies::reference;
 use crate::runner::{self, RunOptions, Summary};
-use weirsph::scene::Scene;
-use weirsph::sph::particles::Kind;
+use crate::studies::reference;
 use crate::weir_answer::discharge_coefficients;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+use weirsph::error::{Error, Result};
+use weirsph::scene::Scene;
+use weirsph::sph::particles::Kind;
 
 pub mod drain;
 pub mod tank;

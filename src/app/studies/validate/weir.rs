@@ -46,7 +46,11 @@ pub fn nappe_errors(
     crest_x: f64,
     crest_z: f64,
     h0: f64,
-) -> ((f64, usize), (f64, usize), Vec<weirsph::sph::gauges::Column>) {
+) -> (
+    (f64, usize),
+    (f64, usize),
+    Vec<weirsph::sph::gauges::Column>,
+) {
     let dx = sim.dx();
     // The solid under a column: the highest wall block containing x.
     let walls = sim.scene().wall.clone();

@@ -51,7 +51,12 @@ pub fn weir_gate(opts: &ValidateOptions) -> Result<serde_json::Value> {
     let cw = acc_cw / cnt.max(1) as f64;
     let rho_g_h = scene.physics.rho0 * g * scene.resolution.reference_depth;
     let title = format!("Weir + gate at t = {t_end:.2} s (paper Fig. 5)");
-    fluid_pressure_png(&mut sim, rho_g_h, &title, &opts.out.join("weir_gate_t0.28.png"))?;
+    fluid_pressure_png(
+        &mut sim,
+        rho_g_h,
+        &title,
+        &opts.out.join("weir_gate_t0.28.png"),
+    )?;
     time_chart(
         "Weir + gate: discharges",
         "q (m2/s)",
