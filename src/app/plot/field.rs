@@ -177,11 +177,7 @@ impl FieldPlot {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn px(buf: &[u8], w: u32, x: i64, y: i64) -> [u8; 3] {
-        let i = ((y * w as i64 + x) * 3) as usize;
-        [buf[i], buf[i + 1], buf[i + 2]]
-    }
+    use crate::plot::tests::px;
 
     #[test]
     fn field_plot_colours_points() {

@@ -377,7 +377,8 @@ mod tests {
         u32::from_be_bytes([b[0], b[1], b[2], b[3]])
     }
 
-    fn px(buf: &[u8], w: u32, x: i64, y: i64) -> [u8; 3] {
+    /// The RGB pixel (x, y) of a rendered buffer of width `w`.
+    pub(super) fn px(buf: &[u8], w: u32, x: i64, y: i64) -> [u8; 3] {
         let i = ((y * w as i64 + x) * 3) as usize;
         [buf[i], buf[i + 1], buf[i + 2]]
     }
