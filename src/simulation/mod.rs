@@ -19,7 +19,7 @@ use crate::sph::gauges::Line;
 use crate::sph::monaghan1994_eos::Eos;
 use crate::sph::neighbours::{CellGrid, NeighbourList};
 use crate::sph::open_boundaries::InflowState;
-use crate::sph::operators::{Derived, Packed, Params, Rates};
+use crate::sph::operators::{Derived, Packed, PairSums, Params, Partial, Rates};
 use crate::sph::particles::Particles;
 
 mod open;
@@ -133,6 +133,12 @@ pub struct Simulation {
     /// Walls' and inflow buffer's extrapolated fields of the stage (double precision).
     extrapolated: Vec<Derived>,
     rates: Vec<Rates>,
+    /// The pair pass's per-particle sums, and what each cell row gave the
+    /// row above ([`crate::sph::operators::fluid_pairs_row`]).
+    partial: Vec<Partial>,
+    below: Vec<PairSums>,
+    /// The first particle of each cell row (scratch of the pair pass).
+    row_starts: Vec<usize>,
     // RK4 start-of-step state and accumulators.
     y0: [Vec<f64>; 5],
     acc: [Vec<f64>; 5],

@@ -7,7 +7,7 @@
 use super::{chunk_len, Simulation, StepInfo, SKIN, SKIN_MARGIN};
 use crate::error::{Error, Instability, Result};
 use crate::sph::mahdavi2015_walls as walls;
-use crate::sph::operators::{self, Derived, Packed, Rates, View};
+use crate::sph::operators::{self, Derived, Packed, Partial, Rates, View};
 use crate::sph::particles::{Kind, Particles};
 use crate::sph::rk4;
 use rayon::prelude::*;
@@ -47,7 +47,8 @@ impl Simulation {
         self.stale = false;
         self.ensure_buffers(self.p.len());
         let mut order = std::mem::take(&mut self.order);
-        self.grid.sort(&self.p.x, &self.p.z, &mut order);
+        self.grid
+            .sort(&self.p.x, &self.p.z, &self.p.kind, &mut order);
         self.p.permute(&order, &mut self.scratch);
         self.order = order;
         let support = self.prm.kernel.support();
@@ -77,7 +78,7 @@ impl Simulation {
                 r * r
             }
         };
-        let over = self.nbrs.build(&self.pool, g, x, z, radius2);
+        let over = self.nbrs.build(&self.pool, g, x, z, &self.p.kind, radius2);
         self.cell_speed = cell_speed;
         if let Some(i) = over {
             return Err(Error::Unstable {
@@ -218,13 +219,60 @@ impl Simulation {
         self.packed = packed;
     }
 
-    /// One parallel pass: the rates of every fluid particle from the packed
-    /// copy; the extrapolated density and pressure copied into the arrays;
-    /// and, given a stage, that stage applied to each moving particle (with
-    /// the EOS of its new density, unless it is the last stage). Returns the
-    /// ordered pairs evaluated and max |a|² over the fluid. Without
-    /// `compute`, the rates of the last pass are applied again.
+    /// The pair pass (one parallel pass over the cell rows): each pair
+    /// computed once, for both particles ([`operators::fluid_pairs_row`]).
+    /// A row's symmetric partners lie in the row itself or the row above,
+    /// so each row task writes its own particles' [`Partial`]s and its gift
+    /// to the row above (`below` of that row), and nothing else: no two
+    /// tasks write the same place, and each sum is added in an order fixed
+    /// by the particles' order, whatever the thread count.
+    fn pair_pass(&mut self) {
+        let n = self.p.len();
+        let mut rows = std::mem::take(&mut self.row_starts);
+        rows.clear();
+        rows.extend(self.grid.row_starts());
+        let nz = rows.len() - 1;
+        let pv = operators::PairView {
+            nbrs: &self.nbrs,
+            kind: &self.p.kind,
+            mass: &self.p.mass,
+            packed: &self.packed,
+        };
+        let prm = self.prm;
+        // The bottom row has no row below.
+        self.below[..rows[1]].iter_mut().for_each(|b| *b = [0.0; 4]);
+        let mut tasks = Vec::with_capacity(nz);
+        let (mut own, mut up) = (&mut self.partial[..n], &mut self.below[rows[1]..n]);
+        for r in 0..nz {
+            let (a, b) = (rows[r], rows[r + 1]);
+            let c = rows.get(r + 2).copied().unwrap_or(b);
+            let (mine, rest) = std::mem::take(&mut own).split_at_mut(b - a);
+            own = rest;
+            let (above, rest) = std::mem::take(&mut up).split_at_mut(c - b);
+            up = rest;
+            tasks.push(([a, b, c], mine, above));
+        }
+        self.pool.install(|| {
+            tasks
+                .into_par_iter()
+                .for_each_init(Vec::new, |buf, (span, out, above)| {
+                    operators::fluid_pairs_row(&pv, &prm, span, out, above, buf)
+                })
+        });
+        self.row_starts = rows;
+    }
+
+    /// One parallel pass: with `compute`, the rates of every fluid particle
+    /// from the pair pass's sums (run first); the extrapolated density and
+    /// pressure copied into the arrays; and, given a stage, that stage
+    /// applied to each moving particle (with the EOS of its new density,
+    /// unless it is the last stage). Returns the ordered pairs evaluated and
+    /// max |a|² over the fluid. Without `compute`, the rates of the last pass
+    /// are applied again.
     fn rates_pass(&mut self, compute: bool, stage: Option<rk4::Stage>) -> (u64, f64) {
+        if compute {
+            self.pair_pass();
+        }
         let len = chunk_len(self.p.len());
         let eos = self.eos;
         let prm = self.prm;
@@ -239,12 +287,7 @@ impl Simulation {
             ..
         } = &mut self.p;
         let (kind, mass) = (&*kind, &*mass);
-        let pv = operators::PairView {
-            nbrs: &self.nbrs,
-            kind,
-            mass,
-            packed: &self.packed,
-        };
+        let (partial, below) = (&self.partial, &self.below);
         let y0 = &self.y0;
         let ext = &self.extrapolated;
         let [ax, az, au, aw, ar] = &mut self.acc;
@@ -272,7 +315,14 @@ impl Simulation {
                 .map(|(c, ((rates, x, z, u, w, rho), (pres, vol), acc))| {
                     let first = c * len;
                     if compute {
-                        operators::fluid_rates_block(&pv, &prm, first, rates);
+                        for (k, r) in rates.iter_mut().enumerate() {
+                            let i = first + k;
+                            *r = if kind[i] == Kind::Fluid {
+                                partial[i].rates(&below[i], &prm, mass[i])
+                            } else {
+                                Rates::default()
+                            };
+                        }
                     }
                     let (ax, az, au, aw, ar) = acc;
                     let mut pairs = 0u64;
@@ -412,6 +462,8 @@ impl Simulation {
             v.resize(n, 0.0);
         }
         self.rates.resize(n, Rates::default());
+        self.partial.resize(n, Partial::default());
+        self.below.resize(n, [0.0; 4]);
         self.packed.resize(n, Packed::default());
         self.extrapolated.resize(n, Derived::default());
     }

@@ -11,7 +11,7 @@ use crate::sph::mahdavi2015_walls as walls;
 use crate::sph::monaghan1994_eos::Eos;
 use crate::sph::neighbours::{CellGrid, NeighbourList};
 use crate::sph::open_boundaries::InflowState;
-use crate::sph::operators::{Derived, Packed, Params, Rates};
+use crate::sph::operators::{Derived, Packed, Params, Partial, Rates};
 use crate::sph::particles::{Kind, Particles};
 
 impl Simulation {
@@ -208,6 +208,9 @@ impl Simulation {
             packed: vec![Packed::default(); n],
             extrapolated: vec![Derived::default(); n],
             rates: vec![Rates::default(); n],
+            partial: vec![Partial::default(); n],
+            below: vec![[0.0; 4]; n],
+            row_starts: Vec::new(),
             y0: Default::default(),
             acc: Default::default(),
             order: Vec::new(),

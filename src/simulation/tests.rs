@@ -2,6 +2,7 @@
 //! save/restore bit-identity, the neighbour lists' reach.
 
 use super::*;
+use crate::sph::neighbours::SYMMETRIC;
 use crate::sph::particles::Kind;
 
 fn coarse_tank() -> Scene {
@@ -56,11 +57,22 @@ fn per_neighbourhood_lists_cover_the_support_through_the_step() {
                 Kind::Outflow => false,
                 _ => p.kind[j] == Kind::Fluid,
             };
-            let list = sim.nbrs.of(i);
+            // A pair of fluid particles is in the first one's list, flagged
+            // (a particle the step's end turned into outflow was fluid when
+            // the lists were built).
+            let listed = |j: usize| {
+                let sym = |a: usize, b: usize| sim.nbrs.of(a).contains(&(b as u32 | SYMMETRIC));
+                let plain = sim.nbrs.of(i).contains(&(j as u32));
+                match (p.kind[i], p.kind[j]) {
+                    (Kind::Fluid, Kind::Fluid) => sym(i.min(j), i.max(j)),
+                    (Kind::Fluid, Kind::Outflow) => plain || sym(i.min(j), i.max(j)),
+                    _ => plain,
+                }
+            };
             for j in (0..p.len()).filter(|&j| j != i && reads(j)) {
                 let d2 = (p.x[i] - p.x[j]).powi(2) + (p.z[i] - p.z[j]).powi(2);
                 assert!(
-                    d2 >= support2 || list.contains(&(j as u32)),
+                    d2 >= support2 || listed(j),
                     "t = {}: {j} ({:?}) within the support of {i} ({:?}) but not in its list",
                     sim.time(),
                     p.kind[j],

@@ -1,12 +1,29 @@
-//! Cell-list neighbour search over particles sorted by cell.
+//! Cell-list neighbour search over particles sorted by class and cell.
 //!
 //! Cells are square, of side `support + skin`. After [`CellGrid::sort`] the
-//! particles of each cell are contiguous and cells are numbered row by row,
-//! so the 3 × 3 block around a particle is three contiguous index ranges.
-//! The grid is rebuilt once per time step; the skin covers the motion within
-//! the step, so all four Runge–Kutta stages reuse it.
+//! fluid particles come first, then every other particle (walls, buffers);
+//! within each class the particles of each cell are contiguous and cells
+//! are numbered row by row, so the 3 × 3 block of one class around a point
+//! is three contiguous index ranges. The grid is rebuilt once per time
+//! step; the skin covers the motion within the step, so all four
+//! Runge–Kutta stages reuse it.
+//!
+//! Each pair of fluid particles is listed once, by its first particle
+//! ([`SYMMETRIC`]): fluid particle i scans the fluid cells ahead of it only
+//! (the rest of its own cell row's block, and the row above), which halves
+//! the fluid candidates, and the non-fluid cells around it. Walls and
+//! inflow-buffer particles scan the fluid cells only (they read nothing
+//! else); outflow-buffer particles have no list.
 
-/// A uniform cell grid over a box.
+use crate::sph::particles::Kind;
+
+/// The class of a particle in the sort: 0 for fluid, 1 for the rest.
+#[inline(always)]
+fn class(k: Kind) -> usize {
+    (k != Kind::Fluid) as usize
+}
+
+/// A uniform cell grid over a box, over two classes of particles.
 #[derive(Clone, Debug)]
 pub struct CellGrid {
     /// Lower-left corner of the grid (m).
@@ -17,7 +34,8 @@ pub struct CellGrid {
     pub nx: usize,
     /// Cells in z.
     pub nz: usize,
-    /// `start[c]..start[c+1]` are the particles of cell c (after sorting).
+    /// `start[c]..start[c+1]` are the particles of cell c (after sorting):
+    /// the fluid's cells c < nx·nz first, then the others' cells nx·nz + c.
     pub start: Vec<usize>,
     counts: Vec<usize>,
     cell_of: Vec<usize>,
@@ -33,8 +51,8 @@ impl CellGrid {
             cell,
             nx,
             nz,
-            start: vec![0; nx * nz + 1],
-            counts: vec![0; nx * nz],
+            start: vec![0; 2 * nx * nz + 1],
+            counts: vec![0; 2 * nx * nz],
             cell_of: Vec::new(),
         }
     }
@@ -68,16 +86,18 @@ impl CellGrid {
             && z <= self.origin[1] + self.nz as f64 * self.cell
     }
 
-    /// Computes the cell-sorted order of the points (a stable counting sort:
-    /// within a cell the previous order is kept, so the result is deterministic)
-    /// and fills `start`. Returns the permutation in `order`.
-    pub fn sort(&mut self, x: &[f64], z: &[f64], order: &mut Vec<usize>) {
+    /// Computes the class-and-cell-sorted order of the points (a stable
+    /// counting sort: within a cell the previous order is kept, so the
+    /// result is deterministic) and fills `start`. Returns the permutation
+    /// in `order`.
+    pub fn sort(&mut self, x: &[f64], z: &[f64], kind: &[Kind], order: &mut Vec<usize>) {
         let n = x.len();
+        let cells = self.nx * self.nz;
         let mut cell_of = std::mem::take(&mut self.cell_of);
         cell_of.clear();
         cell_of.extend((0..n).map(|i| {
             let (ix, iz) = self.cell_coords(x[i], z[i]);
-            iz * self.nx + ix
+            class(kind[i]) * cells + iz * self.nx + ix
         }));
         self.cell_of = cell_of;
         self.counts.iter_mut().for_each(|c| *c = 0);
@@ -99,22 +119,50 @@ impl CellGrid {
         }
     }
 
-    /// The (up to three) contiguous index ranges of the 3 × 3 cell block
-    /// around point (x, z), valid after [`CellGrid::sort`] has been applied.
+    /// The number of fluid particles (they are `0..fluid_count()`), valid
+    /// after [`CellGrid::sort`].
+    pub fn fluid_count(&self) -> usize {
+        self.start[self.nx * self.nz]
+    }
+
+    /// The first particle index of each fluid cell row and, last, the fluid
+    /// particle count (`nz + 1` values): row r holds `rows[r]..rows[r + 1]`,
+    /// valid after [`CellGrid::sort`].
+    pub fn row_starts(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..=self.nz).map(|r| self.start[r * self.nx])
+    }
+
+    /// The (up to three) contiguous index ranges of one class's 3 × 3 cell
+    /// block around point (x, z) (0: fluid; 1: the rest).
     #[inline(always)]
-    pub fn block_ranges(&self, x: f64, z: f64) -> [(usize, usize); 3] {
+    fn class_ranges(&self, class: usize, x: f64, z: f64) -> [(usize, usize); 3] {
         let (ix, iz) = self.cell_coords(x, z);
         let x_lo = ix.saturating_sub(1);
         let x_hi = (ix + 1).min(self.nx - 1);
+        let first = class * self.nx * self.nz;
         let mut out = [(0, 0); 3];
         for (k, dz) in [-1i64, 0, 1].iter().enumerate() {
             let row = iz as i64 + dz;
             if row >= 0 && (row as usize) < self.nz {
-                let base = row as usize * self.nx;
+                let base = first + row as usize * self.nx;
                 out[k] = (self.start[base + x_lo], self.start[base + x_hi + 1]);
             }
         }
         out
+    }
+
+    /// The index ranges of the fluid particles in the 3 × 3 cells around
+    /// point (x, z), valid after [`CellGrid::sort`].
+    #[inline(always)]
+    pub fn block_ranges(&self, x: f64, z: f64) -> [(usize, usize); 3] {
+        self.class_ranges(0, x, z)
+    }
+
+    /// The index ranges of the non-fluid particles in the 3 × 3 cells
+    /// around point (x, z).
+    #[inline(always)]
+    pub fn other_ranges(&self, x: f64, z: f64) -> [(usize, usize); 3] {
+        self.class_ranges(1, x, z)
     }
 }
 
@@ -124,7 +172,7 @@ mod tests {
 
     #[test]
     fn matches_brute_force() {
-        // Pseudo-random points (LCG, deterministic).
+        // Pseudo-random points (LCG, deterministic), one in three not fluid.
         let mut s: u64 = 12345;
         let mut rnd = || {
             s = s
@@ -135,15 +183,26 @@ mod tests {
         let n = 2000;
         let x: Vec<f64> = (0..n).map(|_| rnd() * 2.0 - 0.5).collect();
         let z: Vec<f64> = (0..n).map(|_| rnd() * 1.0).collect();
+        let kind: Vec<Kind> = (0..n)
+            .map(|k| if k % 3 == 0 { Kind::Wall } else { Kind::Fluid })
+            .collect();
         let radius = 0.07;
         let mut g = CellGrid::new([-0.5, 1.5], [0.0, 1.0], radius);
         let mut order = Vec::new();
-        g.sort(&x, &z, &mut order);
+        g.sort(&x, &z, &kind, &mut order);
         let xs: Vec<f64> = order.iter().map(|&k| x[k]).collect();
         let zs: Vec<f64> = order.iter().map(|&k| z[k]).collect();
+        let ks: Vec<Kind> = order.iter().map(|&k| kind[k]).collect();
+        let nf = g.fluid_count();
+        assert!(ks[..nf].iter().all(|&k| k == Kind::Fluid));
+        assert!(ks[nf..].iter().all(|&k| k != Kind::Fluid));
         for i in (0..n).step_by(7) {
             let mut found = Vec::new();
-            for (a, b) in g.block_ranges(xs[i], zs[i]) {
+            for (a, b) in g
+                .block_ranges(xs[i], zs[i])
+                .into_iter()
+                .chain(g.other_ranges(xs[i], zs[i]))
+            {
                 for j in a..b {
                     let d2 = (xs[i] - xs[j]).powi(2) + (zs[i] - zs[j]).powi(2);
                     if d2 < radius * radius {
@@ -163,16 +222,36 @@ mod tests {
 
 /// Maximum neighbours kept per particle (a uniform lattice has about 36
 /// within κΔx + the 0.3 Δx skin; more than this means particles have clustered, which
-/// the solver reports as a failure).
+/// the solver reports as a failure). A multiple of [`LIST_PAD`].
 pub const MAX_NEIGHBOURS: usize = 96;
+
+/// Lists are padded with the particle's own index to a multiple of this
+/// (the pair loop's lanes), so the loop reads whole chunks.
+pub const LIST_PAD: usize = 8;
+const _: () = assert!(MAX_NEIGHBOURS % LIST_PAD == 0);
+
+/// The flag of a list entry whose pair is computed once for both particles:
+/// a fluid neighbour j of a fluid particle i with j > i (the entry is
+/// `j | SYMMETRIC`). A fluid particle's list holds such entries and every
+/// non-fluid neighbour (plain indices); its fluid neighbours j < i are not
+/// in it (i is in theirs). A wall's or inflow-buffer particle's list holds
+/// its fluid neighbours as plain indices; an outflow particle's is empty.
+pub const SYMMETRIC: u32 = 1 << 31;
+
+/// The particle index of a list entry (its [`SYMMETRIC`] flag removed).
+#[inline(always)]
+pub fn entry_index(e: u32) -> usize {
+    (e & !SYMMETRIC) as usize
+}
 
 /// Per-particle neighbour lists with a fixed stride, built once per step from
 /// the cell grid, each with its own radius (at most `support + skin`), and
 /// reused by all RK stages.
 #[derive(Clone, Debug, Default)]
 pub struct NeighbourList {
-    /// `idx[i * MAX_NEIGHBOURS .. + count[i]]` are the neighbours of i (excluding i),
-    /// in increasing index order.
+    /// `idx[i * MAX_NEIGHBOURS .. + count[i]]` are the list entries of i (never
+    /// i itself), flagged as [`SYMMETRIC`] says, followed by copies of i up
+    /// to a multiple of [`LIST_PAD`].
     pub idx: Vec<u32>,
     /// Neighbour count of each particle.
     pub count: Vec<u32>,
@@ -180,15 +259,19 @@ pub struct NeighbourList {
 
 impl NeighbourList {
     /// Rebuilds the lists over a grid already sorted to the order of `x`,
-    /// `z`: particle i's list holds every j ≠ i with |x_ij|² < `radius2(i)`
-    /// (which must not exceed the squared cell side). Returns the index of a
-    /// particle whose list overflowed, if any (its list is truncated).
+    /// `z` and `kind`, as [`SYMMETRIC`] says which: particle i's list holds
+    /// the j with |x_ij|² < `radius2(i)` (which must not exceed the squared
+    /// cell side). Since the grid is sorted row by row, a fluid particle's
+    /// symmetric partners are in its own cell row or the row above. Returns
+    /// the index of a particle whose list overflowed, if any (its list is
+    /// truncated).
     pub fn build<F: Fn(usize) -> f64 + Sync>(
         &mut self,
         pool: &rayon::ThreadPool,
         grid: &CellGrid,
         x: &[f64],
         z: &[f64],
+        kind: &[Kind],
         radius2: F,
     ) -> Option<usize> {
         use rayon::prelude::*;
@@ -205,27 +288,42 @@ impl NeighbourList {
                     let mut over = None;
                     for (k, count) in cnt.iter_mut().enumerate() {
                         let i = c * CH + k;
-                        let r2max = radius2(i);
                         let list = &mut idx[k * MAX_NEIGHBOURS..(k + 1) * MAX_NEIGHBOURS];
-                        // Branch-free compaction: every candidate is written,
-                        // the write position only advances for a neighbour;
-                        // the last slot is scratch, so at most
-                        // MAX_NEIGHBOURS − 1 neighbours are kept.
-                        let (xi, zi) = (x[i], z[i]);
                         let mut m = 0;
-                        for (a, b) in grid.block_ranges(xi, zi) {
-                            for j in a..b {
-                                let (ddx, ddz) = (xi - x[j], zi - z[j]);
-                                let hit = (ddx * ddx + ddz * ddz < r2max) & (j != i);
-                                list[m.min(MAX_NEIGHBOURS - 1)] = j as u32;
-                                m += hit as usize;
+                        let mut scan = |ranges: [(usize, usize); 3], flag: u32| {
+                            // Branch-free compaction: every candidate is
+                            // written, the write position only advances for
+                            // a neighbour; the last slot is scratch, so at
+                            // most MAX_NEIGHBOURS − 1 neighbours are kept.
+                            let (xi, zi, r2max) = (x[i], z[i], radius2(i));
+                            for (a, b) in ranges {
+                                for j in a..b {
+                                    let (ddx, ddz) = (xi - x[j], zi - z[j]);
+                                    let hit = ddx * ddx + ddz * ddz < r2max;
+                                    list[m.min(MAX_NEIGHBOURS - 1)] = j as u32 | flag;
+                                    m += hit as usize;
+                                }
                             }
+                        };
+                        match kind[i] {
+                            Kind::Fluid => {
+                                // The fluid ahead of i: the rest of its row's
+                                // block, the row above; then the others.
+                                let [_, mut same, above] = grid.block_ranges(x[i], z[i]);
+                                same.0 = i + 1;
+                                scan([same, above, (0, 0)], SYMMETRIC);
+                                scan(grid.other_ranges(x[i], z[i]), 0);
+                            }
+                            Kind::Outflow => {}
+                            _ => scan(grid.block_ranges(x[i], z[i]), 0),
                         }
                         if m >= MAX_NEIGHBOURS {
                             over = over.or(Some(i));
                             m = MAX_NEIGHBOURS - 1;
                         }
                         *count = m as u32;
+                        let padded = m.div_ceil(LIST_PAD) * LIST_PAD;
+                        list[m..padded].iter_mut().for_each(|e| *e = i as u32);
                     }
                     over
                 })
@@ -234,10 +332,20 @@ impl NeighbourList {
         overflow
     }
 
-    /// The neighbours of particle i.
+    /// The list entries of particle i (see [`SYMMETRIC`]).
     #[inline(always)]
     pub fn of(&self, i: usize) -> &[u32] {
         let s = i * MAX_NEIGHBOURS;
         &self.idx[s..s + self.count[i] as usize]
+    }
+
+    /// The list entries of particle i padded with i to a multiple of
+    /// [`LIST_PAD`], and the number of padding entries.
+    #[inline(always)]
+    pub fn padded(&self, i: usize) -> (&[u32], usize) {
+        let s = i * MAX_NEIGHBOURS;
+        let m = self.count[i] as usize;
+        let padded = m.div_ceil(LIST_PAD) * LIST_PAD;
+        (&self.idx[s..s + padded], padded - m)
     }
 }

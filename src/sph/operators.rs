@@ -8,7 +8,7 @@ use crate::sph::ferrari2009_diffusion::{hydrostatic_correction, pair_term};
 use crate::sph::hu_adams2006_pressure::{pair_force_factor, pair_pressure};
 use crate::sph::mahdavi2015_walls::{repulsion_acceleration, repulsion_magnitude};
 use crate::sph::monaghan1994_eos::{Eos, EosF32};
-use crate::sph::neighbours::{CellGrid, NeighbourList};
+use crate::sph::neighbours::{entry_index, CellGrid, NeighbourList, SYMMETRIC};
 use crate::sph::particles::Kind;
 use multiversion::multiversion;
 
@@ -197,16 +197,68 @@ pub struct Rates {
     pub pairs: u32,
 }
 
-/// Continuity (7) with Ferrari diffusion and Π_ij, and momentum (10) with
-/// gravity and wall repulsion, for fluid particle `i`.
+/// The pair sums one particle collects, before its own factors: the
+/// continuity sum Σ V_j (u_ij · x_ij) F_ij, the diffusion sum, and the
+/// Hu–Adams force sums Σ (V_i² + V_j²) p̃_ij F_ij x_ij (x and z).
+pub type PairSums = [f32; 4];
+
+/// What the pair pass leaves for one fluid particle: its [`PairSums`] (its
+/// own pairs and what the earlier particles of its cell row gave it), its
+/// wall repulsion, its density and its pair count. [`Partial::rates`] adds
+/// what the row below gave it.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Partial {
+    /// The pair sums.
+    pub sums: [f64; 4],
+    /// The repulsion acceleration (x, z).
+    pub rep: [f64; 2],
+    /// ρ_i as the pair loop saw it.
+    pub rho: f64,
+    /// Ordered pairs inside the support counted by this particle's list
+    /// (each symmetric pair twice).
+    pub pairs: u32,
+}
+
+impl Partial {
+    /// The particle's rates, with `below` (what the cell row below gave it)
+    /// added to its sums: continuity (7) with diffusion, momentum (10) with
+    /// gravity and repulsion.
+    #[inline(always)]
+    pub fn rates(&self, below: &PairSums, prm: &Params, mass: f64) -> Rates {
+        let s: [f64; 4] = std::array::from_fn(|k| self.sums[k] + below[k] as f64);
+        let diffusion = if prm.density_diffusion { 1.0 } else { 0.0 };
+        let inv_m = 1.0 / mass;
+        Rates {
+            drho: self.rho * s[0] - diffusion * s[1],
+            du: -s[2] * inv_m + self.rep[0],
+            dw: -s[3] * inv_m + self.rep[1] - prm.g,
+            pairs: self.pairs,
+        }
+    }
+}
+
+/// The pairs of fluid particle `i`'s list: continuity (7) with Ferrari
+/// diffusion and Π_ij, momentum (10), and the wall repulsion. A
+/// [`SYMMETRIC`] entry j is computed once for both particles: i keeps its
+/// terms, and j's (the same terms with V_i for V_j, and the antisymmetric
+/// ones negated) are added to `buf[j − base]`. `buf[i − base]` holds what
+/// earlier particles gave i; it is read at the end.
 ///
 /// Neighbours go [`LANES`] at a time: each lane gathers one neighbour, the
 /// arithmetic is branch-free (pairs beyond the support are masked, not
 /// skipped) so the compiler can vectorise it, and each lane keeps its own
-/// sums, added in a fixed order at the end. The last chunk is padded with
-/// `i` itself, whose terms are exactly zero (x_ii = 0).
+/// sums, added in a fixed order at the end. The list is padded with `i`
+/// itself ([`NeighbourList::padded`]), whose terms are exactly zero
+/// (x_ii = 0); a lane that gives nothing to its neighbour adds zeros to
+/// `buf[i − base]` instead.
 #[inline(always)]
-pub fn fluid_rates<const SEVEN: bool>(v: &PairView, prm: &Params, i: usize) -> Rates {
+pub fn fluid_pairs<const SEVEN: bool>(
+    v: &PairView,
+    prm: &Params,
+    i: usize,
+    buf: &mut [PairSums],
+    base: usize,
+) -> Partial {
     let k = &prm.kernel;
     let eos = EosF32::new(&prm.eos);
     let pi_ = v.packed[i];
@@ -214,7 +266,6 @@ pub fn fluid_rates<const SEVEN: bool>(v: &PairView, prm: &Params, i: usize) -> R
     let (dev_i, vol_i) = (pi_.rho_dev, pi_.vol());
     let (rho_i, p_i, roc2_i) = eos.fields::<SEVEN>(dev_i);
     let corr = if prm.hydrostatic_correction { 1.0 } else { 0.0 };
-    let diffusion = if prm.density_diffusion { 1.0 } else { 0.0 };
     let rep = if prm.repulsion { 1.0 } else { 0.0 };
     let half_g = (0.5 * prm.g * corr) as f32;
     let vol_i2 = vol_i * vol_i;
@@ -224,7 +275,7 @@ pub fn fluid_rates<const SEVEN: bool>(v: &PairView, prm: &Params, i: usize) -> R
     let (r0, a_rep) = (prm.repulsion_r0, (prm.repulsion_a * rep) as f32);
     let r02 = (r0 * r0) as f32;
     let inv_r0 = (1.0 / r0) as f32;
-    let list = v.nbrs.of(i);
+    let (list, pads) = v.nbrs.padded(i);
     let mut div = [0.0f32; LANES];
     let mut diff = [0.0f32; LANES];
     let mut ax = [0.0f32; LANES];
@@ -232,18 +283,10 @@ pub fn fluid_rates<const SEVEN: bool>(v: &PairView, prm: &Params, i: usize) -> R
     let mut rx = [0.0f32; LANES];
     let mut rz = [0.0f32; LANES];
     let mut inside_count = [0u32; LANES];
-    let mut pads = 0u32;
-    let n = list.len();
-    let mut k0 = 0;
-    while k0 < n {
-        let mut idx = [i; LANES];
-        for (l, slot) in idx.iter_mut().enumerate() {
-            if k0 + l < n {
-                *slot = list[k0 + l] as usize;
-            }
-        }
-        pads += (k0 + LANES).saturating_sub(n) as u32;
-        k0 += LANES;
+    for chunk in list.chunks_exact(LANES) {
+        // The entries of this chunk: neighbour, and whether it shares.
+        let idx: [usize; LANES] = std::array::from_fn(|l| entry_index(chunk[l]));
+        let sym: [bool; LANES] = std::array::from_fn(|l| chunk[l] & SYMMETRIC != 0);
         let mut q = Lanes::default();
         for (l, &j) in idx.iter().enumerate() {
             let p = &v.packed[j];
@@ -263,10 +306,12 @@ pub fn fluid_rates<const SEVEN: bool>(v: &PairView, prm: &Params, i: usize) -> R
             e[l] = -(dx[l] * dx[l] + dz[l] * dz[l]) * inv_d2;
         }
         let ex = exp_neg_lanes_f32(e);
+        // What each lane gives its neighbour (zero unless symmetric).
+        let mut give = [[0.0f32; LANES]; 4];
         for l in 0..LANES {
             let r2 = dx[l] * dx[l] + dz[l] * dz[l];
             let inside = r2 < support2;
-            inside_count[l] += inside as u32;
+            inside_count[l] += inside as u32 + (inside & sym[l]) as u32;
             let f = if inside { f0 * ex[l] } else { 0.0 };
             let first = q.vol[l].is_sign_negative();
             // A first-layer wall particle carries its outward normal in the
@@ -275,17 +320,26 @@ pub fn fluid_rates<const SEVEN: bool>(v: &PairView, prm: &Params, i: usize) -> R
             let vol_j = q.vol[l].abs();
             let (rho_j, p_j, roc2_j) = eos.fields::<SEVEN>(q.dev[l]);
             let r = r2.sqrt();
-            // Continuity: ρ_i Σ V_j (u_i − u_j)·∇_i W_ij.
-            div[l] += vol_j * ((ui - uj) * dx[l] + (wi - wj) * dz[l]) * f;
-            // Diffusion, n_ij·∇_i W_ij = −F r (n_ij = −x_ij / r), with Π_ij (9).
+            // Continuity: ρ_i Σ V_j (u_i − u_j)·∇_i W_ij; for j the same
+            // with V_i (both factors change sign).
+            let cont = ((ui - uj) * dx[l] + (wi - wj) * dz[l]) * f;
+            div[l] += vol_j * cont;
+            // Diffusion, n_ij·∇_i W_ij = −F r (n_ij = −x_ij / r), with Π_ij
+            // (9); antisymmetric (Π_ji = −Π_ij).
             let pi = hydrostatic_correction(half_g, roc2_i, roc2_j, dz[l]);
             let cmax = eos.max_sound_speed::<SEVEN>(dev_i, q.dev[l]);
-            diff[l] += pair_term(cmax, vol_j, dev_i, q.dev[l], pi, -f * r);
-            // Hu–Adams (10).
+            let dterm = pair_term(cmax, 1.0, dev_i, q.dev[l], pi, -f * r);
+            diff[l] += vol_j * dterm;
+            // Hu–Adams (10): equal and opposite.
             let pt = pair_pressure(rho_i, rho_j, p_i, p_j);
             let ff = pair_force_factor(vol_i2, vol_j, pt, f);
             ax[l] += ff * dx[l];
             az[l] += ff * dz[l];
+            let s = if sym[l] { 1.0 } else { 0.0 };
+            give[0][l] = s * vol_i * cont;
+            give[1][l] = -s * vol_i * dterm;
+            give[2][l] = -s * ff * dx[l];
+            give[3][l] = -s * ff * dz[l];
             // Repulsion from first-layer wall particles: radial from the
             // node, or along its outward normal for a particle behind it.
             let near = first && r2 < r02 && r2 > 0.0;
@@ -299,15 +353,26 @@ pub fn fluid_rates<const SEVEN: bool>(v: &PairView, prm: &Params, i: usize) -> R
             rx[l] += ra;
             rz[l] += rb;
         }
+        for l in 0..LANES {
+            let t = if sym[l] { idx[l] } else { i };
+            let slot = &mut buf[t - base];
+            for (s, g) in slot.iter_mut().zip(give) {
+                *s += g[l];
+            }
+        }
     }
     let sum = lane_sum;
-    let pairs = inside_count.iter().sum::<u32>() - pads;
-    let inv_m = 1.0 / v.mass[i];
-    Rates {
-        drho: rho_i as f64 * sum(div) - diffusion * sum(diff),
-        du: -sum(ax) * inv_m + sum(rx),
-        dw: -sum(az) * inv_m + sum(rz) - prm.g,
-        pairs,
+    let mine = buf[i - base];
+    Partial {
+        sums: [
+            sum(div) + mine[0] as f64,
+            sum(diff) + mine[1] as f64,
+            sum(ax) + mine[2] as f64,
+            sum(az) + mine[3] as f64,
+        ],
+        rep: [sum(rx), sum(rz)],
+        rho: rho_i as f64,
+        pairs: inside_count.iter().sum::<u32>() - pads as u32,
     }
 }
 
@@ -327,9 +392,10 @@ struct Reference {
     first: bool,
 }
 
-/// The straightforward one-pair-at-a-time form of [`fluid_rates`] in double
-/// precision (from the same packed values), kept as the reference the lane
-/// form is tested against.
+/// The straightforward one-pair-at-a-time form of the pair pass for
+/// particle i, in double precision (from the same packed values), over
+/// every other particle (no lists), each pair seen from i: the reference
+/// the symmetric lane form is tested against.
 #[cfg(test)]
 fn fluid_rates_reference(v: &PairView, prm: &Params, i: usize) -> Rates {
     let k = &prm.kernel;
@@ -365,8 +431,8 @@ fn fluid_rates_reference(v: &PairView, prm: &Params, i: usize) -> Rates {
     let mut rx = 0.0;
     let mut rz = 0.0;
     let mut pairs = 0u32;
-    for &j in v.nbrs.of(i) {
-        let q = unpack(&v.packed[j as usize]);
+    for j in (0..v.packed.len()).filter(|&j| j != i) {
+        let q = unpack(&v.packed[j]);
         let dx = xi - q.x;
         let dz = zi - q.z;
         let r2 = dx * dx + dz * dz;
@@ -406,28 +472,68 @@ fn fluid_rates_reference(v: &PairView, prm: &Params, i: usize) -> Rates {
     }
 }
 
-/// [`fluid_rates`] for the particles `first .. first + out.len()` (zero rates
-/// for non-fluid particles), compiled once per CPU feature level and
-/// dispatched at run time (AVX2 where the CPU has it). Fused multiply-add is
-/// not enabled, so every version gives the same bits.
+/// The pair pass over one cell row, particles `rows[0]..rows[1]`, whose
+/// symmetric partners lie in the row itself or the row above,
+/// `rows[1]..rows[2]`: each fluid particle's [`Partial`] into `out`
+/// (default for the others), and what the row gave the row above into
+/// `above` (the row above's own pass adds its share to nothing of this
+/// row's, so the rows can run in any order, and in parallel). `buf` is
+/// scratch. Compiled once per CPU feature level and dispatched at run time
+/// (AVX2 where the CPU has it); fused multiply-add is not enabled, so every
+/// version gives the same bits.
 #[multiversion(targets(
     "x86_64+avx512f+avx512dq+avx512vl+avx2+avx",
     "x86_64+avx2+avx",
     "x86_64+avx"
 ))]
-pub fn fluid_rates_block(v: &PairView, prm: &Params, first: usize, out: &mut [Rates]) {
+pub fn fluid_pairs_row(
+    v: &PairView,
+    prm: &Params,
+    rows: [usize; 3],
+    out: &mut [Partial],
+    above: &mut [PairSums],
+    buf: &mut Vec<PairSums>,
+) {
     let seven = prm.eos.is_seven();
+    let [a, b, c] = rows;
+    buf.clear();
+    buf.resize(c - a, [0.0; 4]);
     for (k, r) in out.iter_mut().enumerate() {
-        let i = first + k;
+        let i = a + k;
         *r = match (v.kind[i] == Kind::Fluid, seven) {
-            (false, _) => Rates::default(),
-            (true, true) => fluid_rates::<true>(v, prm, i),
-            (true, false) => fluid_rates::<false>(v, prm, i),
+            (false, _) => Partial::default(),
+            (true, true) => fluid_pairs::<true>(v, prm, i, buf, a),
+            (true, false) => fluid_pairs::<false>(v, prm, i, buf, a),
         };
     }
+    above.copy_from_slice(&buf[b - a..]);
 }
 
-/// The code path [`fluid_rates_block`] runs on this CPU: `avx512`, `avx2`,
+/// The rates of every particle (zero for all but fluid) by the pair pass
+/// ([`fluid_pairs_row`], row by row, serially), for tests and checks; the
+/// simulation runs the rows in parallel.
+pub fn fluid_rates_all(v: &PairView, grid: &CellGrid, prm: &Params) -> Vec<Rates> {
+    let n = v.packed.len();
+    let rows: Vec<usize> = grid.row_starts().collect();
+    let mut partial = vec![Partial::default(); n];
+    let mut below = vec![[0.0f32; 4]; n];
+    let mut buf = Vec::new();
+    for r in 0..grid.nz {
+        let (a, b) = (rows[r], rows[r + 1]);
+        let c = rows.get(r + 2).copied().unwrap_or(b);
+        let mut above = vec![[0.0f32; 4]; c - b];
+        fluid_pairs_row(v, prm, [a, b, c], &mut partial[a..b], &mut above, &mut buf);
+        below[b..c].copy_from_slice(&above);
+    }
+    (0..n)
+        .map(|i| match v.kind[i] {
+            Kind::Fluid => partial[i].rates(&below[i], prm, v.mass[i]),
+            _ => Rates::default(),
+        })
+        .collect()
+}
+
+/// The code path [`fluid_pairs_row`] runs on this CPU: `avx512`, `avx2`,
 /// `avx` or `baseline`. Logged at initialization, so that runs on two
 /// platforms can be checked to have taken the same one.
 pub fn simd_path() -> &'static str {
@@ -516,7 +622,7 @@ mod tests {
         let kernel = Kernel::new(dx, 3.0);
         let mut grid = CellGrid::new([-0.05, 0.2], [-0.05, 0.2], kernel.support() + 0.25 * dx);
         let mut order = Vec::new();
-        grid.sort(&x, &z, &mut order);
+        grid.sort(&x, &z, &kind, &mut order);
         let perm = |v: &Vec<f64>| order.iter().map(|&k| v[k]).collect::<Vec<f64>>();
         let (x, z, p, u, w) = (perm(&x), perm(&z), perm(&p), perm(&u), perm(&w));
         let (rho, mass) = (perm(&rho), perm(&mass));
@@ -525,10 +631,8 @@ mod tests {
             .build()
             .unwrap();
         let mut nbrs = NeighbourList::default();
-        assert!(nbrs
-            .build(&pool, &grid, &x, &z, |_| (kernel.support() + 0.25 * dx)
-                .powi(2))
-            .is_none());
+        let reach2 = |_| (kernel.support() + 0.25 * dx).powi(2);
+        assert!(nbrs.build(&pool, &grid, &x, &z, &kind, reach2).is_none());
         let pk = |rho: &[f64]| {
             (0..m)
                 .map(|k| Packed::new([x[k], z[k]], [u[k], w[k]], rho[k], rho0, vol[k], false))
@@ -562,29 +666,55 @@ mod tests {
         let centre = (0..m)
             .find(|&k| (x[k] - 0.07).abs() < 1e-9 && (z[k] - 0.07).abs() < 1e-9)
             .unwrap();
-        let r = fluid_rates::<true>(&v.pairs(), &prm, centre);
+        let r = fluid_rates_all(&v.pairs(), &grid, &prm)[centre];
         // The single-precision lane form agrees with the double-precision
         // one-pair-at-a-time form everywhere, with gravity, Π, diffusion and
         // repulsion switched on, to f32 rounding of the terms: scales
         // p/(ρ0 dx) for the accelerations and ρ0 · 1/s for Dρ/Dt.
-        let mut first = packed.clone();
-        for (k, q) in first.iter_mut().enumerate() {
-            let dev = rho0 * 1e-3 * ((k * 7919) % 13) as f64;
-            let v = q.vol();
-            *q = Packed::new(
-                [
-                    q.x + 0.2 * dx * (((k * 104729) % 17) as f64 / 17.0 - 0.5),
-                    q.z,
-                ],
-                [q.u as f64, q.w as f64],
-                rho0 + dev,
-                rho0,
-                v as f64,
-                k % 5 == 0,
-            );
-        }
+        // Every fifth particle a first-layer wall particle (no rates, no
+        // symmetric pairs, repulsion for its fluid neighbours), sorted into
+        // the grid's class order; densities off ρ0, positions jittered.
+        let kind_w: Vec<Kind> = (0..m)
+            .map(|k| {
+                if k % 5 == 0 {
+                    Kind::WallFirst
+                } else {
+                    Kind::Fluid
+                }
+            })
+            .collect();
+        let mut grid_w = grid.clone();
+        let mut order_w = Vec::new();
+        grid_w.sort(&x, &z, &kind_w, &mut order_w);
+        let first: Vec<Packed> = order_w
+            .iter()
+            .map(|&k| {
+                let q = &packed[k];
+                Packed::new(
+                    [
+                        q.x + 0.2 * dx * (((k * 104729) % 17) as f64 / 17.0 - 0.5),
+                        q.z,
+                    ],
+                    [q.u as f64, q.w as f64],
+                    rho0 + rho0 * 1e-3 * ((k * 7919) % 13) as f64,
+                    rho0,
+                    q.vol() as f64,
+                    kind_w[k] == Kind::WallFirst,
+                )
+            })
+            .collect();
+        let by_w = |v: &[f64]| order_w.iter().map(|&k| v[k]).collect::<Vec<f64>>();
+        let (x_w, z_w, mass_w) = (by_w(&x), by_w(&z), by_w(&mass));
+        let kind_w: Vec<Kind> = order_w.iter().map(|&k| kind_w[k]).collect();
+        let mut nbrs_w = NeighbourList::default();
+        assert!(nbrs_w
+            .build(&pool, &grid_w, &x_w, &z_w, &kind_w, reach2)
+            .is_none());
         let vf = View {
             packed: &first,
+            kind: &kind_w,
+            nbrs: &nbrs_w,
+            mass: &mass_w,
             ..v
         };
         let full = Params {
@@ -597,17 +727,19 @@ mod tests {
         };
         let (acc_scale, rho_scale) = (5000.0 / (rho0 * dx), rho0);
         let mut worst: [f64; 2] = [0.0; 2];
-        for k in 0..m {
-            let (a, b) = (
-                fluid_rates::<true>(&vf.pairs(), &full, k),
-                fluid_rates_reference(&vf.pairs(), &full, k),
-            );
-            assert_eq!(a.pairs, b.pairs, "particle {k}");
+        let all = fluid_rates_all(&vf.pairs(), &grid_w, &full);
+        let mut pair_counts = [0u32; 2];
+        for k in (0..m).filter(|&k| kind_w[k] == Kind::Fluid) {
+            let (a, b) = (all[k], fluid_rates_reference(&vf.pairs(), &full, k));
+            // A symmetric pair is counted twice by its first particle.
+            pair_counts[0] += a.pairs;
+            pair_counts[1] += b.pairs;
             worst[0] = worst[0].max((a.drho - b.drho).abs() / rho_scale);
             for (x, y) in [(a.du, b.du), (a.dw, b.dw)] {
                 worst[1] = worst[1].max((x - y).abs() / acc_scale);
             }
         }
+        assert_eq!(pair_counts[0], pair_counts[1]);
         assert!(worst[0] < 1e-5 && worst[1] < 2e-6, "{worst:?}");
         let rho_c = rho[centre];
         assert!(
@@ -627,7 +759,8 @@ mod tests {
             (div - (ux + wz)).abs() < 5e-3 * (ux + wz).abs(),
             "div {div}"
         );
-        assert!(r.pairs >= 24 && r.pairs <= 32, "{}", r.pairs);
+        let centre_pairs = fluid_rates_reference(&v.pairs(), &prm, centre).pairs;
+        assert!((24..=32).contains(&centre_pairs), "{centre_pairs}");
         // A constant field gives no force at all (exact lattice symmetry).
         let pc = vec![5000.0; m];
         let packed_c = pk(&rho_of(&pc));
@@ -636,7 +769,7 @@ mod tests {
             packed: &packed_c,
             ..v
         };
-        let rc = fluid_rates::<true>(&vc.pairs(), &prm, centre);
+        let rc = fluid_rates_all(&vc.pairs(), &grid, &prm)[centre];
         // Zero to the f32 rounding of the pair terms.
         let scale = 5000.0 / (rho0 * dx);
         assert!(

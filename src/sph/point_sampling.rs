@@ -49,7 +49,7 @@ impl<'a> FluidSampler<'a> {
         }
         let mut own = grid.clone();
         let mut order = Vec::new();
-        own.sort(&p.x, &p.z, &mut order);
+        own.sort(&p.x, &p.z, &p.kind, &mut order);
         FluidSampler {
             p,
             kernel,
@@ -201,7 +201,7 @@ mod tests {
         let kernel = Kernel::new(dx, 3.0);
         let mut grid = CellGrid::new([-0.05, 0.2], [-0.05, 0.2], 3.2 * dx);
         let mut order = Vec::new();
-        grid.sort(&p.x, &p.z, &mut order);
+        grid.sort(&p.x, &p.z, &p.kind, &mut order);
         let mut scratch = Vec::new();
         p.permute(&order, &mut scratch);
         let s = FluidSampler::new(&p, &kernel, &eos, &grid, true);
@@ -243,7 +243,7 @@ mod tests {
                 .collect()
         };
         let mut order = Vec::new();
-        grid.sort(&p.x, &p.z, &mut order);
+        grid.sort(&p.x, &p.z, &p.kind, &mut order);
         p.permute(&order, &mut scratch);
         let s = FluidSampler::new(&p, &kernel, &eos, &grid, true);
         let sorted: Vec<_> = pts

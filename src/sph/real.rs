@@ -1,5 +1,5 @@
 //! The scalar of the pair terms: one definition of each paper's term serves
-//! the single-precision lanes of [`crate::sph::operators::fluid_rates`] and the
+//! the single-precision lanes of [`crate::sph::operators::fluid_pairs`] and the
 //! double-precision reference it is tested against.
 
 use std::ops::{Add, Mul, Neg, Sub};
