@@ -98,6 +98,28 @@ typedef struct WeirsphOutputs {
     uint64_t probe_count;
 } WeirsphOutputs;
 
+/**
+ * Volumes per unit width (m²) of a simulation at its current time.
+ */
+typedef struct WeirsphVolumes {
+    /**
+     * Stored fluid volume: the fluid particles' cell volumes m/ρ0 summed (m²).
+     */
+    double fluid;
+    /**
+     * Volume that has entered the fluid from the inflow buffer since t = 0 (m²).
+     */
+    double inflow;
+    /**
+     * Volume that has entered the outflow buffer since t = 0 (m²).
+     */
+    double outflow;
+    /**
+     * Volume that has crossed the weir crest since t = 0 (m²); 0 without a weir.
+     */
+    double weir;
+} WeirsphVolumes;
+
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
@@ -243,6 +265,38 @@ enum WeirsphStatus weirsph_save_state(struct WeirsphSim *sim,
  * (also after `WEIRSPH_UNSTABLE`). On error nothing changes.
  */
 enum WeirsphStatus weirsph_restore_state(struct WeirsphSim *sim, const uint8_t *buf, size_t len);
+
+/**
+ * Stored fluid volume and cumulative boundary volumes at the current time.
+ */
+enum WeirsphStatus weirsph_volumes(struct WeirsphSim *sim, struct WeirsphVolumes *out);
+
+/**
+ * Number of fluid particles, the length of the arrays [`weirsph_particles`]
+ * writes (equal to [`weirsph_fluid_particles`]).
+ */
+enum WeirsphStatus weirsph_particle_count(struct WeirsphSim *sim, size_t *out);
+
+/**
+ * Copies the fluid particles (not the wall particles, nor the inflow and
+ * outflow buffers) into caller arrays of `capacity` elements each:
+ * position `x`, `z` (m), velocity `u`, `w` (m/s) and pressure `p` (Pa, by
+ * the equation of state from the current density). The order is by the
+ * particles' creation id, ascending (the same particle keeps its place
+ * relative to the others while it stays fluid). Any of the five pointers
+ * may be NULL to skip that field. `*written` (if not NULL) is set to the
+ * particle count; with `capacity` below it nothing is written and
+ * `WEIRSPH_BUFFER_TOO_SMALL` is returned. Does not change the simulation's
+ * results (the next steps are bit-identical with or without this call).
+ */
+enum WeirsphStatus weirsph_particles(struct WeirsphSim *sim,
+                                     double *x,
+                                     double *z,
+                                     double *u,
+                                     double *w,
+                                     double *p,
+                                     size_t capacity,
+                                     size_t *written);
 
 #ifdef __cplusplus
 }  // extern "C"

@@ -351,3 +351,174 @@ fn set_inflow_refuses_what_the_scene_does_not_accept_and_the_budget_is_an_error(
         "{msg}"
     );
 }
+
+/// The fluid particles through `weirsph_particles`: (x, z, u, w, p).
+fn particles(sim: *mut WeirsphSim) -> [Vec<f64>; 5] {
+    let mut n = 0usize;
+    assert_eq!(unsafe { weirsph_particle_count(sim, &mut n) }, WEIRSPH_OK);
+    let mut a: [Vec<f64>; 5] = std::array::from_fn(|_| vec![f64::NAN; n]);
+    let [x, z, u, w, p] = &mut a;
+    let mut written = 0usize;
+    let s = unsafe {
+        weirsph_particles(
+            sim,
+            x.as_mut_ptr(),
+            z.as_mut_ptr(),
+            u.as_mut_ptr(),
+            w.as_mut_ptr(),
+            p.as_mut_ptr(),
+            n,
+            &mut written,
+        )
+    };
+    assert_eq!(s, WEIRSPH_OK, "{}", last_error(sim));
+    assert_eq!(written, n);
+    a
+}
+
+#[test]
+fn particle_arrays_are_the_fluid_of_the_rust_api_and_change_nothing() {
+    let sim = create("weir");
+    assert_eq!(unsafe { weirsph_advance_to(sim, 0.02) }, WEIRSPH_OK);
+    let (o, _) = outputs(sim);
+    let [x, z, u, w, p] = particles(sim);
+    assert_eq!(x.len() as u64, o.fluid_particles);
+    assert!(x.len() > 200, "{}", x.len());
+    // The same particles, by id, as the Rust API's.
+    let mut rs = weirsph::Simulation::new({
+        let mut s = weirsph::Scene::builtin("weir").unwrap();
+        s.set_h_over_dx(H_OVER_DX).unwrap();
+        s
+    })
+    .unwrap();
+    rs.advance_to(0.02).unwrap();
+    rs.evaluate_fields().unwrap();
+    let ps = rs.particles();
+    let mut idx: Vec<usize> = (0..ps.len())
+        .filter(|&i| ps.kind[i] == weirsph::sph::particles::Kind::Fluid)
+        .collect();
+    idx.sort_by_key(|&i| ps.id[i]);
+    let col = |v: &[f64]| idx.iter().map(|&i| v[i]).collect::<Vec<f64>>();
+    assert_eq!(x, col(&ps.x));
+    assert_eq!(z, col(&ps.z));
+    assert_eq!(u, col(&ps.u));
+    assert_eq!(w, col(&ps.w));
+    assert_eq!(p, col(rs.pressures()));
+    // Physical bounds: inside the domain, finite, hydrostatic-like pressure
+    // (no point below −ρ0 g Δx·10 or above ρ0 g · 2 m).
+    let [[x0, x1], [z0, z1]] = rs.domain();
+    let dx = rs.dx();
+    for i in 0..x.len() {
+        assert!(x[i] >= x0 && x[i] <= x1 && z[i] >= z0 && z[i] <= z1);
+        assert!(u[i].is_finite() && w[i].is_finite());
+        assert!(
+            p[i] > -1000.0 * 9.81 * 10.0 * dx && p[i] < 1000.0 * 9.81 * 2.0,
+            "{}",
+            p[i]
+        );
+    }
+    // Deepest particles carry about ρ g (level − z) of the reservoir.
+    let p_max = p.iter().cloned().fold(f64::MIN, f64::max);
+    assert!(p_max > 0.5 * 1000.0 * 9.81 * 0.5, "{p_max}");
+
+    // Reading the particles changes nothing: a second handle that never
+    // reads them (through the same stop at 0.02 s) ends with the same
+    // outputs and particles.
+    let other = create("weir");
+    assert_eq!(unsafe { weirsph_advance_to(other, 0.02) }, WEIRSPH_OK);
+    assert_eq!(unsafe { weirsph_advance_to(sim, 0.04) }, WEIRSPH_OK);
+    assert_eq!(unsafe { weirsph_advance_to(other, 0.04) }, WEIRSPH_OK);
+    assert_eq!(outputs(sim), outputs(other));
+    assert_eq!(particles(sim), particles(other));
+
+    // Too small arrays, NULL fields, NULL handle.
+    let n = x.len();
+    let mut written = 0usize;
+    let mut small = vec![0.0; 3];
+    let s = unsafe {
+        weirsph_particles(
+            sim,
+            small.as_mut_ptr(),
+            ptr::null_mut(),
+            ptr::null_mut(),
+            ptr::null_mut(),
+            ptr::null_mut(),
+            small.len(),
+            &mut written,
+        )
+    };
+    assert_eq!(s, WEIRSPH_BUFFER_TOO_SMALL);
+    assert!(written >= n / 2, "{written}");
+    assert_eq!(small, vec![0.0; 3], "nothing written");
+    assert!(
+        last_error(sim).contains("fluid particles"),
+        "{}",
+        last_error(sim)
+    );
+    let mut only_z = vec![f64::NAN; written];
+    let s = unsafe {
+        weirsph_particles(
+            sim,
+            ptr::null_mut(),
+            only_z.as_mut_ptr(),
+            ptr::null_mut(),
+            ptr::null_mut(),
+            ptr::null_mut(),
+            only_z.len(),
+            ptr::null_mut(),
+        )
+    };
+    assert_eq!(s, WEIRSPH_OK);
+    assert_eq!(only_z, particles(sim)[1]);
+    assert_eq!(
+        unsafe { weirsph_particle_count(ptr::null_mut(), &mut written) },
+        WEIRSPH_INVALID_ARGUMENT
+    );
+    assert_eq!(
+        unsafe { weirsph_particle_count(sim, ptr::null_mut()) },
+        WEIRSPH_INVALID_ARGUMENT
+    );
+    unsafe {
+        weirsph_free(sim);
+        weirsph_free(other);
+    }
+}
+
+#[test]
+fn volumes_balance_the_inflow_and_outflow() {
+    let sim = create("weir");
+    let mut v0 = WeirsphVolumes::default();
+    assert_eq!(unsafe { weirsph_volumes(sim, &mut v0) }, WEIRSPH_OK);
+    assert_eq!((v0.inflow, v0.outflow, v0.weir), (0.0, 0.0, 0.0));
+    let mut dx = 0.0;
+    unsafe { weirsph_dx(sim, &mut dx) };
+    let (o, _) = outputs(sim);
+    // Each fluid particle stands for about dx² of water.
+    let per = v0.fluid / (o.fluid_particles as f64 * dx * dx);
+    assert!((per - 1.0).abs() < 0.05, "{per}");
+    assert_eq!(unsafe { weirsph_advance_to(sim, 0.3) }, WEIRSPH_OK);
+    let mut v = WeirsphVolumes::default();
+    assert_eq!(unsafe { weirsph_volumes(sim, &mut v) }, WEIRSPH_OK);
+    // The paper's inflow q = 0.203 m²/s for 0.3 s: about 0.06 m² in.
+    assert!(
+        v.inflow > 0.3 * 0.203 * 0.5 && v.inflow < 0.3 * 0.203 * 1.5,
+        "{v:?}"
+    );
+    assert!(v.weir > 0.0 && v.outflow >= 0.0, "{v:?}");
+    // The stored volume changes by what entered less what left, up to the
+    // particles still in transit counted by neither (a few rows).
+    let balance = v.fluid - (v0.fluid + v.inflow - v.outflow);
+    assert!(
+        balance.abs() < 0.1 * v.inflow + 20.0 * dx * dx,
+        "{balance} {v:?}"
+    );
+    assert_eq!(
+        unsafe { weirsph_volumes(sim, ptr::null_mut()) },
+        WEIRSPH_INVALID_ARGUMENT
+    );
+    assert_eq!(
+        unsafe { weirsph_volumes(ptr::null_mut(), &mut v) },
+        WEIRSPH_INVALID_ARGUMENT
+    );
+    unsafe { weirsph_free(sim) };
+}

@@ -13,6 +13,7 @@ use super::{c_str, c_string, guard, write_c_buf};
 use crate::error::Error;
 use crate::scene::Scene;
 use crate::simulation::{Outputs, Simulation};
+use crate::sph::particles::Kind;
 use std::ffi::{c_char, c_int, CString};
 use std::ptr;
 
@@ -582,6 +583,139 @@ pub unsafe extern "C" fn weirsph_restore_state(
         h.sim.restore_state(bytes).map_err(fail)?;
         h.failed = None;
         h.outputs = None;
+        Ok(())
+    };
+    // SAFETY: `sim` is NULL or a live handle (API contract).
+    unsafe { with_sim(sim, f) }
+}
+
+/// Volumes per unit width (m²) of a simulation at its current time.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct WeirsphVolumes {
+    /// Stored fluid volume: the fluid particles' cell volumes m/ρ0 summed (m²).
+    pub fluid: f64,
+    /// Volume that has entered the fluid from the inflow buffer since t = 0 (m²).
+    pub inflow: f64,
+    /// Volume that has entered the outflow buffer since t = 0 (m²).
+    pub outflow: f64,
+    /// Volume that has crossed the weir crest since t = 0 (m²); 0 without a weir.
+    pub weir: f64,
+}
+
+/// Stored fluid volume and cumulative boundary volumes at the current time.
+#[no_mangle]
+pub unsafe extern "C" fn weirsph_volumes(
+    sim: *mut WeirsphSim,
+    out: *mut WeirsphVolumes,
+) -> WeirsphStatus {
+    let f = |h: &mut WeirsphSim| {
+        h.usable()?;
+        let (inflow, outflow, lines) = h.sim.cumulative_volumes();
+        let weir = h
+            .sim
+            .line_names()
+            .iter()
+            .position(|n| n == "weir")
+            .and_then(|i| lines.get(i).copied())
+            .unwrap_or(0.0);
+        let v = WeirsphVolumes {
+            fluid: h.sim.fluid_volume(),
+            inflow,
+            outflow,
+            weir,
+        };
+        // SAFETY: `out` is NULL or writable (API contract).
+        unsafe { put(out, v) }
+    };
+    // SAFETY: `sim` is NULL or a live handle (API contract).
+    unsafe { with_sim(sim, f) }
+}
+
+/// Number of fluid particles, the length of the arrays [`weirsph_particles`]
+/// writes (equal to [`weirsph_fluid_particles`]).
+#[no_mangle]
+pub unsafe extern "C" fn weirsph_particle_count(
+    sim: *mut WeirsphSim,
+    out: *mut usize,
+) -> WeirsphStatus {
+    let f = |h: &mut WeirsphSim| {
+        h.usable()?;
+        let n = h.sim.particles().count(Kind::Fluid);
+        // SAFETY: `out` is NULL or writable (API contract).
+        unsafe { put(out, n) }
+    };
+    // SAFETY: `sim` is NULL or a live handle (API contract).
+    unsafe { with_sim(sim, f) }
+}
+
+/// Copies the fluid particles (not the wall particles, nor the inflow and
+/// outflow buffers) into caller arrays of `capacity` elements each:
+/// position `x`, `z` (m), velocity `u`, `w` (m/s) and pressure `p` (Pa, by
+/// the equation of state from the current density). The order is by the
+/// particles' creation id, ascending (the same particle keeps its place
+/// relative to the others while it stays fluid). Any of the five pointers
+/// may be NULL to skip that field. `*written` (if not NULL) is set to the
+/// particle count; with `capacity` below it nothing is written and
+/// `WEIRSPH_BUFFER_TOO_SMALL` is returned. Does not change the simulation's
+/// results (the next steps are bit-identical with or without this call).
+#[no_mangle]
+pub unsafe extern "C" fn weirsph_particles(
+    sim: *mut WeirsphSim,
+    x: *mut f64,
+    z: *mut f64,
+    u: *mut f64,
+    w: *mut f64,
+    p: *mut f64,
+    capacity: usize,
+    written: *mut usize,
+) -> WeirsphStatus {
+    let f = |h: &mut WeirsphSim| {
+        h.usable()?;
+        let n = h.sim.particles().count(Kind::Fluid);
+        if !written.is_null() {
+            // SAFETY: non-NULL and writable (API contract).
+            unsafe { *written = n };
+        }
+        if capacity < n {
+            return Err((
+                WEIRSPH_BUFFER_TOO_SMALL,
+                format!("{n} fluid particles, arrays have {capacity} elements"),
+            ));
+        }
+        // The outputs of this time come from the state as stepped (cached
+        // before the particles may be re-sorted below).
+        h.outputs()?;
+        // The pressures of the current state (not of the last Runge–Kutta
+        // stage), as the VTK snapshots get them.
+        if let Err(e) = h.sim.evaluate_fields() {
+            if matches!(e, Error::Unstable { .. }) {
+                h.failed = Some(e.to_string());
+            }
+            return Err(fail(e));
+        }
+        let ps = h.sim.particles();
+        let pres = h.sim.pressures();
+        let mut idx: Vec<usize> = (0..ps.len())
+            .filter(|&i| ps.kind[i] == Kind::Fluid)
+            .collect();
+        idx.sort_unstable_by_key(|&i| ps.id[i]);
+        for (dst, src) in [
+            (x, &ps.x[..]),
+            (z, &ps.z),
+            (u, &ps.u),
+            (w, &ps.w),
+            (p, pres),
+        ] {
+            if dst.is_null() {
+                continue;
+            }
+            for (k, &i) in idx.iter().enumerate() {
+                // SAFETY: `dst` has `capacity` ≥ n > k writable elements
+                // (API contract).
+                unsafe { dst.add(k).write(src[i]) };
+            }
+        }
         Ok(())
     };
     // SAFETY: `sim` is NULL or a live handle (API contract).
