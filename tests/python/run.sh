@@ -16,7 +16,9 @@
 #      win64 FMU binary under wine, compared bit for bit (tests/win64/run.sh;
 #      skipped with one line when MinGW-w64, the rust target or wine is
 #      missing: tests/win64/setup.sh installs them),
-#   5. the ctypes example,
+#   5. the Python package (tests/python/run_wheel.sh: the wheel built from
+#      the repository, installed into the venv, pytest tests/python_pkg, the
+#      package example),
 #   6. pytest tests/python (fmpy), extra arguments are passed to pytest.
 # Usage: tests/python/run.sh [PYTEST_ARGS...]
 set -euo pipefail
@@ -84,8 +86,8 @@ bash tests/c/run.sh "$FMU" "$PY" "$TARGET/c/fmi2"
 step "win64 FMU under wine"
 bash tests/win64/run.sh "$PY"
 
-step "ctypes example"
-"$PY" examples/python/ctypes_example.py --lib "$TARGET/release/libweirsph.so" | tail -n 3
+step "Python package: wheel, pytest tests/python_pkg, package example"
+WEIRSPH_VENV="$VENV" bash tests/python/run_wheel.sh
 
 step "pytest (fmpy)"
 WEIRSPH_FMU="$FMU" WEIRSPH_FMU3="$FMU3" "$PY" -m pytest -q -p no:cacheprovider tests/python "$@"
