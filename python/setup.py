@@ -4,6 +4,7 @@ not claim to be pure. The tag is py3-none because cffi's ABI mode needs no
 compiled extension: any CPython 3 (or PyPy) on the platform can use it."""
 
 from setuptools import setup
+from setuptools.dist import Distribution
 
 try:
     from setuptools.command.bdist_wheel import bdist_wheel
@@ -21,4 +22,11 @@ class PlatformWheel(bdist_wheel):
         return "py3", "none", plat
 
 
-setup(cmdclass={"bdist_wheel": PlatformWheel})
+class NativeDistribution(Distribution):
+    """Files at the wheel's root (platlib), as for a binary package."""
+
+    def has_ext_modules(self):
+        return True
+
+
+setup(cmdclass={"bdist_wheel": PlatformWheel}, distclass=NativeDistribution)
