@@ -114,13 +114,17 @@ def test_default_scene_head_equals_the_clis_summary_bit_for_bit(tmp_path):
            f"CLI {summary['wall_s']:.1f} s of stepping (1 thread each)")
 
 
-def run(threads=1, t_end=0.3, q=None, h_over_dx=H_OVER_DX):
-    """A weir run: outputs, particles, state at t_end, wall seconds."""
+def run(threads=1, t_end=0.3, q=None, h_over_dx=H_OVER_DX, inside=None):
+    """A weir run: outputs, particles, state at t_end, wall seconds; the
+    (enter, exit) times of advance_to appended to `inside`."""
     start = time.perf_counter()
     with weirsph.Simulation("weir", h_over_dx=h_over_dx, threads=threads) as sim:
         if q is not None:
             sim.set_inflow(*q)
+        enter = time.perf_counter()
         sim.advance_to(t_end)
+        if inside is not None:
+            inside.append((enter, time.perf_counter()))
         r = sim.outputs(), sim.particles(), sim.save_state()
     return r, time.perf_counter() - start
 
@@ -183,9 +187,10 @@ def test_two_instances_in_two_threads_equal_serial_runs_and_overlap():
     serial = [run(h_over_dx=20), run(q=(0.25, 0.55), h_over_dx=20)]
     serial_s = sum(s for _, s in serial)
     results = [None, None]
+    inside = []
 
     def work(k, q):
-        results[k] = run(threads=1, q=q, h_over_dx=20)
+        results[k] = run(threads=1, q=q, h_over_dx=20, inside=inside)
 
     start = time.perf_counter()
     ts = [threading.Thread(target=work, args=(0, None)),
@@ -198,8 +203,16 @@ def test_two_instances_in_two_threads_equal_serial_runs_and_overlap():
     for (a, _), (b, _) in zip(serial, results):
         same(a, b)
     same(serial[0][0], run(threads=2, h_over_dx=20)[0])  # thread count changes no bit
+    # Both threads were inside advance_to at once for most of the shorter
+    # call (with the GIL held during the call, the second could only enter
+    # after the first returned). Wall time gains need a second free core.
+    (a0, a1), (b0, b1) = inside
+    both = min(a1, b1) - max(a0, b0)
+    shorter = min(a1 - a0, b1 - b0)
     report(f"two weir runs (H/dx 20, 0.3 s each): serial {serial_s:.2f} s, "
-           f"in two Python threads {parallel_s:.2f} s ({serial_s / parallel_s:.2f}x)")
+           f"in two Python threads {parallel_s:.2f} s ({serial_s / parallel_s:.2f}x); "
+           f"both inside advance_to for {both:.2f} s of the shorter call's {shorter:.2f} s")
+    assert both > 0.5 * shorter, (inside, both, shorter)
 
 
 def test_the_gil_is_released_during_advance_to():
