@@ -217,6 +217,7 @@ class Simulation:
                  h_over_dx: Optional[float] = None, threads: int = 1, *,
                  _state: Optional[bytes] = None):
         self._lock = threading.Lock()
+        self._sim = None
         hdx = 0.0 if h_over_dx is None else float(h_over_dx)
         out = ffi.new("WeirsphSim **")
         err = ffi.new("char[]", _ERR_LEN)
