@@ -422,14 +422,25 @@ fn particle_arrays_are_the_fluid_of_the_rust_api_and_change_nothing() {
     assert!(p_max > 0.5 * 1000.0 * 9.81 * 0.5, "{p_max}");
 
     // Reading the particles changes nothing: a second handle that never
-    // reads them (through the same stop at 0.02 s) ends with the same
-    // outputs and particles.
+    // reads them, through the same stops, ends with the same outputs and
+    // particles (reading them at every stop, when the inflow has just
+    // added or removed particles, re-sorts them).
     let other = create("weir");
     assert_eq!(unsafe { weirsph_advance_to(other, 0.02) }, WEIRSPH_OK);
-    assert_eq!(unsafe { weirsph_advance_to(sim, 0.04) }, WEIRSPH_OK);
-    assert_eq!(unsafe { weirsph_advance_to(other, 0.04) }, WEIRSPH_OK);
+    for k in 1..=8 {
+        let t = 0.02 + 0.005 * k as f64;
+        assert_eq!(unsafe { weirsph_advance_to(sim, t) }, WEIRSPH_OK);
+        assert_eq!(unsafe { weirsph_advance_to(other, t) }, WEIRSPH_OK);
+        let [x, ..] = particles(sim);
+        assert!(x.iter().all(|v| v.is_finite()));
+    }
     assert_eq!(outputs(sim), outputs(other));
     assert_eq!(particles(sim), particles(other));
+    let mut va = WeirsphVolumes::default();
+    let mut vb = WeirsphVolumes::default();
+    assert_eq!(unsafe { weirsph_volumes(sim, &mut va) }, WEIRSPH_OK);
+    assert_eq!(unsafe { weirsph_volumes(other, &mut vb) }, WEIRSPH_OK);
+    assert_eq!(va, vb);
 
     // Too small arrays, NULL fields, NULL handle.
     let n = x.len();
