@@ -33,7 +33,7 @@ step() { printf '\n== %s\n' "$*"; }
 
 step "Python environment ($VENV)"
 [ -x "$PY" ] || python3 -m venv "$VENV"
-"$PY" -c "import fmpy, pytest, numpy" 2>/dev/null || "$PY" -m pip install --quiet fmpy pytest numpy
+"$PY" -m pip install --quiet -r tests/python/requirements.txt
 "$PY" -c "import matplotlib" 2>/dev/null \
   || echo "matplotlib not installed (optional: the examples then write CSV instead of plots)"
 
@@ -86,6 +86,9 @@ bash tests/win64/run.sh "$PY"
 
 step "ctypes example"
 "$PY" examples/python/ctypes_example.py --lib "$TARGET/release/libweirsph.so" | tail -n 3
+
+step "system: SSP under fmpy and libcosim, Dask ensemble"
+WEIRSPH_FMU="$FMU" bash tests/system/run.sh "$PY"
 
 step "pytest (fmpy)"
 WEIRSPH_FMU="$FMU" WEIRSPH_FMU3="$FMU3" "$PY" -m pytest -q -p no:cacheprovider tests/python "$@"
