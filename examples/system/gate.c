@@ -81,9 +81,17 @@ static void logmsg(Gate *g, fmi2Status s, const char *fmt, ...) {
     va_start(ap, fmt);
     vsnprintf(buf, sizeof buf, fmt, ap);
     va_end(ap);
+    /* the message is the format string itself (masters that do not expand
+     * varargs, like fmpy's ctypes logger, show it as is): double any '%' */
+    char msg[1024];
+    size_t j = 0;
+    for (size_t i = 0; buf[i] && j + 2 < sizeof msg; i++) {
+        if (buf[i] == '%') msg[j++] = '%';
+        msg[j++] = buf[i];
+    }
+    msg[j] = 0;
     if (g->cb.logger)
-        g->cb.logger(g->cb.componentEnvironment, g->name, s, s == fmi2Error ? "logStatusError" : "logInfo",
-                     "%s", buf);
+        g->cb.logger(g->cb.componentEnvironment, g->name, s, s == fmi2Error ? "logStatusError" : "logInfo", msg);
 }
 
 static double flood(const Gate *g, double t) {
