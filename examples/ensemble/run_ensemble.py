@@ -5,7 +5,7 @@ Dask distributed task per scenario.
     fmu/build.sh && python3 examples/system/build_gate.py
     python3 examples/ensemble/run_ensemble.py [--scenarios 8] [--workers 2]
         [--scheduler tcp://HOST:8786] [--csv hydrographs.csv] [--seed 1]
-        [--stop-time 5] [--step 0.05] [--h-over-dx 10] [--threshold 0.28]
+        [--stop-time 5] [--step 0.0625] [--h-over-dx 10] [--threshold 0.28]
         [--serial] [--out ensemble]
 
 A scenario is a reservoir inflow hydrograph (the gate FMU's flood_* parameters:
@@ -133,7 +133,7 @@ class _Slave:
             self.instantiated = False
 
 
-def run_scenario(scenario, fmus, stop_time=5.0, step=0.05, h_over_dx=10.0, threshold=0.28):
+def run_scenario(scenario, fmus, stop_time=5.0, step=0.0625, h_over_dx=10.0, threshold=0.28):
     """One scenario through the coupled system; returns its row (never raises)."""
     row = {k: scenario.get(k) for k in ("id", "peak", "base", "start", "duration", "shape")}
     row.update({k: float("nan") for k in COLUMNS if k not in row})
@@ -167,7 +167,7 @@ def run_scenario(scenario, fmus, stop_time=5.0, step=0.05, h_over_dx=10.0, thres
         w = dict(zip(wout, weir.get(wout)))
         g = dict(zip(["q_gate", "reservoir_level", "q_up"], gate.get(["q_gate", "reservoir_level", "q_up"])))
         peaks = {"h": -math.inf, "q": -math.inf, "f": -math.inf, "r": -math.inf, "u": -math.inf}
-        above = 0.0
+        above = 0
         n = int(round(stop_time / step))
         for k in range(n):
             weir.set("q_in", g["q_gate"])
@@ -185,10 +185,10 @@ def run_scenario(scenario, fmus, stop_time=5.0, step=0.05, h_over_dx=10.0, thres
             if has_force:
                 peaks["f"] = max(peaks["f"], w["plate_force"])
             if w["weir_head"] > threshold:
-                above += step
+                above += 1
         row.update({"peak_weir_head": peaks["h"], "peak_weir_discharge": peaks["q"],
                     "peak_plate_force": peaks["f"] if has_force else float("nan"),
-                    "time_above_threshold": above, "peak_release": peaks["r"],
+                    "time_above_threshold": above * step, "peak_release": peaks["r"],
                     "peak_reservoir_inflow": peaks["u"], "final_reservoir_level": g["reservoir_level"]})
     except Exception as e:  # the row carries the error; the ensemble goes on
         detail = "; ".join(logs[-3:])
@@ -303,7 +303,7 @@ def main():
     ap.add_argument("--weirsph", default=str(ROOT / "target" / "fmu" / "weirsph.fmu"))
     ap.add_argument("--gate", default=str(ROOT / "target" / "fmu" / "gate.fmu"))
     ap.add_argument("--stop-time", type=float, default=5.0)
-    ap.add_argument("--step", type=float, default=0.05)
+    ap.add_argument("--step", type=float, default=0.0625)
     ap.add_argument("--h-over-dx", type=float, default=10.0)
     ap.add_argument("--threshold", type=float, default=0.28, help="weir head threshold (m)")
     ap.add_argument("--out", default="ensemble", help="output prefix (.csv, .png)")

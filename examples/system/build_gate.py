@@ -65,7 +65,7 @@ def model_description():
         base = "".join(f' {k}="{v}"' for k, v in (("m", m), ("s", sec)) if v)
         out.append(f'    <Unit name="{name}"><BaseUnit{base}/></Unit>')
     out += ['  </UnitDefinitions>',
-           '  <DefaultExperiment startTime="0.0" stopTime="5.0" stepSize="0.05"/>',
+           '  <DefaultExperiment startTime="0.0" stopTime="5.0" stepSize="0.0625"/>',
            '  <ModelVariables>']
     outputs = []
     index = 0

@@ -17,6 +17,8 @@
  * substeps inside fmi2DoStep; the integral of e is updated per substep with
  * conditional anti-windup. The new release for the next step is computed at
  * the end of fmi2DoStep from the state then and the inputs set before it.
+ * The gate is closed before the first step (q_gate = 0 after
+ * initialization), so every master feeds the flume the same first step.
  *
  * Parameters are checked at fmi2ExitInitializationMode: a non-finite value,
  * a negative flood, a duration <= 0 or a shape <= 0 is an fmi2Error with a
@@ -187,7 +189,10 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     }
     g->volume = g->p[VR_LEVEL0] * g->p[VR_AREA];
     g->integral = 0.0;
-    g->q_gate = release(g);
+    /* closed until the first step: the release over the first step is 0,
+     * which is also what a master that starts every connection at 0 (fmpy's
+     * SSP master) feeds the flume; the PI law opens it at the end of it */
+    g->q_gate = 0.0;
     g->initialized = 1;
     return fmi2OK;
 }

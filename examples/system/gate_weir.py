@@ -4,7 +4,7 @@
 
     python3 examples/system/build_gate.py && python3 examples/system/make_ssp.py
     python3 examples/system/gate_weir.py [--ssp target/system/gate_weir.ssp]
-        [--stop-time 6] [--step 0.05] [--master both|fmpy|libcosim] [--out gate_weir]
+        [--stop-time 6] [--step 0.0625] [--master both|fmpy|libcosim] [--out gate_weir]
 
 Both masters run the same .ssp with the same fixed communication step and
 the same parameter sets (resources/*.ssv): libcosim applies the SSD's
@@ -127,7 +127,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--ssp", default=str(ROOT / "target" / "system" / "gate_weir.ssp"))
     ap.add_argument("--stop-time", type=float, default=6.0)
-    ap.add_argument("--step", type=float, default=0.05)
+    ap.add_argument("--step", type=float, default=0.0625)
     ap.add_argument("--master", choices=["both", "fmpy", "libcosim"], default="both")
     ap.add_argument("--window", type=float, default=1.0, help="comparison window at the end (s)")
     ap.add_argument("--out", default="gate_weir", help="output prefix (.png and .csv)")

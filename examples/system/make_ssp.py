@@ -4,7 +4,7 @@
     python3 examples/system/build_gate.py            # target/fmu/gate.fmu
     python3 examples/system/make_ssp.py [--weirsph target/fmu/weirsph.fmu]
         [--gate target/fmu/gate.fmu] [--out target/system/gate_weir.ssp]
-        [--stop-time 6] [--step 0.05] [--set weir.h_over_dx=10 --set gate.kp=1.0 ...]
+        [--stop-time 6] [--step 0.0625] [--set weir.h_over_dx=10 --set gate.kp=1.0 ...]
 
 The package holds SystemStructure.ssd, resources/gate.fmu, resources/weirsph.fmu
 and one parameter set (.ssv) per component, resources/gate.ssv and
@@ -124,7 +124,7 @@ def parse_set(items):
     return out
 
 
-def make_ssp(out, weirsph_fmu, gate_fmu, stop_time=6.0, step=0.05, overrides=None):
+def make_ssp(out, weirsph_fmu, gate_fmu, stop_time=6.0, step=0.0625, overrides=None):
     params = {c: dict(p) for c, p in PARAMETERS.items()}
     for (comp, name), value in (overrides or {}).items():
         typ = params[comp].get(name, (None, "Real"))[1]
@@ -146,7 +146,7 @@ def main():
     ap.add_argument("--gate", default=str(ROOT / "target" / "fmu" / "gate.fmu"))
     ap.add_argument("--out", default=str(ROOT / "target" / "system" / "gate_weir.ssp"))
     ap.add_argument("--stop-time", type=float, default=6.0)
-    ap.add_argument("--step", type=float, default=0.05, help="communication step (s)")
+    ap.add_argument("--step", type=float, default=0.0625, help="communication step (s); 1/16 s, a binary fraction: see README")
     ap.add_argument("--set", action="append", metavar="COMP.NAME=VALUE", help="override a parameter")
     args = ap.parse_args()
     for f in (args.weirsph, args.gate):

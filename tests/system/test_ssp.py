@@ -1,7 +1,15 @@
 """gate_weir.ssp under two masters: fmpy's SSP support and libcosim.
 
-Short and coarse: 4 s of the flood wave at H/dx 10 with a 0.05 s
-communication step (about 3 s of wall time per master).
+Short and coarse: 4 s of the flood wave at H/dx 10 with a 1/16 s
+communication step (about 2 s of wall time per master).
+
+The step is a binary fraction so that both masters hand the FMUs the same
+communication points to the last bit (fmpy accumulates t += h in seconds,
+libcosim counts nanoseconds): then the two runs are the same run, bit for
+bit. With h = 0.05 s the points differ in the last bit, the particle
+method amplifies that, and by 6 s the mean head over the last second of
+the two masters differs by 2 % (point by point by up to 17 %), which
+would say nothing about the coupling.
 """
 
 import zipfile
@@ -12,7 +20,7 @@ import pytest
 import gate_weir
 import make_ssp
 
-STOP, STEP, WINDOW = 4.0, 0.05, 1.0
+STOP, STEP, WINDOW = 4.0, 0.0625, 1.0
 
 
 @pytest.fixture(scope="module")
@@ -54,6 +62,11 @@ def test_masters_agree_on_weir_head(runs):
     print(f"mean weir head over the last {WINDOW} s: fmpy {c['mean_a']:.5f}, libcosim {c['mean_b']:.5f} "
           f"({100 * c['rel_mean']:.3f} %); largest point difference {100 * c['rel_max_point']:.2f} %")
     assert c["rel_mean"] < 0.01
+    assert c["rel_max_point"] < 0.01  # point by point, the whole run
+    # in fact the same run: every output of every step, bit for bit
+    for name in ("weir.weir_head", "weir.weir_discharge", "weir.plate_force", "gate.q_gate",
+                 "gate.reservoir_level"):
+        np.testing.assert_array_equal(runs["fmpy"][name], runs["libcosim"][name], err_msg=name)
     # the flood went through: the head rose well above its start (0.22 m) in both
     for r in runs.values():
         assert r["weir.weir_head"][-20:].mean() > 0.25
@@ -65,14 +78,16 @@ def test_parameter_set_applied(runs, master):
     """The reservoir's mass balance gives back the .ssv's area (1.0 m2, the
     FMU's default is 2.0); the run itself needs the .ssv's h_in (0.62 m: at
     the FMU's default 0.52 m it refuses a q_in above 0.285 m2/s, whose
-    weir-law level is more than dx above h_in, and the gate releases more); the set point and level0 (1.0 m) start the reservoir."""
+    weir-law level is more than dx above h_in, and the gate releases more); level0 (1.0 m) starts the reservoir."""
     r = runs[master]
     level, q_up, q_gate = r["gate.reservoir_level"], r["gate.q_up"], r["gate.q_gate"]
     # level(k+1) - level(k) = (Q_up over the step - q_gate(k) * B) * step / A, B = 1 m
     dv = np.sum((0.5 * (q_up[1:] + q_up[:-1]) - q_gate[:-1]) * STEP)
     area = dv / (level[-1] - level[0])
     assert abs(area - 1.0) < 0.03, area
-    assert abs(level[0] - 1.0) < 0.01
+    # the gate is closed over the first step: level0 + Q_base * step / A
+    assert abs(level[0] - (1.0 + 0.2 * STEP / 1.0)) < 1e-12
+    assert q_gate[0] > 0.19  # and open after it
     assert q_gate.max() > 0.3
 
 
