@@ -1,6 +1,6 @@
 /* gate: an upstream reservoir with a PI-controlled sluice gate, as a small
  * FMI 2.0 Co-Simulation FMU (model identifier "gate"), for coupling to
- * weirsph (examples/system/README.md).
+ * weirsph (docs/GUIDE.md, "Coupling").
  *
  *   reservoir   dV/dt = Q_up(t) - q_gate * B,   level = V / A
  *   flood       Q_up(t) = Q_base + (Q_peak - Q_base) * sin(pi tau)^shape,

@@ -13,7 +13,7 @@ import pytest
 
 import run_ensemble as ens
 
-KW = dict(stop_time=3.0, step=0.05, h_over_dx=10.0, threshold=0.25)
+KW = dict(stop_time=3.0, step=0.0625, h_over_dx=10.0, threshold=0.25)
 
 
 @pytest.fixture(scope="module")
