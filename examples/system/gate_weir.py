@@ -23,7 +23,7 @@ import numpy as np
 HERE = pathlib.Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
 SIGNALS = ["gate.q_up", "gate.q_gate", "gate.reservoir_level", "weir.q_in", "weir.weir_head",
-           "weir.weir_discharge", "weir.upstream_level", "weir.plate_force"]
+           "weir.weir_discharge", "weir.upstream_level", "weir.plate_force", "weir.dx"]
 
 
 def fmpy_parameter_set(ssp):

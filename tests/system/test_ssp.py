@@ -1,7 +1,8 @@
 """gate_weir.ssp under two masters: fmpy's SSP support and libcosim.
 
-Short and coarse: 4 s of the flood wave at H/dx 10 with a 1/16 s
-communication step (about 2 s of wall time per master).
+Short and coarse: 4 s of the flood wave at H/dx 12 (the package's 10,
+overridden through its weirsph parameter set to tell it from the FMU's
+default) with a 1/16 s communication step (a few seconds per master).
 
 The step is a binary fraction so that both masters hand the FMUs the same
 communication points to the last bit (fmpy accumulates t += h in seconds,
@@ -26,7 +27,7 @@ STOP, STEP, WINDOW = 4.0, 0.0625, 1.0
 @pytest.fixture(scope="module")
 def ssp(tmp_path_factory, weirsph_fmu, gate_fmu):
     return make_ssp.make_ssp(tmp_path_factory.mktemp("ssp") / "gate_weir.ssp", weirsph_fmu, gate_fmu,
-                             stop_time=STOP, step=STEP)
+                             stop_time=STOP, step=STEP, overrides={("weir", "h_over_dx"): "12"})
 
 
 @pytest.fixture(scope="module")
@@ -44,7 +45,7 @@ def test_package_layout(ssp):
     assert [e.name for e in ssd.system.elements] == ["gate", "weir"]
     pset = gate_weir.fmpy_parameter_set(ssp)
     values = {p.name: p.value for p in pset.parameters}
-    assert values["gate.kp"] == "1.0" and values["gate.area"] == "1.0" and values["weir.h_over_dx"] == "10.0"
+    assert values["gate.kp"] == "1.0" and values["gate.area"] == "1.0" and values["weir.h_over_dx"] == "12.0"
 
 
 def test_same_steps(runs):
@@ -89,6 +90,14 @@ def test_parameter_set_applied(runs, master):
     assert abs(level[0] - (1.0 + 0.2 * STEP / 1.0)) < 1e-12
     assert q_gate[0] > 0.19  # and open after it
     assert q_gate.max() > 0.3
+
+
+def test_weirsph_resolution_from_the_parameter_set(runs):
+    """libcosim's weirsph has dx = 0.52 m / 12 (the .ssv's H/dx, not the
+    FMU's default 10); fmpy's run is the same bits (test above), which it
+    could not be at another resolution."""
+    dx = runs["libcosim"]["weir.dx"]
+    assert np.all(np.abs(dx - 0.52 / 12) < 1e-12)
 
 
 def test_coupling_closes_the_loop(runs):
