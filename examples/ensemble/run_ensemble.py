@@ -225,6 +225,10 @@ def _progress_line(done, total, row):
 def run_dask(scenarios, fmus, client, progress=True, **kw):
     """One task per scenario on `client`; rows in scenario order."""
     from dask.distributed import as_completed
+    mod = sys.modules[run_scenario.__module__]
+    if mod.__name__ != "__main__":  # imported (tests): ship the code, workers need not import it
+        import cloudpickle
+        cloudpickle.register_pickle_by_value(mod)
     fmus_f = client.scatter(fmus, broadcast=True)
     futures = [client.submit(run_scenario, s, fmus_f, key=f"scenario-{s['id']}-{i}", pure=False, **kw)
                for i, s in enumerate(scenarios)]
