@@ -35,7 +35,7 @@ step() { printf '\n== %s\n' "$*"; }
 
 step "Python environment ($VENV)"
 [ -x "$PY" ] || python3 -m venv "$VENV"
-"$PY" -c "import fmpy, pytest, numpy" 2>/dev/null || "$PY" -m pip install --quiet fmpy pytest numpy
+"$PY" -m pip install --quiet -r tests/python/requirements.txt
 "$PY" -c "import matplotlib" 2>/dev/null \
   || echo "matplotlib not installed (optional: the examples then write CSV instead of plots)"
 
@@ -88,6 +88,9 @@ bash tests/win64/run.sh "$PY"
 
 step "Python package: wheel, pytest tests/python_pkg, package example"
 WEIRSPH_VENV="$VENV" bash tests/python/run_wheel.sh
+
+step "system: SSP under fmpy and libcosim, Dask ensemble"
+WEIRSPH_FMU="$FMU" bash tests/system/run.sh "$PY"
 
 step "pytest (fmpy)"
 WEIRSPH_FMU="$FMU" WEIRSPH_FMU3="$FMU3" "$PY" -m pytest -q -p no:cacheprovider tests/python "$@"
