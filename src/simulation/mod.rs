@@ -133,12 +133,12 @@ pub struct Simulation {
     /// Walls' and inflow buffer's extrapolated fields of the stage (double precision).
     extrapolated: Vec<Derived>,
     rates: Vec<Rates>,
-    /// The pair pass's per-particle sums, and what each cell row gave the
-    /// row above ([`crate::sph::operators::fluid_pairs_row`]).
+    /// The pair pass's per-particle sums, and what each cell column gave
+    /// the next one ([`crate::sph::operators::fluid_pairs_column`]).
     partial: Vec<Partial>,
-    below: Vec<PairSums>,
-    /// The first particle of each cell row (scratch of the pair pass).
-    row_starts: Vec<usize>,
+    left: Vec<PairSums>,
+    /// The first particle of each cell column (scratch of the pair pass).
+    column_starts: Vec<usize>,
     // RK4 start-of-step state and accumulators.
     y0: [Vec<f64>; 5],
     acc: [Vec<f64>; 5],

@@ -12,7 +12,8 @@ use crate::sph::particles::{Kind, Particles};
 use crate::sph::rk4;
 use rayon::prelude::*;
 
-/// Replaces each value of a row-major `nx × nz` cell array (values ≥ 0) by
+/// Replaces each value of a row-major `nx × nz` cell array (values ≥ 0; a
+/// column-major one with the two sizes swapped) by
 /// the largest over the 3 × 3 cells around it: a row pass into `rows`, then
 /// a column pass.
 fn max_over_3x3(v: &mut [f64], nx: usize, nz: usize, rows: &mut Vec<f64>) {
@@ -62,18 +63,24 @@ impl Simulation {
         let mut cell_speed = std::mem::take(&mut self.cell_speed);
         cell_speed.clear();
         if reach.is_some() {
-            cell_speed.extend(
-                g.start
-                    .windows(2)
-                    .map(|r| (r[0]..r[1]).map(speed).fold(0.0, f64::max)),
-            );
-            max_over_3x3(&mut cell_speed, nx, nz, &mut self.scratch_cells);
+            // Both classes of each cell (the buffers move too), the cells
+            // column by column.
+            for ix in 0..nx {
+                cell_speed.extend((0..nz).map(|iz| {
+                    g.cell_ranges(ix, iz)
+                        .into_iter()
+                        .flatten()
+                        .map(speed)
+                        .fold(0.0, f64::max)
+                }));
+            }
+            max_over_3x3(&mut cell_speed, nz, nx, &mut self.scratch_cells);
         }
         let radius2 = |i: usize| match reach {
             None => full * full,
             Some(dt) => {
                 let (ix, iz) = g.cell_coords(x[i], z[i]);
-                let fastest = cell_speed[iz * nx + ix];
+                let fastest = cell_speed[g.cell_index(ix, iz)];
                 let r = (support + margin + dt * (speed(i) + fastest)).min(full);
                 r * r
             }
@@ -219,19 +226,20 @@ impl Simulation {
         self.packed = packed;
     }
 
-    /// The pair pass (one parallel pass over the cell rows): each pair
-    /// computed once, for both particles ([`operators::fluid_pairs_row`]).
-    /// A row's symmetric partners lie in the row itself or the row above,
-    /// so each row task writes its own particles' [`Partial`]s and its gift
-    /// to the row above (`below` of that row), and nothing else: no two
-    /// tasks write the same place, and each sum is added in an order fixed
-    /// by the particles' order, whatever the thread count.
+    /// The pair pass (one parallel pass over the cell columns): each pair
+    /// computed once, for both particles ([`operators::fluid_pairs_column`]).
+    /// A column's symmetric partners lie in the column itself or the next
+    /// one to the right, so each column task writes its own particles'
+    /// [`Partial`]s and its gift to the next column (`left` of that
+    /// column), and nothing else: no two tasks write the same place, and
+    /// each sum is added in an order fixed by the particles' order, whatever
+    /// the thread count.
     fn pair_pass(&mut self) {
         let n = self.p.len();
-        let mut rows = std::mem::take(&mut self.row_starts);
-        rows.clear();
-        rows.extend(self.grid.row_starts());
-        let nz = rows.len() - 1;
+        let mut cols = std::mem::take(&mut self.column_starts);
+        cols.clear();
+        cols.extend(self.grid.column_starts());
+        let nx = cols.len() - 1;
         let pv = operators::PairView {
             nbrs: &self.nbrs,
             kind: &self.p.kind,
@@ -239,27 +247,27 @@ impl Simulation {
             packed: &self.packed,
         };
         let prm = self.prm;
-        // The bottom row has no row below.
-        self.below[..rows[1]].iter_mut().for_each(|b| *b = [0.0; 4]);
-        let mut tasks = Vec::with_capacity(nz);
-        let (mut own, mut up) = (&mut self.partial[..n], &mut self.below[rows[1]..n]);
-        for r in 0..nz {
-            let (a, b) = (rows[r], rows[r + 1]);
-            let c = rows.get(r + 2).copied().unwrap_or(b);
+        // The first column has none to its left.
+        self.left[..cols[1]].iter_mut().for_each(|b| *b = [0.0; 4]);
+        let mut tasks = Vec::with_capacity(nx);
+        let (mut own, mut next) = (&mut self.partial[..n], &mut self.left[cols[1]..n]);
+        for k in 0..nx {
+            let (a, b) = (cols[k], cols[k + 1]);
+            let c = cols.get(k + 2).copied().unwrap_or(b);
             let (mine, rest) = std::mem::take(&mut own).split_at_mut(b - a);
             own = rest;
-            let (above, rest) = std::mem::take(&mut up).split_at_mut(c - b);
-            up = rest;
-            tasks.push(([a, b, c], mine, above));
+            let (right, rest) = std::mem::take(&mut next).split_at_mut(c - b);
+            next = rest;
+            tasks.push(([a, b, c], mine, right));
         }
         self.pool.install(|| {
             tasks
                 .into_par_iter()
-                .for_each_init(Vec::new, |buf, (span, out, above)| {
-                    operators::fluid_pairs_row(&pv, &prm, span, out, above, buf)
+                .for_each_init(Vec::new, |buf, (span, out, right)| {
+                    operators::fluid_pairs_column(&pv, &prm, span, out, right, buf)
                 })
         });
-        self.row_starts = rows;
+        self.column_starts = cols;
     }
 
     /// One parallel pass: with `compute`, the rates of every fluid particle
@@ -287,7 +295,7 @@ impl Simulation {
             ..
         } = &mut self.p;
         let (kind, mass) = (&*kind, &*mass);
-        let (partial, below) = (&self.partial, &self.below);
+        let (partial, left) = (&self.partial, &self.left);
         let y0 = &self.y0;
         let ext = &self.extrapolated;
         let [ax, az, au, aw, ar] = &mut self.acc;
@@ -318,7 +326,7 @@ impl Simulation {
                         for (k, r) in rates.iter_mut().enumerate() {
                             let i = first + k;
                             *r = if kind[i] == Kind::Fluid {
-                                partial[i].rates(&below[i], &prm, mass[i])
+                                partial[i].rates(&left[i], &prm, mass[i])
                             } else {
                                 Rates::default()
                             };
@@ -463,7 +471,7 @@ impl Simulation {
         }
         self.rates.resize(n, Rates::default());
         self.partial.resize(n, Partial::default());
-        self.below.resize(n, [0.0; 4]);
+        self.left.resize(n, [0.0; 4]);
         self.packed.resize(n, Packed::default());
         self.extrapolated.resize(n, Derived::default());
     }

@@ -3,14 +3,15 @@
 //! Cells are square, of side `support + skin`. After [`CellGrid::sort`] the
 //! fluid particles come first, then every other particle (walls, buffers);
 //! within each class the particles of each cell are contiguous and cells
-//! are numbered row by row, so the 3 × 3 block of one class around a point
-//! is three contiguous index ranges. The grid is rebuilt once per time
+//! are numbered column by column (z fastest: the flumes are long and
+//! shallow, so there are many short columns), so the 3 × 3 block of one
+//! class around a point is three contiguous index ranges. The grid is rebuilt once per time
 //! step; the skin covers the motion within the step, so all four
 //! Runge–Kutta stages reuse it.
 //!
 //! Each pair of fluid particles is listed once, by its first particle
 //! ([`SYMMETRIC`]): fluid particle i scans the fluid cells ahead of it only
-//! (the rest of its own cell row's block, and the row above), which halves
+//! (the rest of its own cell column's block, and the column to the right), which halves
 //! the fluid candidates, and the non-fluid cells around it. Walls and
 //! inflow-buffer particles scan the fluid cells only (they read nothing
 //! else); outflow-buffer particles have no list.
@@ -35,7 +36,8 @@ pub struct CellGrid {
     /// Cells in z.
     pub nz: usize,
     /// `start[c]..start[c+1]` are the particles of cell c (after sorting):
-    /// the fluid's cells c < nx·nz first, then the others' cells nx·nz + c.
+    /// the fluid's cells c < nx·nz first, then the others' cells nx·nz + c,
+    /// with c = [`CellGrid::cell_index`].
     pub start: Vec<usize>,
     counts: Vec<usize>,
     cell_of: Vec<usize>,
@@ -77,6 +79,12 @@ impl CellGrid {
         (ix, iz)
     }
 
+    /// The number of cell (ix, iz) within a class: column by column.
+    #[inline(always)]
+    pub fn cell_index(&self, ix: usize, iz: usize) -> usize {
+        ix * self.nz + iz
+    }
+
     /// Whether a point is inside the grid box.
     #[inline]
     pub fn contains(&self, x: f64, z: f64) -> bool {
@@ -97,7 +105,7 @@ impl CellGrid {
         cell_of.clear();
         cell_of.extend((0..n).map(|i| {
             let (ix, iz) = self.cell_coords(x[i], z[i]);
-            class(kind[i]) * cells + iz * self.nx + ix
+            class(kind[i]) * cells + self.cell_index(ix, iz)
         }));
         self.cell_of = cell_of;
         self.counts.iter_mut().for_each(|c| *c = 0);
@@ -125,27 +133,37 @@ impl CellGrid {
         self.start[self.nx * self.nz]
     }
 
-    /// The first particle index of each fluid cell row and, last, the fluid
-    /// particle count (`nz + 1` values): row r holds `rows[r]..rows[r + 1]`,
-    /// valid after [`CellGrid::sort`].
-    pub fn row_starts(&self) -> impl Iterator<Item = usize> + '_ {
-        (0..=self.nz).map(|r| self.start[r * self.nx])
+    /// The first particle index of each fluid cell column and, last, the
+    /// fluid particle count (`nx + 1` values): column k holds
+    /// `cols[k]..cols[k + 1]`, valid after [`CellGrid::sort`].
+    pub fn column_starts(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..=self.nx).map(|k| self.start[k * self.nz])
+    }
+
+    /// The particles of cell (ix, iz) of both classes, as two index ranges.
+    pub fn cell_ranges(&self, ix: usize, iz: usize) -> [std::ops::Range<usize>; 2] {
+        let c = self.cell_index(ix, iz);
+        let o = c + self.nx * self.nz;
+        [
+            self.start[c]..self.start[c + 1],
+            self.start[o]..self.start[o + 1],
+        ]
     }
 
     /// The (up to three) contiguous index ranges of one class's 3 × 3 cell
-    /// block around point (x, z) (0: fluid; 1: the rest).
+    /// block around point (x, z) (0: fluid; 1: the rest), column by column.
     #[inline(always)]
     fn class_ranges(&self, class: usize, x: f64, z: f64) -> [(usize, usize); 3] {
         let (ix, iz) = self.cell_coords(x, z);
-        let x_lo = ix.saturating_sub(1);
-        let x_hi = (ix + 1).min(self.nx - 1);
+        let z_lo = iz.saturating_sub(1);
+        let z_hi = (iz + 1).min(self.nz - 1);
         let first = class * self.nx * self.nz;
         let mut out = [(0, 0); 3];
-        for (k, dz) in [-1i64, 0, 1].iter().enumerate() {
-            let row = iz as i64 + dz;
-            if row >= 0 && (row as usize) < self.nz {
-                let base = first + row as usize * self.nx;
-                out[k] = (self.start[base + x_lo], self.start[base + x_hi + 1]);
+        for (k, dx) in [-1i64, 0, 1].iter().enumerate() {
+            let col = ix as i64 + dx;
+            if col >= 0 && (col as usize) < self.nx {
+                let base = first + col as usize * self.nz;
+                out[k] = (self.start[base + z_lo], self.start[base + z_hi + 1]);
             }
         }
         out
@@ -261,8 +279,9 @@ impl NeighbourList {
     /// Rebuilds the lists over a grid already sorted to the order of `x`,
     /// `z` and `kind`, as [`SYMMETRIC`] says which: particle i's list holds
     /// the j with |x_ij|² < `radius2(i)` (which must not exceed the squared
-    /// cell side). Since the grid is sorted row by row, a fluid particle's
-    /// symmetric partners are in its own cell row or the row above. Returns
+    /// cell side). Since the grid is sorted column by column, a fluid
+    /// particle's symmetric partners are in its own cell column or the next
+    /// one to the right. Returns
     /// the index of a particle whose list overflowed, if any (its list is
     /// truncated).
     pub fn build<F: Fn(usize) -> f64 + Sync>(
@@ -307,8 +326,9 @@ impl NeighbourList {
                         };
                         match kind[i] {
                             Kind::Fluid => {
-                                // The fluid ahead of i: the rest of its row's
-                                // block, the row above; then the others.
+                                // The fluid ahead of i: the rest of its
+                                // column's block, the column to the right;
+                                // then the others.
                                 let [_, mut same, above] = grid.block_ranges(x[i], z[i]);
                                 same.0 = i + 1;
                                 scan([same, above, (0, 0)], SYMMETRIC);

@@ -203,9 +203,9 @@ pub struct Rates {
 pub type PairSums = [f32; 4];
 
 /// What the pair pass leaves for one fluid particle: its [`PairSums`] (its
-/// own pairs and what the earlier particles of its cell row gave it), its
-/// wall repulsion, its density and its pair count. [`Partial::rates`] adds
-/// what the row below gave it.
+/// own pairs and what the earlier particles of its cell column gave it),
+/// its wall repulsion, its density and its pair count. [`Partial::rates`]
+/// adds what the column to its left gave it.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Partial {
     /// The pair sums.
@@ -220,12 +220,12 @@ pub struct Partial {
 }
 
 impl Partial {
-    /// The particle's rates, with `below` (what the cell row below gave it)
+    /// The particle's rates, with `left` (what the cell column to the left gave it)
     /// added to its sums: continuity (7) with diffusion, momentum (10) with
     /// gravity and repulsion.
     #[inline(always)]
-    pub fn rates(&self, below: &PairSums, prm: &Params, mass: f64) -> Rates {
-        let s: [f64; 4] = std::array::from_fn(|k| self.sums[k] + below[k] as f64);
+    pub fn rates(&self, left: &PairSums, prm: &Params, mass: f64) -> Rates {
+        let s: [f64; 4] = std::array::from_fn(|k| self.sums[k] + left[k] as f64);
         let diffusion = if prm.density_diffusion { 1.0 } else { 0.0 };
         let inv_m = 1.0 / mass;
         Rates {
@@ -249,8 +249,8 @@ impl Partial {
 /// skipped) so the compiler can vectorise it, and each lane keeps its own
 /// sums, added in a fixed order at the end. The list is padded with `i`
 /// itself ([`NeighbourList::padded`]), whose terms are exactly zero
-/// (x_ii = 0); a lane that gives nothing to its neighbour adds zeros to
-/// `buf[i − base]` instead.
+/// (x_ii = 0); a lane that gives nothing to its neighbour adds zeros to one
+/// of the [`LANES`] scratch slots at the end of `buf` instead.
 #[inline(always)]
 pub fn fluid_pairs<const SEVEN: bool>(
     v: &PairView,
@@ -353,9 +353,12 @@ pub fn fluid_pairs<const SEVEN: bool>(
             rx[l] += ra;
             rz[l] += rb;
         }
+        // A lane that gives nothing adds its zeros to a scratch slot of its
+        // own at the end of `buf`, so such lanes do not queue on one slot.
+        let spare = buf.len() - LANES;
         for l in 0..LANES {
-            let t = if sym[l] { idx[l] } else { i };
-            let slot = &mut buf[t - base];
+            let t = if sym[l] { idx[l] - base } else { spare + l };
+            let slot = &mut buf[t];
             for (s, g) in slot.iter_mut().zip(give) {
                 *s += g[l];
             }
@@ -472,32 +475,32 @@ fn fluid_rates_reference(v: &PairView, prm: &Params, i: usize) -> Rates {
     }
 }
 
-/// The pair pass over one cell row, particles `rows[0]..rows[1]`, whose
-/// symmetric partners lie in the row itself or the row above,
-/// `rows[1]..rows[2]`: each fluid particle's [`Partial`] into `out`
-/// (default for the others), and what the row gave the row above into
-/// `above` (the row above's own pass adds its share to nothing of this
-/// row's, so the rows can run in any order, and in parallel). `buf` is
-/// scratch. Compiled once per CPU feature level and dispatched at run time
-/// (AVX2 where the CPU has it); fused multiply-add is not enabled, so every
+/// The pair pass over one cell column, particles `cols[0]..cols[1]`, whose
+/// symmetric partners lie in the column itself or the next one to the
+/// right, `cols[1]..cols[2]`: each fluid particle's [`Partial`] into `out`
+/// (default for the others), and what the column gave the next one into
+/// `right` (the next column's own pass gives nothing to this one, so the
+/// columns can run in any order, and in parallel). `buf` is scratch.
+/// Compiled once per CPU feature level and dispatched at run time (AVX2
+/// where the CPU has it); fused multiply-add is not enabled, so every
 /// version gives the same bits.
 #[multiversion(targets(
     "x86_64+avx512f+avx512dq+avx512vl+avx2+avx",
     "x86_64+avx2+avx",
     "x86_64+avx"
 ))]
-pub fn fluid_pairs_row(
+pub fn fluid_pairs_column(
     v: &PairView,
     prm: &Params,
-    rows: [usize; 3],
+    cols: [usize; 3],
     out: &mut [Partial],
-    above: &mut [PairSums],
+    right: &mut [PairSums],
     buf: &mut Vec<PairSums>,
 ) {
     let seven = prm.eos.is_seven();
-    let [a, b, c] = rows;
+    let [a, b, c] = cols;
     buf.clear();
-    buf.resize(c - a, [0.0; 4]);
+    buf.resize(c - a + LANES, [0.0; 4]);
     for (k, r) in out.iter_mut().enumerate() {
         let i = a + k;
         *r = match (v.kind[i] == Kind::Fluid, seven) {
@@ -506,34 +509,34 @@ pub fn fluid_pairs_row(
             (true, false) => fluid_pairs::<false>(v, prm, i, buf, a),
         };
     }
-    above.copy_from_slice(&buf[b - a..]);
+    right.copy_from_slice(&buf[b - a..c - a]);
 }
 
 /// The rates of every particle (zero for all but fluid) by the pair pass
-/// ([`fluid_pairs_row`], row by row, serially), for tests and checks; the
-/// simulation runs the rows in parallel.
+/// ([`fluid_pairs_column`], column by column, serially), for tests and
+/// checks; the simulation runs the columns in parallel.
 pub fn fluid_rates_all(v: &PairView, grid: &CellGrid, prm: &Params) -> Vec<Rates> {
     let n = v.packed.len();
-    let rows: Vec<usize> = grid.row_starts().collect();
+    let cols: Vec<usize> = grid.column_starts().collect();
     let mut partial = vec![Partial::default(); n];
-    let mut below = vec![[0.0f32; 4]; n];
+    let mut left = vec![[0.0f32; 4]; n];
     let mut buf = Vec::new();
-    for r in 0..grid.nz {
-        let (a, b) = (rows[r], rows[r + 1]);
-        let c = rows.get(r + 2).copied().unwrap_or(b);
-        let mut above = vec![[0.0f32; 4]; c - b];
-        fluid_pairs_row(v, prm, [a, b, c], &mut partial[a..b], &mut above, &mut buf);
-        below[b..c].copy_from_slice(&above);
+    for k in 0..grid.nx {
+        let (a, b) = (cols[k], cols[k + 1]);
+        let c = cols.get(k + 2).copied().unwrap_or(b);
+        let mut right = vec![[0.0f32; 4]; c - b];
+        fluid_pairs_column(v, prm, [a, b, c], &mut partial[a..b], &mut right, &mut buf);
+        left[b..c].copy_from_slice(&right);
     }
     (0..n)
         .map(|i| match v.kind[i] {
-            Kind::Fluid => partial[i].rates(&below[i], prm, v.mass[i]),
+            Kind::Fluid => partial[i].rates(&left[i], prm, v.mass[i]),
             _ => Rates::default(),
         })
         .collect()
 }
 
-/// The code path [`fluid_pairs_row`] runs on this CPU: `avx512`, `avx2`,
+/// The code path [`fluid_pairs_column`] runs on this CPU: `avx512`, `avx2`,
 /// `avx` or `baseline`. Logged at initialization, so that runs on two
 /// platforms can be checked to have taken the same one.
 pub fn simd_path() -> &'static str {
@@ -690,11 +693,12 @@ mod tests {
             .iter()
             .map(|&k| {
                 let q = &packed[k];
+                // Jitter in both directions, from many values, so no pair
+                // sits exactly at the support's edge (where the f32 and f64
+                // tests may disagree).
+                let jitter = |a: usize| 0.16 * dx * (((k * a) % 1009) as f64 / 1009.0 - 0.5);
                 Packed::new(
-                    [
-                        q.x + 0.2 * dx * (((k * 104729) % 17) as f64 / 17.0 - 0.5),
-                        q.z,
-                    ],
+                    [q.x + jitter(104729), q.z + jitter(7919)],
                     [q.u as f64, q.w as f64],
                     rho0 + rho0 * 1e-3 * ((k * 7919) % 13) as f64,
                     rho0,
