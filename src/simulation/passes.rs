@@ -258,11 +258,20 @@ impl Simulation {
             own = rest;
             let (right, rest) = std::mem::take(&mut next).split_at_mut(c - b);
             next = rest;
-            tasks.push(([a, b, c], mine, right));
+            if a == b {
+                // No fluid: nothing to give (and no task to schedule).
+                right.iter_mut().for_each(|g| *g = [0.0; 4]);
+            } else {
+                tasks.push(([a, b, c], mine, right));
+            }
         }
+        // One job per column: the fluid may fill a few columns only (a dam
+        // break's first quarter), which rayon's halving of the task list
+        // would leave on one thread (measured: 1.27× on 2 threads).
         self.pool.install(|| {
             tasks
                 .into_par_iter()
+                .with_max_len(1)
                 .for_each_init(Vec::new, |buf, (span, out, right)| {
                     operators::fluid_pairs_column(&pv, &prm, span, out, right, buf)
                 })
