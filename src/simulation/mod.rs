@@ -2,8 +2,10 @@
 //!
 //! One [`Simulation`] owns its particles, scratch buffers and its own rayon
 //! thread pool: there is no global state, and two instances in two threads do
-//! not interfere. All parallel loops are per-particle gathers writing only
-//! their own output slot, so results are bit-identical for any thread count.
+//! not interfere. Every parallel loop writes only places of its own: the
+//! per-particle passes their particle's slot, the pair pass's column tasks
+//! their column's sums and their gift to the next column (added in a fixed
+//! order afterwards), so results are bit-identical for any thread count.
 //!
 //! This file has the types and the getters; the methods of [`Simulation`]
 //! are split by concern: `setup.rs` ([`Simulation::new`]), `passes.rs` (the

@@ -1,7 +1,9 @@
-//! The per-particle physical operators, as pure *gather* functions: each
-//! reads the neighbours of particle `i` and returns what `i` needs; nothing
-//! is written to shared state. The loops and their execution policy live in
-//! [`crate::simulation`].
+//! The pair operators. [`fluid_pairs`] computes each fluid pair once, for
+//! both particles: it returns what particle `i` needs and adds its
+//! partners' shares into a buffer the caller owns (one per cell column, see
+//! [`fluid_pairs_column`]); the walls' pressure extrapolation
+//! ([`extrapolated_pressure`]) is a pure gather. The loops and their
+//! execution policy live in [`crate::simulation`].
 
 use crate::sph::colagrossi2003_kernel::{exp_neg_lanes_f32, Kernel, LANES};
 use crate::sph::ferrari2009_diffusion::{hydrostatic_correction, pair_term};
