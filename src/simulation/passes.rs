@@ -269,12 +269,12 @@ impl Simulation {
         // break's first quarter), which rayon's halving of the task list
         // would leave on one thread (measured: 1.27× on 2 threads).
         self.pool.install(|| {
-            tasks
-                .into_par_iter()
-                .with_max_len(1)
-                .for_each_init(Vec::new, |buf, (span, out, right)| {
+            tasks.into_par_iter().with_max_len(1).for_each_init(
+                Vec::new,
+                |buf, (span, out, right)| {
                     operators::fluid_pairs_column(&pv, &prm, span, out, right, buf)
-                })
+                },
+            )
         });
         self.column_starts = cols;
     }
