@@ -139,8 +139,6 @@ pub struct Simulation {
     /// the next one ([`crate::sph::operators::fluid_pairs_column`]).
     partial: Vec<Partial>,
     left: Vec<PairSums>,
-    /// The first particle of each cell column (scratch of the pair pass).
-    column_starts: Vec<usize>,
     // RK4 start-of-step state and accumulators.
     y0: [Vec<f64>; 5],
     acc: [Vec<f64>; 5],

@@ -236,10 +236,6 @@ impl Simulation {
     /// the thread count.
     fn pair_pass(&mut self) {
         let n = self.p.len();
-        let mut cols = std::mem::take(&mut self.column_starts);
-        cols.clear();
-        cols.extend(self.grid.column_starts());
-        let nx = cols.len() - 1;
         let pv = operators::PairView {
             nbrs: &self.nbrs,
             kind: &self.p.kind,
@@ -248,12 +244,11 @@ impl Simulation {
         };
         let prm = self.prm;
         // The first column has none to its left.
-        self.left[..cols[1]].iter_mut().for_each(|b| *b = [0.0; 4]);
-        let mut tasks = Vec::with_capacity(nx);
-        let (mut own, mut next) = (&mut self.partial[..n], &mut self.left[cols[1]..n]);
-        for k in 0..nx {
-            let (a, b) = (cols[k], cols[k + 1]);
-            let c = cols.get(k + 2).copied().unwrap_or(b);
+        let first = self.grid.column_spans().next().map_or(0, |[_, b, _]| b);
+        self.left[..first].iter_mut().for_each(|b| *b = [0.0; 4]);
+        let mut tasks = Vec::with_capacity(self.grid.nx);
+        let (mut own, mut next) = (&mut self.partial[..n], &mut self.left[first..n]);
+        for [a, b, c] in self.grid.column_spans() {
             let (mine, rest) = std::mem::take(&mut own).split_at_mut(b - a);
             own = rest;
             let (right, rest) = std::mem::take(&mut next).split_at_mut(c - b);
@@ -276,7 +271,6 @@ impl Simulation {
                 },
             )
         });
-        self.column_starts = cols;
     }
 
     /// One parallel pass: with `compute`, the rates of every fluid particle

@@ -210,7 +210,6 @@ impl Simulation {
             rates: vec![Rates::default(); n],
             partial: vec![Partial::default(); n],
             left: vec![[0.0; 4]; n],
-            column_starts: Vec::new(),
             y0: Default::default(),
             acc: Default::default(),
             order: Vec::new(),

@@ -133,11 +133,13 @@ impl CellGrid {
         self.start[self.nx * self.nz]
     }
 
-    /// The first particle index of each fluid cell column and, last, the
-    /// fluid particle count (`nx + 1` values): column k holds
-    /// `cols[k]..cols[k + 1]`, valid after [`CellGrid::sort`].
-    pub fn column_starts(&self) -> impl Iterator<Item = usize> + '_ {
-        (0..=self.nx).map(|k| self.start[k * self.nz])
+    /// The pair pass's spans, one per cell column k: `[a, b, c]` with the
+    /// column's fluid `a..b` and the next column's `b..c` (empty after the
+    /// last column), where the column's symmetric partners lie; valid after
+    /// [`CellGrid::sort`].
+    pub fn column_spans(&self) -> impl Iterator<Item = [usize; 3]> + '_ {
+        let col = |k: usize| self.start[k.min(self.nx) * self.nz];
+        (0..self.nx).map(move |k| [col(k), col(k + 1), col(k + 2).max(col(k + 1))])
     }
 
     /// The particles of cell (ix, iz) of both classes, as two index ranges.

@@ -519,13 +519,10 @@ pub fn fluid_pairs_column(
 /// checks; the simulation runs the columns in parallel.
 pub fn fluid_rates_all(v: &PairView, grid: &CellGrid, prm: &Params) -> Vec<Rates> {
     let n = v.packed.len();
-    let cols: Vec<usize> = grid.column_starts().collect();
     let mut partial = vec![Partial::default(); n];
     let mut left = vec![[0.0f32; 4]; n];
     let mut buf = Vec::new();
-    for k in 0..grid.nx {
-        let (a, b) = (cols[k], cols[k + 1]);
-        let c = cols.get(k + 2).copied().unwrap_or(b);
+    for [a, b, c] in grid.column_spans() {
         let mut right = vec![[0.0f32; 4]; c - b];
         fluid_pairs_column(v, prm, [a, b, c], &mut partial[a..b], &mut right, &mut buf);
         left[b..c].copy_from_slice(&right);
