@@ -264,18 +264,29 @@ pub fn entry_index(e: u32) -> usize {
     (e & !SYMMETRIC) as usize
 }
 
-/// Per-particle neighbour lists with a fixed stride, built once per step from
-/// the cell grid, each with its own radius (at most `support + skin`), and
-/// reused by all RK stages.
+/// Per-particle neighbour lists, built once per step from the cell grid,
+/// each with its own radius (at most `support + skin`), and reused by all RK
+/// stages.
+///
+/// The particles are built in chunks of [`BUILD_CHUNK`]; each chunk owns a
+/// region of `BUILD_CHUNK · MAX_NEIGHBOURS` entries and packs its lists one
+/// after the other from the region's start, so the pair loop streams them
+/// (measured: with a fixed stride of `MAX_NEIGHBOURS` per particle, a sixth
+/// of the pair loop's time went to waiting for the list's cache lines).
 #[derive(Clone, Debug, Default)]
 pub struct NeighbourList {
-    /// `idx[i * MAX_NEIGHBOURS .. + count[i]]` are the list entries of i (never
-    /// i itself), flagged as [`SYMMETRIC`] says, followed by copies of i up
-    /// to a multiple of [`LIST_PAD`].
+    /// `idx[start[i] .. start[i] + count[i]]` are the list entries of i
+    /// (never i itself), flagged as [`SYMMETRIC`] says, followed by copies
+    /// of i up to a multiple of [`LIST_PAD`].
     pub idx: Vec<u32>,
+    /// Where each particle's list starts in `idx`.
+    pub start: Vec<usize>,
     /// Neighbour count of each particle.
     pub count: Vec<u32>,
 }
+
+/// Particles per chunk of the list build (a region of `idx` each).
+pub const BUILD_CHUNK: usize = 256;
 
 impl NeighbourList {
     /// Rebuilds the lists over a grid already sorted to the order of `x`,
@@ -296,20 +307,23 @@ impl NeighbourList {
         radius2: F,
     ) -> Option<usize> {
         use rayon::prelude::*;
-        const CH: usize = 256;
+        const CH: usize = BUILD_CHUNK;
         let n = x.len();
-        self.idx.resize(n * MAX_NEIGHBOURS, 0);
+        self.idx.resize(n.div_ceil(CH) * CH * MAX_NEIGHBOURS, 0);
+        self.start.resize(n, 0);
         self.count.resize(n, 0);
         let overflow = pool.install(|| {
             self.idx
                 .par_chunks_mut(CH * MAX_NEIGHBOURS)
+                .zip(self.start.par_chunks_mut(CH))
                 .zip(self.count.par_chunks_mut(CH))
                 .enumerate()
-                .map(|(c, (idx, cnt))| {
+                .map(|(c, ((idx, start), cnt))| {
                     let mut over = None;
-                    for (k, count) in cnt.iter_mut().enumerate() {
+                    let mut list = [0u32; MAX_NEIGHBOURS];
+                    let mut at = 0;
+                    for (k, (count, first)) in cnt.iter_mut().zip(start.iter_mut()).enumerate() {
                         let i = c * CH + k;
-                        let list = &mut idx[k * MAX_NEIGHBOURS..(k + 1) * MAX_NEIGHBOURS];
                         let mut m = 0;
                         let mut scan = |ranges: [(usize, usize); 3], flag: u32| {
                             // Branch-free compaction: every candidate is
@@ -344,8 +358,11 @@ impl NeighbourList {
                             m = MAX_NEIGHBOURS - 1;
                         }
                         *count = m as u32;
+                        *first = c * CH * MAX_NEIGHBOURS + at;
                         let padded = m.div_ceil(LIST_PAD) * LIST_PAD;
                         list[m..padded].iter_mut().for_each(|e| *e = i as u32);
+                        idx[at..at + padded].copy_from_slice(&list[..padded]);
+                        at += padded;
                     }
                     over
                 })
@@ -357,7 +374,7 @@ impl NeighbourList {
     /// The list entries of particle i (see [`SYMMETRIC`]).
     #[inline(always)]
     pub fn of(&self, i: usize) -> &[u32] {
-        let s = i * MAX_NEIGHBOURS;
+        let s = self.start[i];
         &self.idx[s..s + self.count[i] as usize]
     }
 
@@ -365,7 +382,7 @@ impl NeighbourList {
     /// [`LIST_PAD`], and the number of padding entries.
     #[inline(always)]
     pub fn padded(&self, i: usize) -> (&[u32], usize) {
-        let s = i * MAX_NEIGHBOURS;
+        let s = self.start[i];
         let m = self.count[i] as usize;
         let padded = m.div_ceil(LIST_PAD) * LIST_PAD;
         (&self.idx[s..s + padded], padded - m)
