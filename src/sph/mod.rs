@@ -50,6 +50,7 @@ pub mod colagrossi2003_kernel;
 pub mod ferrari2009_diffusion;
 pub mod gauges;
 pub mod hu_adams2006_pressure;
+pub mod lanes;
 pub mod mahdavi2015_walls;
 pub mod monaghan1994_eos;
 pub mod neighbours;

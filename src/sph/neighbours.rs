@@ -324,13 +324,19 @@ impl NeighbourList {
                     let mut at = 0;
                     for (k, (count, first)) in cnt.iter_mut().zip(start.iter_mut()).enumerate() {
                         let i = c * CH + k;
-                        let mut m = 0;
-                        let mut scan = |ranges: [(usize, usize); 3], flag: u32| {
-                            // Branch-free compaction: every candidate is
-                            // written, the write position only advances for
-                            // a neighbour; the last slot is scratch, so at
-                            // most MAX_NEIGHBOURS − 1 neighbours are kept.
-                            let (xi, zi, r2max) = (x[i], z[i], radius2(i));
+                        let (xi, zi, r2max) = (x[i], z[i], radius2(i));
+                        // Branch-free compaction: every candidate is written,
+                        // the write position only advances for a neighbour;
+                        // the last slot is scratch, so at most
+                        // MAX_NEIGHBOURS − 1 neighbours are kept. The count
+                        // goes in and out by value, so it stays in a
+                        // register (measured: held behind a closure's
+                        // reference, its store and reload per candidate were
+                        // a third of the build).
+                        let scan = |list: &mut [u32; MAX_NEIGHBOURS],
+                                    mut m: usize,
+                                    ranges: [(usize, usize); 3],
+                                    flag: u32| {
                             for (a, b) in ranges {
                                 for j in a..b {
                                     let (ddx, ddz) = (xi - x[j], zi - z[j]);
@@ -339,20 +345,21 @@ impl NeighbourList {
                                     m += hit as usize;
                                 }
                             }
+                            m
                         };
-                        match kind[i] {
+                        let mut m = match kind[i] {
                             Kind::Fluid => {
                                 // The fluid ahead of i: the rest of its
                                 // column's block, the column to the right;
                                 // then the others.
-                                let [_, mut same, above] = grid.block_ranges(x[i], z[i]);
+                                let [_, mut same, above] = grid.block_ranges(xi, zi);
                                 same.0 = i + 1;
-                                scan([same, above, (0, 0)], SYMMETRIC);
-                                scan(grid.other_ranges(x[i], z[i]), 0);
+                                let m = scan(&mut list, 0, [same, above, (0, 0)], SYMMETRIC);
+                                scan(&mut list, m, grid.other_ranges(xi, zi), 0)
                             }
-                            Kind::Outflow => {}
-                            _ => scan(grid.block_ranges(x[i], z[i]), 0),
-                        }
+                            Kind::Outflow => 0,
+                            _ => scan(&mut list, 0, grid.block_ranges(xi, zi), 0),
+                        };
                         if m >= MAX_NEIGHBOURS {
                             over = over.or(Some(i));
                             m = MAX_NEIGHBOURS - 1;

@@ -8,6 +8,7 @@
 use crate::sph::colagrossi2003_kernel::{exp_neg_lanes_f32, Kernel, LANES};
 use crate::sph::ferrari2009_diffusion::{hydrostatic_correction, pair_term};
 use crate::sph::hu_adams2006_pressure::{pair_force_factor, pair_pressure};
+use crate::sph::lanes;
 use crate::sph::mahdavi2015_walls::{repulsion_acceleration, repulsion_magnitude};
 use crate::sph::monaghan1994_eos::{Eos, EosF32};
 use crate::sph::neighbours::{entry_index, CellGrid, NeighbourList, SYMMETRIC};
@@ -174,17 +175,6 @@ fn lane_sum(a: [f32; LANES]) -> f64 {
     a[0]
 }
 
-/// The neighbour fields of one lane chunk, field by field.
-#[derive(Default)]
-struct Lanes {
-    x: [f64; LANES],
-    z: [f64; LANES],
-    u: [f32; LANES],
-    w: [f32; LANES],
-    dev: [f32; LANES],
-    vol: [f32; LANES],
-}
-
 /// Rates of one fluid particle: Dρ/Dt, Du/Dt, Dw/Dt, and the number of
 /// neighbours within the support (for the pair-interaction count).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -289,16 +279,7 @@ pub fn fluid_pairs<const SEVEN: bool>(
         // The entries of this chunk: neighbour, and whether it shares.
         let idx: [usize; LANES] = std::array::from_fn(|l| entry_index(chunk[l]));
         let sym: [bool; LANES] = std::array::from_fn(|l| chunk[l] & SYMMETRIC != 0);
-        let mut q = Lanes::default();
-        for (l, &j) in idx.iter().enumerate() {
-            let p = &v.packed[j];
-            q.x[l] = p.x;
-            q.z[l] = p.z;
-            q.u[l] = p.u;
-            q.w[l] = p.w;
-            q.dev[l] = p.rho_dev;
-            q.vol[l] = p.vol_signed;
-        }
+        let q = lanes::gather(v.packed, &idx);
         let mut dx = [0.0f32; LANES];
         let mut dz = [0.0f32; LANES];
         let mut e = [0.0f32; LANES];
@@ -358,13 +339,8 @@ pub fn fluid_pairs<const SEVEN: bool>(
         // A lane that gives nothing adds its zeros to a scratch slot of its
         // own at the end of `buf`, so such lanes do not queue on one slot.
         let spare = buf.len() - LANES;
-        for l in 0..LANES {
-            let t = if sym[l] { idx[l] - base } else { spare + l };
-            let slot = &mut buf[t];
-            for (s, g) in slot.iter_mut().zip(give) {
-                *s += g[l];
-            }
-        }
+        let slot = std::array::from_fn(|l| if sym[l] { idx[l] - base } else { spare + l });
+        lanes::scatter(buf, &slot, &give);
     }
     let sum = lane_sum;
     let mine = buf[i - base];
