@@ -121,7 +121,7 @@ impl Simulation {
     /// buffer's extrapolated density and pressure copied into the arrays.
     pub(super) fn derive(&mut self) {
         self.eos_pass();
-        self.pack_pass();
+        self.pack_pass(0);
         let p = &mut self.p;
         for (i, d) in self.extrapolated.iter().enumerate() {
             if p.kind[i].is_extrapolated() {
@@ -152,12 +152,18 @@ impl Simulation {
         })
     }
 
-    /// The packed copy the pair loop reads (one parallel pass). Walls and
+    /// The packed copy the pair loop reads (one parallel pass), of every
+    /// particle from `first` on (the fluid come first: from
+    /// [`CellGrid::fluid_count`] on, the rest). Walls and
     /// inflow-buffer particles get their pressure by extrapolation from the
     /// fluid (11) and their density from the inverse EOS; it goes into the
-    /// packed copy only, and [`Self::rates_pass`] copies it back.
-    fn pack_pass(&mut self) {
-        let len = chunk_len(self.p.len());
+    /// packed copy only, and [`Self::rates_pass`] copies it back. Within a
+    /// step, [`Self::rates_pass`] packs the fluid and outflow particles it
+    /// moves itself, so the later stages pack the rest only.
+    ///
+    /// [`CellGrid::fluid_count`]: crate::sph::neighbours::CellGrid::fluid_count
+    fn pack_pass(&mut self, first: usize) {
+        let len = chunk_len(self.p.len() - first);
         let eos = self.eos;
         let prm = self.prm;
         let inflow_top = self
@@ -173,13 +179,13 @@ impl Simulation {
             let v = self.view();
             let (normals, ids) = (&self.wall_normal, &self.p.id);
             self.pool.install(|| {
-                packed
+                packed[first..]
                     .par_chunks_mut(len)
-                    .zip(extrapolated.par_chunks_mut(len))
+                    .zip(extrapolated[first..].par_chunks_mut(len))
                     .enumerate()
                     .for_each(|(c, (out, ext))| {
                         for (k, (q, e)) in out.iter_mut().zip(ext.iter_mut()).enumerate() {
-                            let i = c * len + k;
+                            let i = first + c * len + k;
                             let kind = v.kind[i];
                             let (rho, vol) = if kind.is_extrapolated() {
                                 let (num, den) = operators::extrapolated_pressure(&v, &prm, i);
@@ -286,6 +292,7 @@ impl Simulation {
         }
         let len = chunk_len(self.p.len());
         let eos = self.eos;
+        let rho0 = eos.rho0;
         let prm = self.prm;
         let Particles {
             x,
@@ -312,7 +319,11 @@ impl Simulation {
                     w.par_chunks_mut(len),
                     rho.par_chunks_mut(len),
                 ),
-                (self.pres.par_chunks_mut(len), self.vol.par_chunks_mut(len)),
+                (
+                    self.pres.par_chunks_mut(len),
+                    self.vol.par_chunks_mut(len),
+                    self.packed.par_chunks_mut(len),
+                ),
                 (
                     ax.par_chunks_mut(len),
                     az.par_chunks_mut(len),
@@ -323,49 +334,61 @@ impl Simulation {
             )
                 .into_par_iter()
                 .enumerate()
-                .map(|(c, ((rates, x, z, u, w, rho), (pres, vol), acc))| {
-                    let first = c * len;
-                    if compute {
-                        for (k, r) in rates.iter_mut().enumerate() {
+                .map(
+                    |(c, ((rates, x, z, u, w, rho), (pres, vol, packed), acc))| {
+                        let first = c * len;
+                        if compute {
+                            for (k, r) in rates.iter_mut().enumerate() {
+                                let i = first + k;
+                                *r = if kind[i] == Kind::Fluid {
+                                    partial[i].rates(&left[i], &prm, mass[i])
+                                } else {
+                                    Rates::default()
+                                };
+                            }
+                        }
+                        let (ax, az, au, aw, ar) = acc;
+                        let mut pairs = 0u64;
+                        let mut amax2: f64 = 0.0;
+                        for k in 0..rates.len() {
                             let i = first + k;
-                            *r = if kind[i] == Kind::Fluid {
-                                partial[i].rates(&left[i], &prm, mass[i])
-                            } else {
-                                Rates::default()
-                            };
+                            let r = &rates[k];
+                            pairs += if compute { r.pairs as u64 } else { 0 };
+                            if kind[i] == Kind::Fluid {
+                                amax2 = amax2.max(r.du * r.du + r.dw * r.dw);
+                            }
+                            if kind[i].is_extrapolated() {
+                                let d = &ext[i];
+                                (rho[k], pres[k], vol[k]) = (d.rho, d.p, d.vol);
+                            }
+                            let Some(st) = stage else { continue };
+                            if !kind[i].moves() {
+                                continue;
+                            }
+                            let s0 = [y0[0][i], y0[1][i], y0[2][i], y0[3][i], y0[4][i]];
+                            st.apply(
+                                [&mut x[k], &mut z[k], &mut u[k], &mut w[k], &mut rho[k]],
+                                [&mut ax[k], &mut az[k], &mut au[k], &mut aw[k], &mut ar[k]],
+                                s0,
+                                r,
+                            );
+                            if !st.is_last() && matches!(kind[i], Kind::Fluid | Kind::Outflow) {
+                                (pres[k], vol[k]) = eos.derived(rho[k], mass[i]);
+                                // The next stage's packed record, as
+                                // [`Self::pack_pass`] would make it.
+                                packed[k] = Packed::new(
+                                    [x[k], z[k]],
+                                    [u[k], w[k]],
+                                    rho[k],
+                                    rho0,
+                                    vol[k],
+                                    false,
+                                );
+                            }
                         }
-                    }
-                    let (ax, az, au, aw, ar) = acc;
-                    let mut pairs = 0u64;
-                    let mut amax2: f64 = 0.0;
-                    for k in 0..rates.len() {
-                        let i = first + k;
-                        let r = &rates[k];
-                        pairs += if compute { r.pairs as u64 } else { 0 };
-                        if kind[i] == Kind::Fluid {
-                            amax2 = amax2.max(r.du * r.du + r.dw * r.dw);
-                        }
-                        if kind[i].is_extrapolated() {
-                            let d = &ext[i];
-                            (rho[k], pres[k], vol[k]) = (d.rho, d.p, d.vol);
-                        }
-                        let Some(st) = stage else { continue };
-                        if !kind[i].moves() {
-                            continue;
-                        }
-                        let s0 = [y0[0][i], y0[1][i], y0[2][i], y0[3][i], y0[4][i]];
-                        st.apply(
-                            [&mut x[k], &mut z[k], &mut u[k], &mut w[k], &mut rho[k]],
-                            [&mut ax[k], &mut az[k], &mut au[k], &mut aw[k], &mut ar[k]],
-                            s0,
-                            r,
-                        );
-                        if !st.is_last() && matches!(kind[i], Kind::Fluid | Kind::Outflow) {
-                            (pres[k], vol[k]) = eos.derived(rho[k], mass[i]);
-                        }
-                    }
-                    (pairs, amax2)
-                })
+                        (pairs, amax2)
+                    },
+                )
                 .reduce(|| (0, 0.0), |a, b| (a.0 + b.0, a.1.max(b.1)))
         })
     }
@@ -407,7 +430,7 @@ impl Simulation {
         self.ensure_buffers(n);
         // Stage 1: derived fields, packed copy, rates; the time step from them.
         self.eos_pass();
-        self.pack_pass();
+        self.pack_pass(0);
         let (mut pairs, amax2) = self.rates_pass(true, None);
         let amax = amax2.sqrt();
         let s = &self.scene.scheme;
@@ -443,7 +466,7 @@ impl Simulation {
         // pass that computes its rates and applies them.
         self.rates_pass(false, Some(rk4::Stage::new(0, dt)));
         for stage in 1..4 {
-            self.pack_pass();
+            self.pack_pass(self.grid.fluid_count());
             pairs += self.rates_pass(true, Some(rk4::Stage::new(stage, dt))).0;
         }
         self.time = if dt == remaining {
