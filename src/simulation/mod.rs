@@ -24,6 +24,7 @@ use crate::sph::open_boundaries::InflowState;
 use crate::sph::operators::{Derived, Packed, PairSums, Params, Partial, Rates};
 use crate::sph::particles::Particles;
 
+mod list_reuse;
 mod open;
 mod outputs;
 mod passes;
@@ -160,6 +161,12 @@ pub struct Simulation {
     open: Open,
     /// Particles were added or removed since the last sort.
     stale: bool,
+    /// What the neighbour lists were built from ([`list_reuse`]).
+    built: list_reuse::BuiltLists,
+    /// Steps that kept the lists of an earlier one.
+    list_reuses: u64,
+    /// Scratch of [`Self::lists_cover`]: per cell, the boxes of the displacements.
+    reuse_boxes: Vec<f64>,
 }
 
 /// Open-boundary state, counters and gauges.
@@ -233,6 +240,12 @@ impl Simulation {
     /// Steps taken so far.
     pub fn steps(&self) -> u64 {
         self.steps
+    }
+
+    /// Steps that kept the neighbour lists (and cell sort) of an earlier
+    /// step instead of building new ones.
+    pub fn list_reuses(&self) -> u64 {
+        self.list_reuses
     }
 
     /// Particle spacing Δx (m).

@@ -71,9 +71,11 @@ impl Simulation {
         if let Some(inf) = &mut self.open.inflow {
             let before = self.p.len();
             let surface = inf.bed + inf.rows as f64 * self.dx;
-            inf.after_step(&mut self.p, dt, &mut self.open.next_id, mass, |z| {
+            let entered = inf.after_step(&mut self.p, dt, &mut self.open.next_id, mass, |z| {
                 eos.density(rho0 * g * (surface - z))
             });
+            // New fluid among the others in the sort: new lists.
+            self.stale = self.stale || entered > 0;
             self.open.created += (self.p.len() - before) as u64;
         }
         let mut keep = vec![true; self.p.len()];
@@ -168,6 +170,12 @@ impl Simulation {
     /// inflow's top row at most Δx under the reservoir's level by (12)).
     pub fn set_inflow(&mut self, q: f64, h_in: f64) -> Result<()> {
         self.scene.check_inflow(q, h_in, self.dx)?;
+        if self.inflow() == Some((q, h_in)) {
+            // The values in force: nothing to change (not even the sort, so
+            // a master that hands the same inputs again after restoring a
+            // state continues as the run that saved it).
+            return Ok(());
+        }
         let Some(inf) = &mut self.open.inflow else {
             return Err(Error::Input(format!(
                 "scene `{}` has no inflow boundary",

@@ -4,7 +4,8 @@
 //! applies an RK4 stage, the step itself with its time-step limits, and the
 //! failure check after it.
 
-use super::{chunk_len, Simulation, StepInfo, SKIN, SKIN_MARGIN};
+use super::list_reuse::{LIST_EXTRA, LIST_STEPS};
+use super::{chunk_len, Simulation, StepInfo, SKIN_MARGIN};
 use crate::error::{Error, Instability, Result};
 use crate::sph::mahdavi2015_walls as walls;
 use crate::sph::operators::{self, Derived, Packed, Partial, Rates, View};
@@ -16,7 +17,7 @@ use rayon::prelude::*;
 /// column-major one with the two sizes swapped) by
 /// the largest over the 3 × 3 cells around it: a row pass into `rows`, then
 /// a column pass.
-fn max_over_3x3(v: &mut [f64], nx: usize, nz: usize, rows: &mut Vec<f64>) {
+pub(super) fn max_over_3x3(v: &mut [f64], nx: usize, nz: usize, rows: &mut Vec<f64>) {
     rows.clear();
     rows.extend((0..nx * nz).map(|c| {
         let (cx, base) = (c % nx, c - c % nx);
@@ -55,6 +56,7 @@ impl Simulation {
         let support = self.prm.kernel.support();
         let full = support + self.skin;
         let margin = SKIN_MARGIN * self.dx;
+        let extra = LIST_EXTRA * self.dx;
         let g = &self.grid;
         let (x, z, u, w) = (&self.p.x, &self.p.z, &self.p.u, &self.p.w);
         let speed = |i: usize| (u[i] * u[i] + w[i] * w[i]).sqrt();
@@ -81,11 +83,35 @@ impl Simulation {
             Some(dt) => {
                 let (ix, iz) = g.cell_coords(x[i], z[i]);
                 let fastest = cell_speed[g.cell_index(ix, iz)];
-                let r = (support + margin + dt * (speed(i) + fastest)).min(full);
+                let r = (support + margin + extra + dt * (speed(i) + fastest)).min(full);
                 r * r
             }
         };
-        let over = self.nbrs.build(&self.pool, g, x, z, &self.p.kind, radius2);
+        // The radii, kept with the positions and kinds for
+        // [`Self::lists_cover`] (and the saved state).
+        let mut built = std::mem::take(&mut self.built);
+        built.r2.resize(x.len(), 0.0);
+        self.pool.install(|| {
+            built
+                .r2
+                .par_iter_mut()
+                .enumerate()
+                .for_each(|(i, r)| *r = radius2(i))
+        });
+        let r2 = &built.r2;
+        let over = self
+            .nbrs
+            .build(&self.pool, g, x, z, &self.p.kind, |i| r2[i]);
+        built.reusable = reach.is_some();
+        if built.reusable {
+            for (dst, src) in [(&mut built.x, x), (&mut built.z, z)] {
+                dst.clear();
+                dst.extend_from_slice(src);
+            }
+            built.kind.clear();
+            built.kind.extend_from_slice(&self.p.kind);
+        }
+        self.built = built;
         self.cell_speed = cell_speed;
         if let Some(i) = over {
             return Err(Error::Unstable {
@@ -421,12 +447,19 @@ impl Simulation {
         // The neighbour lists' skin must cover the relative motion of two
         // particles within the step (≤ 2 max|u| dt), beside the margin.
         let dt_skin = if umax > 0.0 {
-            (SKIN - SKIN_MARGIN) * self.dx / (2.0 * umax)
+            (self.skin - SKIN_MARGIN * self.dx) / (2.0 * umax)
         } else {
             f64::INFINITY
         };
         let remaining = t_limit - self.time;
-        self.sort(Some(dt_cfl.min(dt_skin).min(remaining)))?;
+        // The lists of an earlier step are kept while they hold every pair
+        // within the support through this one; new ones are built for
+        // [`LIST_STEPS`] steps.
+        if self.lists_cover(dt_cfl.min(dt_skin).min(remaining)) {
+            self.list_reuses += 1;
+        } else {
+            self.sort(Some(LIST_STEPS * dt_cfl.min(dt_skin)))?;
+        }
         self.ensure_buffers(n);
         // Stage 1: derived fields, packed copy, rates; the time step from them.
         self.eos_pass();

@@ -2,6 +2,7 @@
 //! ([`Simulation::save_state`], [`Simulation::from_state`],
 //! [`Simulation::restore_state`]), in the byte format of [`super::state`].
 
+use super::list_reuse;
 use super::state;
 use super::Simulation;
 use crate::error::{Error, Result};
@@ -39,6 +40,17 @@ impl Simulation {
         w.u64(o.history.len() as u64);
         for row in &o.history {
             w.f64s(row);
+        }
+        // What the lists were built from, if the next step may keep them:
+        // a restored run rebuilds the same lists and decides as this one.
+        let b = &self.built;
+        let reusable = b.reusable && !self.stale;
+        w.u64(reusable as u64);
+        if reusable {
+            for v in [&b.x, &b.z, &b.r2] {
+                w.f64s(v);
+            }
+            w.bytes(&b.kind.iter().map(|k| *k as u8).collect::<Vec<u8>>());
         }
         w.0
     }
@@ -103,6 +115,31 @@ impl Simulation {
         for _ in 0..nh {
             o.history.push_back(r.f64s()?);
         }
+        let reusable = match r.u64()? {
+            0 => false,
+            1 => true,
+            v => return Err(Error::State(format!("bad list flag {v} in state"))),
+        };
+        let mut built = list_reuse::BuiltLists::default();
+        if reusable {
+            built.x = r.f64s()?;
+            built.z = r.f64s()?;
+            built.r2 = r.f64s()?;
+            built.kind = state::read_kinds(r)?;
+            let n = p.len();
+            if [
+                built.x.len(),
+                built.z.len(),
+                built.r2.len(),
+                built.kind.len(),
+            ]
+            .iter()
+            .any(|&l| l != n)
+            {
+                return Err(Error::State("list record of another length".into()));
+            }
+            built.reusable = true;
+        }
         if !r.done() {
             return Err(Error::State("trailing bytes after the state".into()));
         }
@@ -115,7 +152,12 @@ impl Simulation {
         self.p = p;
         self.open = o;
         self.ensure_buffers(self.p.len());
-        self.sort(None)?;
+        self.stale = false;
+        if reusable {
+            self.rebuild_lists(built)?;
+        } else {
+            self.sort(None)?;
+        }
         self.derive();
         Ok(())
     }

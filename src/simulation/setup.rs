@@ -225,6 +225,9 @@ impl Simulation {
             wall_normal,
             open,
             stale: false,
+            built: Default::default(),
+            list_reuses: 0,
+            reuse_boxes: Vec::new(),
         };
         sim.record_history();
         sim.sort(None)?;

@@ -10,7 +10,7 @@ use crate::sph::particles::{Kind, Particles};
 
 const MAGIC: &[u8; 4] = b"WSPH";
 /// Version of the byte layout.
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
 
 /// Byte writer.
 #[derive(Default)]
@@ -137,13 +137,7 @@ pub fn read_particles(r: &mut Reader) -> Result<Particles> {
         mass: r.f64s()?,
         ..Default::default()
     };
-    p.kind = r
-        .bytes()?
-        .iter()
-        .map(|&b| {
-            Kind::from_u8(b).ok_or_else(|| Error::State(format!("unknown particle kind {b}")))
-        })
-        .collect::<Result<_>>()?;
+    p.kind = read_kinds(r)?;
     let n = r.u64()? as usize;
     if n != p.x.len() {
         return Err(Error::State("particle arrays of different lengths".into()));
@@ -164,4 +158,14 @@ pub fn read_particles(r: &mut Reader) -> Result<Particles> {
         return Err(Error::State("particle arrays of different lengths".into()));
     }
     Ok(p)
+}
+
+/// Reads particle kinds written as bytes.
+pub fn read_kinds(r: &mut Reader) -> Result<Vec<Kind>> {
+    r.bytes()?
+        .iter()
+        .map(|&b| {
+            Kind::from_u8(b).ok_or_else(|| Error::State(format!("unknown particle kind {b}")))
+        })
+        .collect()
 }

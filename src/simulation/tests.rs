@@ -83,6 +83,43 @@ fn per_neighbourhood_lists_cover_the_support_through_the_step() {
         checked += 1;
     }
     assert!(checked > 100, "{checked} steps checked");
+    // Most of those steps kept an earlier step's lists.
+    let kept = sim.list_reuses() as f64 / sim.steps() as f64;
+    assert!(
+        kept > 0.3,
+        "{:.0} % of the steps kept their lists",
+        100.0 * kept
+    );
+}
+
+/// A state saved while the lists may be kept restores to the same lists and
+/// the same decisions: case D (outflow buffer, fluid turning outflow
+/// between sorts), saved at five successive steps, each restored copy run
+/// on alongside.
+#[test]
+fn state_saved_between_list_builds_continues_bit_exactly() {
+    let mut s = Scene::builtin("weir").unwrap();
+    s.set_h_over_dx(10.0).unwrap();
+    let mut a = Simulation::new(s).unwrap();
+    a.advance_to(0.3).unwrap();
+    let mut copies = Vec::new();
+    let mut saved_while_kept = 0;
+    for _ in 0..5 {
+        a.step_until(1.0).unwrap();
+        saved_while_kept += (a.built.reusable && !a.stale) as u32;
+        copies.push(Simulation::from_state(&a.save_state()).unwrap());
+    }
+    let t = a.time() + 0.02;
+    a.advance_to(t).unwrap();
+    for mut b in copies {
+        b.advance_to(t).unwrap();
+        assert_eq!(b.particles(), a.particles());
+        assert_eq!(b.steps(), a.steps());
+    }
+    assert!(
+        saved_while_kept >= 2,
+        "{saved_while_kept} of 5 saves between builds"
+    );
 }
 
 #[test]
@@ -96,4 +133,21 @@ fn state_round_trip_continues_bit_exactly() {
     assert_eq!(a.particles(), b.particles());
     assert!(Simulation::from_state(&bytes[..bytes.len() - 3]).is_err());
     assert!(b.restore_state(b"junk").is_err());
+}
+
+/// Restoring in place (the FMI shell's SetFMUState) continues as the run
+/// that saved did.
+#[test]
+fn state_restored_in_place_continues_bit_exactly() {
+    let mut s = Scene::builtin("weir").unwrap();
+    s.set_h_over_dx(10.0).unwrap();
+    let mut a = Simulation::new(s).unwrap();
+    a.advance_to(0.3).unwrap();
+    let bytes = a.save_state();
+    a.advance_to(0.34).unwrap();
+    let (p, steps) = (a.particles().clone(), a.steps());
+    a.restore_state(&bytes).unwrap();
+    a.advance_to(0.34).unwrap();
+    assert_eq!(a.steps(), steps);
+    assert!(a.particles() == &p, "continues bit-identically");
 }

@@ -481,10 +481,13 @@ pub fn fluid_pairs_column(
     buf.resize(c - a + LANES, [0.0; 4]);
     for (k, r) in out.iter_mut().enumerate() {
         let i = a + k;
-        *r = match (v.kind[i] == Kind::Fluid, seven) {
-            (false, _) => Partial::default(),
-            (true, true) => fluid_pairs::<true>(v, prm, i, buf, a),
-            (true, false) => fluid_pairs::<false>(v, prm, i, buf, a),
+        // Every particle of the span was fluid when the lists were built;
+        // one turned outflow since still gives its partners their share
+        // (its own sums go unused).
+        *r = if seven {
+            fluid_pairs::<true>(v, prm, i, buf, a)
+        } else {
+            fluid_pairs::<false>(v, prm, i, buf, a)
         };
     }
     right.copy_from_slice(&buf[b - a..c - a]);

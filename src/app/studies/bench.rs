@@ -73,6 +73,9 @@ pub struct BenchRow {
     pub identical_to_1_thread: Option<bool>,
     /// Peak resident memory of the process so far, per particle (bytes).
     pub peak_rss_bytes_per_particle: Option<f64>,
+    /// Timed steps that built new neighbour lists (the others kept an
+    /// earlier step's).
+    pub list_builds: u64,
 }
 
 fn peak_rss_bytes() -> Option<f64> {
@@ -101,6 +104,7 @@ pub fn run(opts: &BenchOptions) -> Result<Vec<BenchRow>> {
                 opts.steps
             );
             let pairs0 = sim.total_pairs();
+            let reuses0 = sim.list_reuses();
             let start = Instant::now();
             let mut psteps = 0u64;
             for _ in 0..opts.steps {
@@ -135,16 +139,20 @@ pub fn run(opts: &BenchOptions) -> Result<Vec<BenchRow>> {
                 speedup,
                 identical_to_1_thread: identical,
                 peak_rss_bytes_per_particle: peak_rss_bytes().map(|b| b / particles as f64),
+                list_builds: opts.steps - (sim.list_reuses() - reuses0),
             });
         }
     }
     let mut t = String::new();
-    let _ = writeln!(t, "| case | threads | particles | steps | dt (s) | wall (s) | particle-steps/s | pairs/s | wall s / sim s | full run (s, projected) | ns / particle-step | speed-up | identical |");
-    let _ = writeln!(t, "|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(t, "| case | threads | particles | steps | dt (s) | wall (s) | particle-steps/s | pairs/s | wall s / sim s | full run (s, projected) | ns / particle-step | speed-up | identical | list builds |");
+    let _ = writeln!(
+        t,
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+    );
     for r in &rows {
         let _ = writeln!(
             t,
-            "| {} H/dx={} | {} | {} | {} | {:.2e} | {:.2} | {:.2} M | {:.1} M | {:.1} | {:.0} | {:.0} | {} | {} |",
+            "| {} H/dx={} | {} | {} | {} | {:.2e} | {:.2} | {:.2} M | {:.1} M | {:.1} | {:.0} | {:.0} | {} | {} | {} |",
             r.scene,
             r.h_over_dx,
             r.threads,
@@ -158,7 +166,8 @@ pub fn run(opts: &BenchOptions) -> Result<Vec<BenchRow>> {
             r.projected_full_run_s,
             r.ns_per_particle_step,
             r.speedup.map(|s| format!("{s:.2}")).unwrap_or("-".into()),
-            r.identical_to_1_thread.map(|b| if b { "yes" } else { "NO" }).unwrap_or("-")
+            r.identical_to_1_thread.map(|b| if b { "yes" } else { "NO" }).unwrap_or("-"),
+            r.list_builds
         );
     }
     print!("{t}");

@@ -30,10 +30,13 @@ fn stored_upstream(sim: &Simulation, x_in: f64, crest: f64) -> f64 {
 ///    same run, is off by more than 0.8 % of the volume passed.
 /// 2. Steady state: the gauge's mean discharge is the inflow's within
 ///    0.3 % once the storage change is taken out (that is 1. again, as a
-///    rate), and within 0.5 % raw. The raw 2 s mean carries the
-///    reservoir's sloshing (period about 1 s; 1 s means scatter by ±0.7 %):
-///    measured +0.28 % at H/Δx 20 and +0.17 % at 40 with the landed code,
-///    the line from the crest −2.34 % and −1.40 %.
+///    rate), and within 1 % raw. The raw 2 s mean carries the
+///    reservoir's sloshing (period about 1 s; 1 s means scatter by ±0.7 %),
+///    and its phase at 4 s follows the run's last bits: the same run with
+///    its pair sums added in three orders (the code of 2026-12-17 evening,
+///    its lists kept for several steps, and the same lists rebuilt every
+///    step) read +0.28 %, +0.54 % and −0.51 % at H/Δx 20 (+0.17 % and
+///    +0.54 % at 40), the line from the crest −2.34 % and −1.40 %.
 fn gauge_at(n: f64) {
     let mut s = Scene::builtin("weir").unwrap();
     s.set_h_over_dx(n).unwrap();
@@ -67,7 +70,7 @@ fn gauge_at(n: f64) {
     assert!((v_weir / 2.0 / q_steady - 1.0).abs() < 0.003, "H/dx {n}");
     let raw = v_weir / v_in - 1.0;
     assert!(
-        raw.abs() < 0.005,
+        raw.abs() < 0.01,
         "H/dx {n}: gauge {:+.2} % off the inflow over 4–6 s",
         100.0 * raw
     );
