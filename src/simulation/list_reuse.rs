@@ -30,6 +30,7 @@
 
 use super::{Simulation, SKIN_MARGIN};
 use crate::error::{Error, Result};
+use crate::sph::neighbours::CellGrid;
 use crate::sph::particles::Kind;
 use rayon::prelude::*;
 
@@ -63,33 +64,73 @@ pub(super) struct BuiltLists {
     pub r2: Vec<f64>,
     /// Kinds at the build.
     pub kind: Vec<Kind>,
+    /// Derived from the above by [`BuiltLists::derive`]: each particle's
+    /// build cell, and the room its list leaves, (R_i − support − margin)²
+    /// (−1 where there is none, or no list).
+    pub cell: Vec<u32>,
+    /// See `cell`.
+    pub room2: Vec<f64>,
 }
 
-/// Replaces each value of a column-major `nx × nz` cell array by the
-/// largest over the 3 × 3 cells around it.
-fn max_3x3(v: &mut [f64], nx: usize, nz: usize, cols: &mut Vec<f64>) {
-    cols.clear();
-    cols.extend((0..nx * nz).map(|c| {
+impl BuiltLists {
+    /// Fills `cell` and `room2` from the record (the same bits in the run
+    /// that built the lists and in one restored from its state).
+    fn derive(&mut self, pool: &rayon::ThreadPool, grid: &CellGrid, support: f64, margin: f64) {
+        let n = self.x.len();
+        self.cell.resize(n, 0);
+        self.room2.resize(n, 0.0);
+        let (x, z, r2, kind) = (&self.x, &self.z, &self.r2, &self.kind);
+        pool.install(|| {
+            (self.cell.par_iter_mut(), self.room2.par_iter_mut())
+                .into_par_iter()
+                .enumerate()
+                .for_each(|(i, (c, room2))| {
+                    let (ix, iz) = grid.cell_coords(x[i], z[i]);
+                    *c = grid.cell_index(ix, iz) as u32;
+                    let room = r2[i].sqrt() - support - margin;
+                    *room2 = if kind[i] == Kind::Outflow {
+                        f64::INFINITY // no list
+                    } else if room >= 0.0 {
+                        room * room
+                    } else {
+                        -1.0
+                    };
+                })
+        });
+    }
+}
+
+/// A cell's boxes of the displacements now and at the step's end, as the
+/// largest of (−x, x, −z, z) for each.
+type Boxes = [f64; 8];
+
+/// Replaces each cell's boxes of a column-major `nx × nz` cell array by
+/// the union over the 3 × 3 cells around it (in `tmp`, then back).
+fn union_3x3(v: &mut [Boxes], nx: usize, nz: usize, tmp: &mut Vec<Boxes>) {
+    let union = |a: Boxes, b: &Boxes| std::array::from_fn(|k| a[k].max(b[k]));
+    let empty = [f64::NEG_INFINITY; 8];
+    tmp.clear();
+    tmp.extend((0..nx * nz).map(|c| {
         let (ix, iz) = (c / nz, c % nz);
-        (iz.saturating_sub(1)..(iz + 2).min(nz))
-            .map(|k| v[ix * nz + k])
-            .fold(f64::NEG_INFINITY, f64::max)
+        v[ix * nz + iz.saturating_sub(1)..ix * nz + (iz + 2).min(nz)]
+            .iter()
+            .fold(empty, union)
     }));
     for (c, out) in v.iter_mut().enumerate() {
         let (ix, iz) = (c / nz, c % nz);
         *out = (ix.saturating_sub(1)..(ix + 2).min(nx))
-            .map(|k| cols[k * nz + iz])
-            .fold(f64::NEG_INFINITY, f64::max);
+            .map(|k| &tmp[k * nz + iz])
+            .fold(empty, union);
     }
 }
 
-/// The distance from `p` to the farthest corner of the box with corners
-/// `[-lo_x, hi_x] × [-lo_z, hi_z]` (the box's lower ends stored negated).
+/// The squared distance from `p` to the farthest corner of the box
+/// `[-b[0], b[1]] × [-b[2], b[3]]`.
 #[inline(always)]
-fn farthest(p: [f64; 2], b: [f64; 4]) -> f64 {
+fn farthest2(p: [f64; 2], b: &[f64]) -> f64 {
     let dx = (p[0] + b[0]).max(b[1] - p[0]);
     let dz = (p[1] + b[2]).max(b[3] - p[1]);
-    (dx * dx + dz * dz).sqrt()
+    dx * dx + dz * dz
 }
 
 impl Simulation {
@@ -108,33 +149,35 @@ impl Simulation {
             let a = [p.x[i] - b.x[i], p.z[i] - b.z[i]];
             [a, [a[0] + t * p.u[i], a[1] + t * p.w[i]]]
         };
-        // Per build cell (both classes) the boxes of a and e, as the
-        // largest of −x, x, −z, z; then over the 3 × 3 cells around.
+        // Per build cell (both classes) the boxes of a and e; then over the
+        // 3 × 3 cells around. One task per cell column.
         let g = &self.grid;
-        let cells = g.nx * g.nz;
         let mut boxes = std::mem::take(&mut self.reuse_boxes);
-        boxes.clear();
-        boxes.resize(8 * cells, f64::NEG_INFINITY);
-        for ix in 0..g.nx {
-            for iz in 0..g.nz {
-                let c = g.cell_index(ix, iz);
-                for j in g.cell_ranges(ix, iz).into_iter().flatten() {
-                    for (k, v) in disp(j).into_iter().enumerate() {
-                        let q = [-v[0], v[0], -v[1], v[1]];
-                        for (m, q) in q.into_iter().enumerate() {
-                            let slot = &mut boxes[(4 * k + m) * cells + c];
-                            *slot = slot.max(q);
+        boxes.resize(g.nx * g.nz, [0.0; 8]);
+        self.pool.install(|| {
+            boxes
+                .par_chunks_mut(g.nz)
+                .enumerate()
+                .for_each(|(ix, column)| {
+                    for (iz, out) in column.iter_mut().enumerate() {
+                        let mut m = [f64::NEG_INFINITY; 8];
+                        for j in g.cell_ranges(ix, iz).into_iter().flatten() {
+                            let [a, e] = disp(j);
+                            let q = [-a[0], a[0], -a[1], a[1], -e[0], e[0], -e[1], e[1]];
+                            for k in 0..8 {
+                                m[k] = m[k].max(q[k]);
+                            }
                         }
+                        *out = m;
                     }
-                }
-            }
-        }
-        for field in boxes.chunks_mut(cells) {
-            max_3x3(field, g.nx, g.nz, &mut self.scratch_cells);
-        }
-        let support = self.prm.kernel.support();
+                })
+        });
+        let mut tmp = std::mem::take(&mut self.reuse_tmp);
+        union_3x3(&mut boxes, g.nx, g.nz, &mut tmp);
+        self.reuse_tmp = tmp;
         let margin = SKIN_MARGIN * self.dx;
-        let skin = self.skin;
+        let own_room = self.skin - margin;
+        let own2 = own_room * own_room;
         let boxes_ref = &boxes;
         let ok = self.pool.install(|| {
             (0..n).into_par_iter().all(|i| {
@@ -142,18 +185,10 @@ impl Simulation {
                 // Every particle stays within the skin of where it was sorted
                 // (the point sampler reads the build's cells).
                 let own = (a[0] * a[0] + a[1] * a[1]).max(e[0] * e[0] + e[1] * e[1]);
-                if own.sqrt() + margin > skin {
-                    return false;
-                }
-                if b.kind[i] == Kind::Outflow {
-                    return true; // no list
-                }
-                let (ix, iz) = g.cell_coords(b.x[i], b.z[i]);
-                let c = g.cell_index(ix, iz);
-                let bx = |k: usize| std::array::from_fn(|m| boxes_ref[(4 * k + m) * cells + c]);
                 // The farthest any particle around can have come closer.
-                let closer = farthest(a, bx(0)).max(farthest(e, bx(1)));
-                support + closer + margin <= b.r2[i].sqrt()
+                let bx = &boxes_ref[b.cell[i] as usize];
+                let closer2 = farthest2(a, &bx[..4]).max(farthest2(e, &bx[4..]));
+                own <= own2 && closer2 <= b.room2[i]
             })
         });
         self.reuse_boxes = boxes;
@@ -187,6 +222,13 @@ impl Simulation {
             return Err(Error::State("the saved lists overflow".into()));
         }
         self.built = built;
+        self.derive_built();
         Ok(())
+    }
+
+    /// [`BuiltLists::derive`] for the current record.
+    pub(super) fn derive_built(&mut self) {
+        let (support, margin) = (self.prm.kernel.support(), SKIN_MARGIN * self.dx);
+        self.built.derive(&self.pool, &self.grid, support, margin);
     }
 }

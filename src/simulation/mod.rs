@@ -165,8 +165,10 @@ pub struct Simulation {
     built: list_reuse::BuiltLists,
     /// Steps that kept the lists of an earlier one.
     list_reuses: u64,
-    /// Scratch of [`Self::lists_cover`]: per cell, the boxes of the displacements.
-    reuse_boxes: Vec<f64>,
+    /// Scratch of [`Self::lists_cover`]: per cell, the boxes of the
+    /// displacements, and the union pass's.
+    reuse_boxes: Vec<[f64; 8]>,
+    reuse_tmp: Vec<[f64; 8]>,
 }
 
 /// Open-boundary state, counters and gauges.

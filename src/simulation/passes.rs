@@ -113,6 +113,9 @@ impl Simulation {
         }
         self.built = built;
         self.cell_speed = cell_speed;
+        if self.built.reusable {
+            self.derive_built();
+        }
         if let Some(i) = over {
             return Err(Error::Unstable {
                 t: self.time,

@@ -103,7 +103,7 @@ impl Particles {
         self.id.push(id);
     }
 
-    /// Reorders every array by `order` (new index k takes old index order[k]).
+    /// Reorders every array by `order` (new index k takes old index order\[k\]).
     pub fn permute(&mut self, order: &[usize], scratch: &mut Vec<f64>) {
         fn apply<T: Copy>(v: &mut Vec<T>, order: &[usize], tmp: &mut Vec<T>) {
             tmp.clear();
