@@ -10,7 +10,8 @@
 //! This file has the types and the getters; the methods of [`Simulation`]
 //! are split by concern: `setup.rs` ([`Simulation::new`]), `passes.rs` (the
 //! cell sort, the EOS, packing and rates passes, the RK4 step and its
-//! check, [`Simulation::advance_to`]), `open.rs` (open-boundary
+//! check, [`Simulation::advance_to`]), `list_reuse.rs` (keeping the lists
+//! for the next steps while they cover them), `open.rs` (open-boundary
 //! bookkeeping, [`Simulation::set_inflow`], the discharge window, the
 //! [`Ledger`]), `outputs.rs` ([`Outputs`], [`Diagnostics`], sampling) and
 //! `persistence.rs` (save and restore, in the byte format of [`state`]).

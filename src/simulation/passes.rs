@@ -36,15 +36,17 @@ pub(super) fn max_over_3x3(v: &mut [f64], nx: usize, nz: usize, rows: &mut Vec<f
 impl Simulation {
     /// Sorts the particles by cell and rebuilds the neighbour lists.
     ///
-    /// Without `reach`, every list reaches support + skin. With `reach`, an
-    /// upper bound of the coming step's dt, particle i's list reaches
-    /// support + 0.05 Δx + reach · (|u_i| + the largest speed in the 3 × 3
-    /// cells around i's): two particles close in by at most (|u_i| + |u_j|) dt
-    /// within the step, and the 0.05 Δx ([`SKIN_MARGIN`]) covers their
-    /// accelerations, as it does for the fixed skin ([`SKIN`] Δx ≥ 2 max|u|
-    /// dt + 0.05 Δx). Slow water gets shorter lists, so fewer neighbours
-    /// beyond the support are visited (27.5 instead of 34 per fluid particle
-    /// in case D at H/Δx = 20).
+    /// Without `reach`, every list reaches support + skin, and the lists are
+    /// not kept beyond the next step. With `reach`, an upper bound of the
+    /// time the lists are built for ([`LIST_STEPS`] steps' dt), particle i's
+    /// list reaches support + 0.05 Δx + [`LIST_EXTRA`] Δx + reach · (|u_i| +
+    /// the largest speed in the 3 × 3 cells around i's), at most support +
+    /// skin: two particles close in by at most (|u_i| + |u_j|) dt within a
+    /// step, and the 0.05 Δx ([`SKIN_MARGIN`]) covers their accelerations, as
+    /// it does for the fixed skin ([`super::SKIN`] Δx ≥ 2 max|u| dt + 0.05
+    /// Δx). Slow water gets shorter lists, so fewer neighbours beyond the
+    /// support are visited. What the lists were built from is kept for
+    /// [`Self::lists_cover`].
     pub(super) fn sort(&mut self, reach: Option<f64>) -> Result<()> {
         self.stale = false;
         self.ensure_buffers(self.p.len());

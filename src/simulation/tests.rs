@@ -32,8 +32,9 @@ fn serial_and_parallel_runs_are_bit_identical() {
     assert_eq!(a.steps(), b.steps());
 }
 
-/// The lists cut to each neighbourhood's motion (`sort` with a reach)
-/// still hold, at the end of every step, every particle within the
+/// The lists cut to each neighbourhood's motion (`sort` with a reach), and
+/// kept for later steps while [`Simulation::lists_cover`] allows, still
+/// hold, at the end of every step, every particle within the
 /// support that the rates (fluid) or the extrapolation (walls, inflow
 /// buffer: fluid neighbours) read: case D at H/Δx = 10 to 0.6 s, past
 /// the nappe's landing, where it runs at 2–3 m/s beside a reservoir at

@@ -5,9 +5,10 @@
 //! within each class the particles of each cell are contiguous and cells
 //! are numbered column by column (z fastest: the flumes are long and
 //! shallow, so there are many short columns), so the 3 × 3 block of one
-//! class around a point is three contiguous index ranges. The grid is rebuilt once per time
-//! step; the skin covers the motion within the step, so all four
-//! Runge–Kutta stages reuse it.
+//! class around a point is three contiguous index ranges. The grid and
+//! lists are rebuilt when they no longer cover a step (checked before each
+//! step, `simulation/list_reuse.rs`); the skin covers the motion within the
+//! step, so all four Runge–Kutta stages reuse them.
 //!
 //! Each pair of fluid particles is listed once, by its first particle
 //! ([`SYMMETRIC`]): fluid particle i scans the fluid cells ahead of it only
@@ -264,9 +265,9 @@ pub fn entry_index(e: u32) -> usize {
     (e & !SYMMETRIC) as usize
 }
 
-/// Per-particle neighbour lists, built once per step from the cell grid,
-/// each with its own radius (at most `support + skin`), and reused by all RK
-/// stages.
+/// Per-particle neighbour lists, built from the cell grid, each with its own
+/// radius (at most `support + skin`), and reused by all RK stages and by the
+/// steps after while they cover them.
 ///
 /// The particles are built in chunks of [`BUILD_CHUNK`]; each chunk owns a
 /// region of `BUILD_CHUNK · MAX_NEIGHBOURS` entries and packs its lists one
