@@ -5,21 +5,25 @@
 //! sized for [`LIST_STEPS`] steps of its neighbourhood's motion, and keeps
 //! what it built from: the positions, the radii and the kinds. Before a
 //! step, [`Simulation::lists_cover`] checks them against where the particles
-//! are now: two particles i and j (within the 3 × 3 cells around i's, in the
-//! build's grid) that were not listed were at least R_i apart when the lists
-//! were built, and each has since moved by at most d (its displacement from
-//! then) and will move within the coming step by at most T·|u| plus its
-//! share of the acceleration margin, T being the bound on the step's dt. So
-//! the lists still hold every pair within the support through the step if,
-//! for every particle i with a list,
+//! are now. Two particles i and j (j within the 3 × 3 cells around i's, in
+//! the build's grid) that were not listed were at least R_i apart when the
+//! lists were built; they can since have come closer by no more than
+//! |a_i − a_j|, a being the displacement since the build, and by the end of
+//! the coming step (at the present velocities, T being the bound on its dt)
+//! by no more than |e_i − e_j|, e = a + T u; in between the distance moves
+//! linearly, up to the accelerations the margin covers. So the lists still
+//! hold every pair within the support through the step if, for every
+//! particle i with a list,
 //!
-//! d_i + T|u_i| + max_j (d_j + T|u_j|) + margin ≤ R_i − support,
+//! max_j max(|a_i − a_j|, |e_i − e_j|) + margin ≤ R_i − support,
 //!
-//! the maximum over the particles of the 3 × 3 cells around i's build cell,
-//! both classes. The same reasoning (with d = 0) sizes a fresh list for one
-//! step; here it is checked with the displacements as they are. Results
-//! stay the same bits for any thread count: the check is exact and
-//! order-free (maxima), and the lists are rebuilt from the same inputs.
+//! bounded by the farthest corner, from a_i and e_i, of the boxes of the a
+//! and e of the 3 × 3 cells around i's build cell (both classes). Every
+//! particle must also stay within the skin of where it was sorted, since
+//! the point sampler reads the build's cells. Water that moves together
+//! keeps its lists; a wall beside fast water does not. Results stay the
+//! same bits for any thread count: the check is exact and order-free
+//! (maxima), and the lists are rebuilt from the same inputs.
 //!
 //! The lists are rebuilt anyway when particles were added or removed, when
 //! inflow-buffer particles became fluid (the fluid come first in the sort),
@@ -28,7 +32,7 @@
 //! fluid: the pair pass computes its pairs as before, and the rates pass
 //! gives it none.
 
-use super::{Simulation, SKIN_MARGIN};
+use super::{cells, Simulation, SKIN_MARGIN};
 use crate::error::{Error, Result};
 use crate::sph::neighbours::CellGrid;
 use crate::sph::particles::Kind;
@@ -104,26 +108,6 @@ impl BuiltLists {
 /// largest of (−x, x, −z, z) for each.
 type Boxes = [f64; 8];
 
-/// Replaces each cell's boxes of a column-major `nx × nz` cell array by
-/// the union over the 3 × 3 cells around it (in `tmp`, then back).
-fn union_3x3(v: &mut [Boxes], nx: usize, nz: usize, tmp: &mut Vec<Boxes>) {
-    let union = |a: Boxes, b: &Boxes| std::array::from_fn(|k| a[k].max(b[k]));
-    let empty = [f64::NEG_INFINITY; 8];
-    tmp.clear();
-    tmp.extend((0..nx * nz).map(|c| {
-        let (ix, iz) = (c / nz, c % nz);
-        v[ix * nz + iz.saturating_sub(1)..ix * nz + (iz + 2).min(nz)]
-            .iter()
-            .fold(empty, union)
-    }));
-    for (c, out) in v.iter_mut().enumerate() {
-        let (ix, iz) = (c / nz, c % nz);
-        *out = (ix.saturating_sub(1)..(ix + 2).min(nx))
-            .map(|k| &tmp[k * nz + iz])
-            .fold(empty, union);
-    }
-}
-
 /// The squared distance from `p` to the farthest corner of the box
 /// `[-b[0], b[1]] × [-b[2], b[3]]`.
 #[inline(always)]
@@ -150,30 +134,19 @@ impl Simulation {
             [a, [a[0] + t * p.u[i], a[1] + t * p.w[i]]]
         };
         // Per build cell (both classes) the boxes of a and e; then over the
-        // 3 × 3 cells around. One task per cell column.
+        // 3 × 3 cells around.
         let g = &self.grid;
         let mut boxes = std::mem::take(&mut self.reuse_boxes);
-        boxes.resize(g.nx * g.nz, [0.0; 8]);
-        self.pool.install(|| {
-            boxes
-                .par_chunks_mut(g.nz)
-                .enumerate()
-                .for_each(|(ix, column)| {
-                    for (iz, out) in column.iter_mut().enumerate() {
-                        let mut m = [f64::NEG_INFINITY; 8];
-                        for j in g.cell_ranges(ix, iz).into_iter().flatten() {
-                            let [a, e] = disp(j);
-                            let q = [-a[0], a[0], -a[1], a[1], -e[0], e[0], -e[1], e[1]];
-                            for k in 0..8 {
-                                m[k] = m[k].max(q[k]);
-                            }
-                        }
-                        *out = m;
-                    }
-                })
+        let empty: Boxes = [f64::NEG_INFINITY; 8];
+        cells::reduce(&self.pool, g, &mut boxes, empty, |m, j| {
+            let [a, e] = disp(j);
+            let q = [-a[0], a[0], -a[1], a[1], -e[0], e[0], -e[1], e[1]];
+            std::array::from_fn(|k| m[k].max(q[k]))
         });
         let mut tmp = std::mem::take(&mut self.reuse_tmp);
-        union_3x3(&mut boxes, g.nx, g.nz, &mut tmp);
+        cells::union_3x3(&mut boxes, g.nx, g.nz, &mut tmp, empty, |a, b| {
+            std::array::from_fn(|k| a[k].max(b[k]))
+        });
         self.reuse_tmp = tmp;
         let margin = SKIN_MARGIN * self.dx;
         let own_room = self.skin - margin;

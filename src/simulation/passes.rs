@@ -4,6 +4,7 @@
 //! applies an RK4 stage, the step itself with its time-step limits, and the
 //! failure check after it.
 
+use super::cells;
 use super::list_reuse::{LIST_EXTRA, LIST_STEPS};
 use super::{chunk_len, Simulation, StepInfo, SKIN_MARGIN};
 use crate::error::{Error, Instability, Result};
@@ -12,26 +13,6 @@ use crate::sph::operators::{self, Derived, Packed, Partial, Rates, View};
 use crate::sph::particles::{Kind, Particles};
 use crate::sph::rk4;
 use rayon::prelude::*;
-
-/// Replaces each value of a row-major `nx × nz` cell array (values ≥ 0; a
-/// column-major one with the two sizes swapped) by
-/// the largest over the 3 × 3 cells around it: a row pass into `rows`, then
-/// a column pass.
-pub(super) fn max_over_3x3(v: &mut [f64], nx: usize, nz: usize, rows: &mut Vec<f64>) {
-    rows.clear();
-    rows.extend((0..nx * nz).map(|c| {
-        let (cx, base) = (c % nx, c - c % nx);
-        (cx.saturating_sub(1)..(cx + 2).min(nx))
-            .map(|k| v[base + k])
-            .fold(0.0, f64::max)
-    }));
-    for (c, out) in v.iter_mut().enumerate() {
-        let (cx, cz) = (c % nx, c / nx);
-        *out = (cz.saturating_sub(1)..(cz + 2).min(nz))
-            .map(|k| rows[k * nx + cx])
-            .fold(0.0, f64::max);
-    }
-}
 
 impl Simulation {
     /// Sorts the particles by cell and rebuilds the neighbour lists.
@@ -62,23 +43,14 @@ impl Simulation {
         let g = &self.grid;
         let (x, z, u, w) = (&self.p.x, &self.p.z, &self.p.u, &self.p.w);
         let speed = |i: usize| (u[i] * u[i] + w[i] * w[i]).sqrt();
-        // The largest speed in each cell, then over the 3 × 3 cells around it.
-        let (nx, nz) = (g.nx, g.nz);
+        // The largest speed in each cell (both classes: the buffers move
+        // too), then over the 3 × 3 cells around it.
         let mut cell_speed = std::mem::take(&mut self.cell_speed);
         cell_speed.clear();
         if reach.is_some() {
-            // Both classes of each cell (the buffers move too), the cells
-            // column by column.
-            for ix in 0..nx {
-                cell_speed.extend((0..nz).map(|iz| {
-                    g.cell_ranges(ix, iz)
-                        .into_iter()
-                        .flatten()
-                        .map(speed)
-                        .fold(0.0, f64::max)
-                }));
-            }
-            max_over_3x3(&mut cell_speed, nz, nx, &mut self.scratch_cells);
+            cells::reduce(&self.pool, g, &mut cell_speed, 0.0, |m, j| m.max(speed(j)));
+            let tmp = &mut self.scratch_cells;
+            cells::union_3x3(&mut cell_speed, g.nx, g.nz, tmp, 0.0, |a, b| a.max(*b));
         }
         let radius2 = |i: usize| match reach {
             None => full * full,

@@ -50,7 +50,7 @@ impl Simulation {
             for v in [&b.x, &b.z, &b.r2] {
                 w.f64s(v);
             }
-            w.bytes(&b.kind.iter().map(|k| *k as u8).collect::<Vec<u8>>());
+            state::write_kinds(&mut w, &b.kind);
         }
         w.0
     }

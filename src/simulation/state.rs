@@ -119,7 +119,7 @@ pub fn write_particles(w: &mut Writer, p: &Particles) {
     for v in [&p.x, &p.z, &p.u, &p.w, &p.rho, &p.mass] {
         w.f64s(v);
     }
-    w.bytes(&p.kind.iter().map(|k| *k as u8).collect::<Vec<u8>>());
+    write_kinds(w, &p.kind);
     w.u64(p.id.len() as u64);
     for &i in &p.id {
         w.u64(i);
@@ -160,7 +160,12 @@ pub fn read_particles(r: &mut Reader) -> Result<Particles> {
     Ok(p)
 }
 
-/// Reads particle kinds written as bytes.
+/// Writes particle kinds as bytes.
+pub fn write_kinds(w: &mut Writer, kind: &[Kind]) {
+    w.bytes(&kind.iter().map(|k| *k as u8).collect::<Vec<u8>>());
+}
+
+/// Reads particle kinds written by [`write_kinds`].
 pub fn read_kinds(r: &mut Reader) -> Result<Vec<Kind>> {
     r.bytes()?
         .iter()

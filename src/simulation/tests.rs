@@ -12,6 +12,13 @@ fn coarse_tank() -> Scene {
     s
 }
 
+/// Case D on the trimmed domain (the default scene) at H/Δx = 10.
+fn coarse_weir() -> Scene {
+    let mut s = Scene::builtin("weir").unwrap();
+    s.set_h_over_dx(10.0).unwrap();
+    s
+}
+
 #[test]
 fn particle_counts_match_the_paper_lattice() {
     let mut s = Scene::builtin("tank").unwrap();
@@ -41,9 +48,7 @@ fn serial_and_parallel_runs_are_bit_identical() {
 /// 0.3 m/s; every step that adds or removes no particle is checked.
 #[test]
 fn per_neighbourhood_lists_cover_the_support_through_the_step() {
-    let mut s = Scene::builtin("weir").unwrap();
-    s.set_h_over_dx(10.0).unwrap();
-    let mut sim = Simulation::new(s).unwrap();
+    let mut sim = Simulation::new(coarse_weir()).unwrap();
     let support2 = sim.prm.kernel.support2;
     let mut checked = 0;
     while sim.time() < 0.6 {
@@ -99,9 +104,7 @@ fn per_neighbourhood_lists_cover_the_support_through_the_step() {
 /// on alongside.
 #[test]
 fn state_saved_between_list_builds_continues_bit_exactly() {
-    let mut s = Scene::builtin("weir").unwrap();
-    s.set_h_over_dx(10.0).unwrap();
-    let mut a = Simulation::new(s).unwrap();
+    let mut a = Simulation::new(coarse_weir()).unwrap();
     a.advance_to(0.3).unwrap();
     let mut copies = Vec::new();
     let mut saved_while_kept = 0;
@@ -140,9 +143,7 @@ fn state_round_trip_continues_bit_exactly() {
 /// that saved did.
 #[test]
 fn state_restored_in_place_continues_bit_exactly() {
-    let mut s = Scene::builtin("weir").unwrap();
-    s.set_h_over_dx(10.0).unwrap();
-    let mut a = Simulation::new(s).unwrap();
+    let mut a = Simulation::new(coarse_weir()).unwrap();
     a.advance_to(0.3).unwrap();
     let bytes = a.save_state();
     a.advance_to(0.34).unwrap();

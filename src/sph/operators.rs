@@ -455,8 +455,9 @@ fn fluid_rates_reference(v: &PairView, prm: &Params, i: usize) -> Rates {
 
 /// The pair pass over one cell column, particles `cols[0]..cols[1]`, whose
 /// symmetric partners lie in the column itself or the next one to the
-/// right, `cols[1]..cols[2]`: each fluid particle's [`Partial`] into `out`
-/// (default for the others), and what the column gave the next one into
+/// right, `cols[1]..cols[2]`: each particle's [`Partial`] into `out` (all
+/// of them were fluid when the lists were built; the rates use the fluid's
+/// only), and what the column gave the next one into
 /// `right` (the next column's own pass gives nothing to this one, so the
 /// columns can run in any order, and in parallel). `buf` is scratch.
 /// Compiled once per CPU feature level and dispatched at run time (AVX2
