@@ -174,7 +174,9 @@ impl Simulation {
     /// build sorted them into.
     pub(super) fn rebuild_lists(&mut self, built: BuiltLists) -> Result<()> {
         let mut order = std::mem::take(&mut self.order);
-        self.grid.sort(&built.x, &built.z, &built.kind, &mut order);
+        let grid = &mut self.grid;
+        self.pool
+            .install(|| grid.sort(&built.x, &built.z, &built.kind, &mut order));
         let sorted = order.iter().enumerate().all(|(k, &o)| k == o);
         self.order = order;
         if !sorted {

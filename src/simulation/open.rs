@@ -8,63 +8,23 @@ use crate::error::{Error, Result};
 use crate::sph::gauges::{self, Line};
 use crate::sph::open_boundaries as ob;
 use crate::sph::particles::Kind;
+use rayon::prelude::*;
 
 impl Simulation {
     /// Between steps: discharge counting, inflow conversion and injection,
     /// outflow freezing and removal, sinks.
     pub(super) fn open_boundaries(&mut self, dt: f64) {
         let rho0 = self.eos.rho0;
-        let mut dvol = vec![0.0; self.open.lines.len()];
-        let flowing = [Kind::Fluid, Kind::Outflow];
-        gauges::crossings(
-            &self.p,
-            &self.y0[0],
-            rho0,
-            self.dx,
-            &self.open.lines,
-            &flowing,
-            &mut dvol,
-        );
-        for (c, d) in self.open.line_vol.iter_mut().zip(dvol) {
+        let volumes = self.crossed_volumes();
+        let lines = self.open.lines.len();
+        for (c, d) in self.open.line_vol.iter_mut().zip(&volumes) {
             *c += d;
         }
-        // Inflow and outflow discharges through their thresholds, the same way.
-        let mut io = [0.0; 2];
-        let open_lines = [
-            Line {
-                name: "inflow".into(),
-                x: self.open.inflow.as_ref().map_or(f64::NAN, |f| f.x),
-                z: [f64::MIN, f64::MAX],
-            },
-            Line {
-                name: "outflow".into(),
-                x: self.scene.outflow.as_ref().map_or(f64::NAN, |o| o.x),
-                z: [f64::MIN, f64::MAX],
-            },
-        ];
-        gauges::crossings(
-            &self.p,
-            &self.y0[0],
-            rho0,
-            self.dx,
-            &open_lines[..1],
-            &[Kind::Inflow, Kind::Fluid],
-            &mut io[..1],
-        );
-        gauges::crossings(
-            &self.p,
-            &self.y0[0],
-            rho0,
-            self.dx,
-            &open_lines[1..],
-            &flowing,
-            &mut io[1..],
-        );
         if self.open.inflow.is_some() {
-            self.open.vol_in += io[0];
+            self.open.vol_in += volumes[lines];
         }
         if self.scene.outflow.is_some() {
-            self.open.vol_out += io[1];
+            self.open.vol_out += volumes[lines + 1];
         }
         let mass = rho0 * self.dx * self.dx;
         let (eos, g) = (self.eos, self.prm.g);
@@ -98,6 +58,61 @@ impl Simulation {
         }
         self.stale = self.stale || removed > 0 || self.p.len() != self.rates.len();
         self.record_history();
+    }
+
+    /// The volumes (m²) that crossed, in this step, each discharge line and
+    /// then the inflow and outflow thresholds (0 where the scene has none):
+    /// fluid and outflow particles through the lines and the outflow
+    /// threshold, inflow and fluid through the inflow threshold. The
+    /// crossings are found in parallel and added in particle order, as
+    /// [`gauges::crossings`] adds them.
+    fn crossed_volumes(&self) -> Vec<f64> {
+        let flowing: &[Kind] = &[Kind::Fluid, Kind::Outflow];
+        let threshold = |x: f64| Line {
+            name: String::new(),
+            x,
+            z: [f64::MIN, f64::MAX],
+        };
+        let mut gauges: Vec<(Line, &[Kind])> =
+            self.open.lines.iter().map(|l| (l.clone(), flowing)).collect();
+        let lines = gauges.len();
+        if let Some(f) = &self.open.inflow {
+            gauges.push((threshold(f.x), &[Kind::Inflow, Kind::Fluid]));
+        }
+        let outflow = gauges.len();
+        if let Some(o) = &self.scene.outflow {
+            gauges.push((threshold(o.x), flowing));
+        }
+        let (p, x0, rho0, dx) = (&self.p, &self.y0[0], self.eos.rho0, self.dx);
+        let found: Vec<(usize, f64)> = self.pool.install(|| {
+            (0..p.len())
+                .into_par_iter()
+                .with_min_len(1024)
+                .flat_map_iter(|i| {
+                    gauges.iter().enumerate().filter_map(move |(k, (line, kinds))| {
+                        if !kinds.contains(&p.kind[i]) {
+                            return None;
+                        }
+                        gauges::crossed(line, [x0[i], p.x[i]], p.z[i], dx)
+                            .map(|d| (k, d * p.mass[i] / rho0))
+                    })
+                })
+                .collect()
+        });
+        let mut sums = vec![0.0; gauges.len()];
+        for (k, v) in found {
+            sums[k] += v;
+        }
+        // The slots in fixed places: lines, inflow, outflow.
+        let mut out = vec![0.0; lines + 2];
+        out[..lines].copy_from_slice(&sums[..lines]);
+        if self.open.inflow.is_some() {
+            out[lines] = sums[lines];
+        }
+        if self.scene.outflow.is_some() {
+            out[lines + 1] = sums[outflow];
+        }
+        out
     }
 
     pub(super) fn record_history(&mut self) {

@@ -32,9 +32,11 @@ impl Simulation {
         self.stale = false;
         self.ensure_buffers(self.p.len());
         let mut order = std::mem::take(&mut self.order);
-        self.grid
-            .sort(&self.p.x, &self.p.z, &self.p.kind, &mut order);
-        self.p.permute(&order, &mut self.scratch);
+        let (grid, p, scratch) = (&mut self.grid, &mut self.p, &mut self.scratch);
+        self.pool.install(|| {
+            grid.sort(&p.x, &p.z, &p.kind, &mut order);
+            p.permute(&order, scratch);
+        });
         self.order = order;
         let support = self.prm.kernel.support();
         let full = support + self.skin;
@@ -309,9 +311,11 @@ impl Simulation {
         } = &mut self.p;
         let (kind, mass) = (&*kind, &*mass);
         let (partial, left) = (&self.partial, &self.left);
-        let y0 = &self.y0;
+        let [y0x, y0z, y0u, y0w, y0r] = &mut self.y0;
         let ext = &self.extrapolated;
         let [ax, az, au, aw, ar] = &mut self.acc;
+        // The step's first stage starts from the state as it is: y0 ← state, acc ← 0.
+        let begin = stage.is_some_and(|st| st.is_first());
         self.pool.install(|| {
             (
                 (
@@ -334,12 +338,31 @@ impl Simulation {
                     aw.par_chunks_mut(len),
                     ar.par_chunks_mut(len),
                 ),
+                (
+                    y0x.par_chunks_mut(len),
+                    y0z.par_chunks_mut(len),
+                    y0u.par_chunks_mut(len),
+                    y0w.par_chunks_mut(len),
+                    y0r.par_chunks_mut(len),
+                ),
             )
                 .into_par_iter()
                 .enumerate()
                 .map(
-                    |(c, ((rates, x, z, u, w, rho), (pres, vol, packed), acc))| {
+                    |(c, ((rates, x, z, u, w, rho), (pres, vol, packed), mut acc, y0))| {
                         let first = c * len;
+                        let (y0x, y0z, y0u, y0w, y0r) = y0;
+                        if begin {
+                            for (dst, src) in [&mut *y0x, &mut *y0z, &mut *y0u, &mut *y0w, &mut *y0r]
+                                .into_iter()
+                                .zip([&*x, &*z, &*u, &*w, &*rho])
+                            {
+                                dst.copy_from_slice(src);
+                            }
+                            for a in [&mut acc.0, &mut acc.1, &mut acc.2, &mut acc.3, &mut acc.4] {
+                                a.fill(0.0);
+                            }
+                        }
                         if compute {
                             for (k, r) in rates.iter_mut().enumerate() {
                                 let i = first + k;
@@ -368,7 +391,7 @@ impl Simulation {
                             if !kind[i].moves() {
                                 continue;
                             }
-                            let s0 = [y0[0][i], y0[1][i], y0[2][i], y0[3][i], y0[4][i]];
+                            let s0 = [y0x[k], y0z[k], y0u[k], y0w[k], y0r[k]];
                             st.apply(
                                 [&mut x[k], &mut z[k], &mut u[k], &mut w[k], &mut rho[k]],
                                 [&mut ax[k], &mut az[k], &mut au[k], &mut aw[k], &mut ar[k]],
@@ -415,11 +438,16 @@ impl Simulation {
         }
         let n = self.p.len();
         let s = &self.scene.scheme;
-        let umax = (0..n)
-            .filter(|&i| self.p.kind[i] == Kind::Fluid)
-            .map(|i| self.p.u[i] * self.p.u[i] + self.p.w[i] * self.p.w[i])
-            .fold(0.0, f64::max)
-            .sqrt();
+        let umax = {
+            let p = &self.p;
+            (0..n)
+                .into_par_iter()
+                .with_min_len(1024)
+                .filter(|&i| p.kind[i] == Kind::Fluid)
+                .map(|i| p.u[i] * p.u[i] + p.w[i] * p.w[i])
+                .reduce(|| 0.0, f64::max)
+                .sqrt()
+        };
         let dt_cfl = s.cfl * self.dx / (self.eos.c0 + umax);
         // The neighbour lists' skin must cover the relative motion of two
         // particles within the step (≤ 2 max|u| dt), beside the margin.
@@ -461,19 +489,9 @@ impl Simulation {
                 cause: Instability::TimeStep { dt },
             });
         }
-        // y0 ← state; acc ← 0.
-        for (dst, src) in
-            self.y0
-                .iter_mut()
-                .zip([&self.p.x, &self.p.z, &self.p.u, &self.p.w, &self.p.rho])
-        {
-            dst.copy_from_slice(src);
-        }
-        for a in self.acc.iter_mut() {
-            a.iter_mut().for_each(|v| *v = 0.0);
-        }
-        // Stage 1 applied; then each of stages 2–4 as a packing pass and a
-        // pass that computes its rates and applies them.
+        // Stage 1 applied (its pass first sets y0 ← state and acc ← 0);
+        // then each of stages 2–4 as a packing pass and a pass that computes
+        // its rates and applies them.
         self.rates_pass(false, Some(rk4::Stage::new(0, dt)));
         for stage in 1..4 {
             self.pack_pass(self.grid.fluid_count());
@@ -513,63 +531,64 @@ impl Simulation {
     }
 
     /// Failure detection after a step: non-finite state, density beyond the
-    /// bound, a particle out of the domain or through a wall.
+    /// bound, a particle out of the domain or through a wall. The particles
+    /// are checked in parallel; the failure reported is that of the first
+    /// failing particle in index order, whatever the thread count.
     fn check(&self) -> Result<()> {
+        let found = self.pool.install(|| {
+            (0..self.p.len())
+                .into_par_iter()
+                .with_min_len(512)
+                .find_map_first(|i| self.check_particle(i))
+        });
+        match found {
+            Some(cause) => Err(Error::Unstable {
+                t: self.time,
+                cause,
+            }),
+            None => Ok(()),
+        }
+    }
+
+    /// [`Self::check`] for particle `i`: what is wrong with it, if anything.
+    #[inline]
+    fn check_particle(&self, i: usize) -> Option<Instability> {
         let p = &self.p;
         let rho0 = self.eos.rho0;
         let bound = self.scene.scheme.max_density_deviation;
         let d = &self.domain;
+        if p.kind[i] != Kind::Fluid {
+            let lost = p.kind[i] == Kind::Outflow && !(p.x[i].is_finite() && p.z[i].is_finite());
+            return lost.then_some(Instability::NonFiniteState { particle: None });
+        }
+        let (x, z) = (p.x[i], p.z[i]);
+        if !(x.is_finite()
+            && z.is_finite()
+            && p.u[i].is_finite()
+            && p.w[i].is_finite()
+            && p.rho[i].is_finite())
+        {
+            return Some(Instability::NonFiniteState {
+                particle: Some(p.id[i]),
+            });
+        }
+        let dev = (p.rho[i] - rho0).abs() / rho0;
+        if dev > bound {
+            return Some(Instability::DensityBound {
+                deviation: dev,
+                bound,
+                at: [x, z],
+            });
+        }
+        if !(x >= d[0][0] && x <= d[0][1] && z >= d[1][0] && z <= d[1][1]) {
+            return Some(Instability::LeftDomain { at: [x, z] });
+        }
         // Deeper than the staircase of a bevelled face (≈ Δx/√2) plus the lattice offset.
         let deep = (1.0 + self.scene.scheme.wall_offset) * self.dx;
-        for i in 0..p.len() {
-            if p.kind[i] != Kind::Fluid {
-                if p.kind[i] == Kind::Outflow && !(p.x[i].is_finite() && p.z[i].is_finite()) {
-                    return Err(Error::Unstable {
-                        t: self.time,
-                        cause: Instability::NonFiniteState { particle: None },
-                    });
-                }
-                continue;
-            }
-            let (x, z) = (p.x[i], p.z[i]);
-            if !(x.is_finite()
-                && z.is_finite()
-                && p.u[i].is_finite()
-                && p.w[i].is_finite()
-                && p.rho[i].is_finite())
-            {
-                return Err(Error::Unstable {
-                    t: self.time,
-                    cause: Instability::NonFiniteState {
-                        particle: Some(p.id[i]),
-                    },
-                });
-            }
-            let dev = (p.rho[i] - rho0).abs() / rho0;
-            if dev > bound {
-                return Err(Error::Unstable {
-                    t: self.time,
-                    cause: Instability::DensityBound {
-                        deviation: dev,
-                        bound,
-                        at: [x, z],
-                    },
-                });
-            }
-            if !(x >= d[0][0] && x <= d[0][1] && z >= d[1][0] && z <= d[1][1]) {
-                return Err(Error::Unstable {
-                    t: self.time,
-                    cause: Instability::LeftDomain { at: [x, z] },
-                });
-            }
-            if walls::strictly_inside_any(&self.scene.wall, x, z, deep) {
-                return Err(Error::Unstable {
-                    t: self.time,
-                    cause: Instability::WallPenetration { at: [x, z] },
-                });
-            }
+        if walls::strictly_inside_any(&self.scene.wall, x, z, deep) {
+            return Some(Instability::WallPenetration { at: [x, z] });
         }
-        Ok(())
+        None
     }
 
     /// Steps until `t` is reached exactly (the last step is shortened).

@@ -56,18 +56,24 @@ pub fn crossings(
         if !kinds.contains(&p.kind[i]) {
             continue;
         }
-        let (a, b) = (x0[i], p.x[i]);
-        let z = p.z[i];
         for (k, l) in lines.iter().enumerate() {
-            if z < l.z[0] || z > l.z[1] {
-                continue;
-            }
-            let d = past(b, l.x, dx) - past(a, l.x, dx);
-            if d != 0.0 {
+            if let Some(d) = crossed(l, [x0[i], p.x[i]], p.z[i], dx) {
                 out[k] += d * p.mass[i] / rho0;
             }
         }
     }
+}
+
+/// The signed fraction of its cell a particle at height `z` carried
+/// through `line` while moving from x = `from_to[0]` to `from_to[1]`, if
+/// any (see [`crossings`], which adds these times m/ρ0 in particle order).
+#[inline]
+pub fn crossed(line: &Line, from_to: [f64; 2], z: f64, dx: f64) -> Option<f64> {
+    if z < line.z[0] || z > line.z[1] {
+        return None;
+    }
+    let d = past(from_to[1], line.x, dx) - past(from_to[0], line.x, dx);
+    (d != 0.0).then_some(d)
 }
 
 /// One column of a surface profile: centre x, upper surface, lower surface

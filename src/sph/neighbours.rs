@@ -18,6 +18,7 @@
 //! else); outflow-buffer particles have no list.
 
 use crate::sph::particles::Kind;
+use rayon::prelude::*;
 
 /// The class of a particle in the sort: 0 for fluid, 1 for the rest.
 #[inline(always)]
@@ -104,7 +105,7 @@ impl CellGrid {
         let cells = self.nx * self.nz;
         let mut cell_of = std::mem::take(&mut self.cell_of);
         cell_of.clear();
-        cell_of.extend((0..n).map(|i| {
+        cell_of.par_extend((0..n).into_par_iter().with_min_len(2048).map(|i| {
             let (ix, iz) = self.cell_coords(x[i], z[i]);
             class(kind[i]) * cells + self.cell_index(ix, iz)
         }));

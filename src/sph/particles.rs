@@ -105,9 +105,10 @@ impl Particles {
 
     /// Reorders every array by `order` (new index k takes old index order\[k\]).
     pub fn permute(&mut self, order: &[usize], scratch: &mut Vec<f64>) {
-        fn apply<T: Copy>(v: &mut Vec<T>, order: &[usize], tmp: &mut Vec<T>) {
+        fn apply<T: Copy + Send + Sync>(v: &mut Vec<T>, order: &[usize], tmp: &mut Vec<T>) {
+            use rayon::prelude::*;
             tmp.clear();
-            tmp.extend(order.iter().map(|&k| v[k]));
+            tmp.par_extend(order.par_iter().with_min_len(2048).map(|&k| v[k]));
             std::mem::swap(v, tmp);
         }
         for v in [

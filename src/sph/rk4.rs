@@ -25,6 +25,8 @@ pub struct Stage {
     advance: Option<f64>,
     /// dt/6 after the last stage.
     finish: Option<f64>,
+    /// Stage 0.
+    first: bool,
 }
 
 impl Stage {
@@ -34,7 +36,13 @@ impl Stage {
             weight: WEIGHT[stage],
             advance: ADVANCE.get(stage).map(|a| a * dt),
             finish: (stage == 3).then_some(dt / 6.0),
+            first: stage == 0,
         }
+    }
+
+    /// Whether this is the first stage (whose pass takes the step's start state).
+    pub fn is_first(&self) -> bool {
+        self.first
     }
 
     /// Whether this is the last stage (the step's end state is set).
