@@ -285,6 +285,8 @@ pub struct NeighbourList {
     pub start: Vec<usize>,
     /// Neighbour count of each particle.
     pub count: Vec<u32>,
+    /// How many of each list's entries, at its start, are [`SYMMETRIC`].
+    pub shared: Vec<u32>,
 }
 
 /// Particles per chunk of the list build (a region of `idx` each).
@@ -314,17 +316,21 @@ impl NeighbourList {
         self.idx.resize(n.div_ceil(CH) * CH * MAX_NEIGHBOURS, 0);
         self.start.resize(n, 0);
         self.count.resize(n, 0);
+        self.shared.resize(n, 0);
         let overflow = pool.install(|| {
             self.idx
                 .par_chunks_mut(CH * MAX_NEIGHBOURS)
                 .zip(self.start.par_chunks_mut(CH))
                 .zip(self.count.par_chunks_mut(CH))
+                .zip(self.shared.par_chunks_mut(CH))
                 .enumerate()
-                .map(|(c, ((idx, start), cnt))| {
+                .map(|(c, (((idx, start), cnt), shared))| {
                     let mut over = None;
                     let mut list = [0u32; MAX_NEIGHBOURS];
                     let mut at = 0;
-                    for (k, (count, first)) in cnt.iter_mut().zip(start.iter_mut()).enumerate() {
+                    for (k, ((count, first), sh)) in
+                        cnt.iter_mut().zip(start.iter_mut()).zip(shared.iter_mut()).enumerate()
+                    {
                         let i = c * CH + k;
                         let (xi, zi, r2max) = (x[i], z[i], radius2(i));
                         // Branch-free compaction: every candidate is written,
@@ -349,7 +355,7 @@ impl NeighbourList {
                             }
                             m
                         };
-                        let mut m = match kind[i] {
+                        let (mut m, ms) = match kind[i] {
                             Kind::Fluid => {
                                 // The fluid ahead of i: the rest of its
                                 // column's block, the column to the right;
@@ -357,11 +363,12 @@ impl NeighbourList {
                                 let [_, mut same, above] = grid.block_ranges(xi, zi);
                                 same.0 = i + 1;
                                 let m = scan(&mut list, 0, [same, above, (0, 0)], SYMMETRIC);
-                                scan(&mut list, m, grid.other_ranges(xi, zi), 0)
+                                (scan(&mut list, m, grid.other_ranges(xi, zi), 0), m)
                             }
-                            Kind::Outflow => 0,
-                            _ => scan(&mut list, 0, grid.block_ranges(xi, zi), 0),
+                            Kind::Outflow => (0, 0),
+                            _ => (scan(&mut list, 0, grid.block_ranges(xi, zi), 0), 0),
                         };
+                        *sh = ms.min(MAX_NEIGHBOURS - 1) as u32;
                         if m >= MAX_NEIGHBOURS {
                             over = over.or(Some(i));
                             m = MAX_NEIGHBOURS - 1;
@@ -385,6 +392,13 @@ impl NeighbourList {
     pub fn of(&self, i: usize) -> &[u32] {
         let s = self.start[i];
         &self.idx[s..s + self.count[i] as usize]
+    }
+
+    /// The number of entries of particle i's list, and how many of them,
+    /// at its start, are [`SYMMETRIC`].
+    #[inline(always)]
+    pub fn sizes(&self, i: usize) -> (usize, usize) {
+        (self.count[i] as usize, self.shared[i] as usize)
     }
 
     /// The list entries of particle i padded with i to a multiple of

@@ -229,6 +229,150 @@ impl Partial {
     }
 }
 
+/// What every chunk of particle i's list needs: i's fields and the
+/// constants of the pair terms, in single precision.
+#[derive(Clone, Copy)]
+struct ChunkConsts {
+    xi: f64,
+    zi: f64,
+    ui: f32,
+    wi: f32,
+    dev_i: f32,
+    vol_i: f32,
+    rho_i: f32,
+    p_i: f32,
+    roc2_i: f32,
+    half_g: f32,
+    vol_i2: f32,
+    f0: f32,
+    inv_d2: f32,
+    support2: f32,
+    r02: f32,
+    inv_r0: f32,
+    a_rep: f32,
+    eos: EosF32,
+}
+
+/// The per-lane sums of particle i's pairs.
+#[derive(Clone, Copy, Default)]
+struct LaneSums {
+    div: [f32; LANES],
+    diff: [f32; LANES],
+    ax: [f32; LANES],
+    az: [f32; LANES],
+    rx: [f32; LANES],
+    rz: [f32; LANES],
+    inside_count: [u32; LANES],
+}
+
+/// A chunk of [`chunk_lanes`] with no symmetric entry: its shares are zero
+/// and go nowhere.
+const GIVE_NONE: u8 = 0;
+/// A chunk of [`chunk_lanes`] with symmetric entries and others: each
+/// lane's share is scattered, zero for the others.
+const GIVE_SOME: u8 = 1;
+/// A chunk of [`chunk_lanes`] of symmetric entries only: every lane's share
+/// is scattered to its neighbour (the factor 1 of [`GIVE_SOME`] left out).
+const GIVE_ALL: u8 = 2;
+
+/// One chunk of [`LANES`] list entries of particle i (see [`fluid_pairs`]).
+/// `GIVE`: which of the chunk's entries are symmetric ([`GIVE_NONE`],
+/// [`GIVE_SOME`], [`GIVE_ALL`]), whose shares are scattered into `buf`.
+/// `REPEL`: the chunk may hold first-layer wall particles; without it no
+/// lane is one, so their velocity and volume are taken as they are and the
+/// repulsion (zero) is not computed.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn chunk_lanes<const SEVEN: bool, const GIVE: u8, const REPEL: bool>(
+    v: &PairView,
+    c: &ChunkConsts,
+    chunk: &[u32],
+    acc: &mut LaneSums,
+    buf: &mut [PairSums],
+    base: usize,
+    spare: usize,
+) {
+    let eos = &c.eos;
+    let (xi, zi, ui, wi, dev_i, vol_i) = (c.xi, c.zi, c.ui, c.wi, c.dev_i, c.vol_i);
+    let idx: [usize; LANES] = std::array::from_fn(|l| entry_index(chunk[l]));
+    let sym: [bool; LANES] = std::array::from_fn(|l| chunk[l] & SYMMETRIC != 0);
+    let q = lanes::gather(v.packed, &idx);
+    let mut dx = [0.0f32; LANES];
+    let mut dz = [0.0f32; LANES];
+    let mut e = [0.0f32; LANES];
+    for l in 0..LANES {
+        dx[l] = (xi - q.x[l]) as f32;
+        dz[l] = (zi - q.z[l]) as f32;
+        e[l] = -(dx[l] * dx[l] + dz[l] * dz[l]) * c.inv_d2;
+    }
+    let ex = exp_neg_lanes_f32(e);
+    // What each lane gives its neighbour (zero unless symmetric).
+    let mut give = [[0.0f32; LANES]; 4];
+    for l in 0..LANES {
+        let r2 = dx[l] * dx[l] + dz[l] * dz[l];
+        let inside = r2 < c.support2;
+        acc.inside_count[l] += inside as u32 + (inside & sym[l]) as u32;
+        let f = if inside { c.f0 * ex[l] } else { 0.0 };
+        let first = REPEL && q.vol[l].is_sign_negative();
+        // A first-layer wall particle carries its outward normal in the
+        // velocity slots (walls are at rest).
+        let (uj, wj) = if first { (0.0, 0.0) } else { (q.u[l], q.w[l]) };
+        let vol_j = q.vol[l].abs();
+        let (rho_j, p_j, roc2_j) = eos.fields::<SEVEN>(q.dev[l]);
+        let r = r2.sqrt();
+        // Continuity: ρ_i Σ V_j (u_i − u_j)·∇_i W_ij; for j the same
+        // with V_i (both factors change sign).
+        let cont = ((ui - uj) * dx[l] + (wi - wj) * dz[l]) * f;
+        acc.div[l] += vol_j * cont;
+        // Diffusion, n_ij·∇_i W_ij = −F r (n_ij = −x_ij / r), with Π_ij
+        // (9); antisymmetric (Π_ji = −Π_ij).
+        let pi = hydrostatic_correction(c.half_g, c.roc2_i, roc2_j, dz[l]);
+        let cmax = eos.max_sound_speed::<SEVEN>(dev_i, q.dev[l]);
+        let dterm = pair_term(cmax, 1.0, dev_i, q.dev[l], pi, -f * r);
+        acc.diff[l] += vol_j * dterm;
+        // Hu–Adams (10): equal and opposite.
+        let pt = pair_pressure(c.rho_i, rho_j, c.p_i, p_j);
+        let ff = pair_force_factor(c.vol_i2, vol_j, pt, f);
+        acc.ax[l] += ff * dx[l];
+        acc.az[l] += ff * dz[l];
+        if GIVE == GIVE_SOME {
+            let s = if sym[l] { 1.0 } else { 0.0 };
+            give[0][l] = s * vol_i * cont;
+            give[1][l] = -s * vol_i * dterm;
+            give[2][l] = -s * ff * dx[l];
+            give[3][l] = -s * ff * dz[l];
+        } else if GIVE == GIVE_ALL {
+            give[0][l] = vol_i * cont;
+            give[1][l] = -vol_i * dterm;
+            give[2][l] = -ff * dx[l];
+            give[3][l] = -ff * dz[l];
+        }
+        if REPEL {
+            // Repulsion from first-layer wall particles: radial from the
+            // node, or along its outward normal for a particle behind it.
+            let near = first && r2 < c.r02 && r2 > 0.0;
+            let rs = if r2 > 0.0 { r } else { 1.0 };
+            let mag = if near {
+                repulsion_magnitude(r, c.inv_r0, c.a_rep)
+            } else {
+                0.0
+            };
+            let [ra, rb] = repulsion_acceleration(mag, dx[l], dz[l], rs, [q.u[l], q.w[l]]);
+            acc.rx[l] += ra;
+            acc.rz[l] += rb;
+        }
+    }
+    if GIVE == GIVE_SOME {
+        // A lane that gives nothing adds its zeros to a scratch slot of its
+        // own at the end of `buf`, so such lanes do not queue on one slot.
+        let slot = std::array::from_fn(|l| if sym[l] { idx[l] - base } else { spare + l });
+        lanes::scatter(buf, &slot, &give);
+    } else if GIVE == GIVE_ALL {
+        let slot = std::array::from_fn(|l| idx[l] - base);
+        lanes::scatter(buf, &slot, &give);
+    }
+}
+
 /// The pairs of fluid particle `i`'s list: continuity (7) with Ferrari
 /// diffusion and Π_ij, momentum (10), and the wall repulsion. A
 /// [`SYMMETRIC`] entry j is computed once for both particles: i keeps its
@@ -268,80 +412,58 @@ pub fn fluid_pairs<const SEVEN: bool>(
     let r02 = (r0 * r0) as f32;
     let inv_r0 = (1.0 / r0) as f32;
     let (list, pads) = v.nbrs.padded(i);
-    let mut div = [0.0f32; LANES];
-    let mut diff = [0.0f32; LANES];
-    let mut ax = [0.0f32; LANES];
-    let mut az = [0.0f32; LANES];
-    let mut rx = [0.0f32; LANES];
-    let mut rz = [0.0f32; LANES];
-    let mut inside_count = [0u32; LANES];
-    for chunk in list.chunks_exact(LANES) {
-        // The entries of this chunk: neighbour, and whether it shares.
-        let idx: [usize; LANES] = std::array::from_fn(|l| entry_index(chunk[l]));
-        let sym: [bool; LANES] = std::array::from_fn(|l| chunk[l] & SYMMETRIC != 0);
-        let q = lanes::gather(v.packed, &idx);
-        let mut dx = [0.0f32; LANES];
-        let mut dz = [0.0f32; LANES];
-        let mut e = [0.0f32; LANES];
-        for l in 0..LANES {
-            dx[l] = (xi - q.x[l]) as f32;
-            dz[l] = (zi - q.z[l]) as f32;
-            e[l] = -(dx[l] * dx[l] + dz[l] * dz[l]) * inv_d2;
+    let c = ChunkConsts {
+        xi,
+        zi,
+        ui,
+        wi,
+        dev_i,
+        vol_i,
+        rho_i,
+        p_i,
+        roc2_i,
+        half_g,
+        vol_i2,
+        f0,
+        inv_d2,
+        support2,
+        r02,
+        inv_r0,
+        a_rep,
+        eos,
+    };
+    let mut acc = LaneSums::default();
+    let spare = buf.len() - LANES;
+    let (count, shared) = v.nbrs.sizes(i);
+    for (k, chunk) in list.chunks_exact(LANES).enumerate() {
+        // A fluid list holds the fluid ahead (symmetric) first, then the
+        // walls and buffers, then copies of i: a chunk with no symmetric
+        // entry gives nothing, one with no other entry but i has no wall
+        // to repel from. Each kind of chunk runs the general lane code with
+        // the terms that are zero for it left out, so the bits are those of
+        // the general code.
+        let (lo, hi) = (k * LANES, k * LANES + LANES);
+        let other = lo.max(shared) < hi.min(count);
+        let (a, e) = (&mut acc, &mut *buf);
+        if hi <= shared {
+            chunk_lanes::<SEVEN, GIVE_ALL, false>(v, &c, chunk, a, e, base, spare);
+        } else if lo >= shared {
+            chunk_lanes::<SEVEN, GIVE_NONE, true>(v, &c, chunk, a, e, base, spare);
+        } else if other {
+            chunk_lanes::<SEVEN, GIVE_SOME, true>(v, &c, chunk, a, e, base, spare);
+        } else {
+            chunk_lanes::<SEVEN, GIVE_SOME, false>(v, &c, chunk, a, e, base, spare);
         }
-        let ex = exp_neg_lanes_f32(e);
-        // What each lane gives its neighbour (zero unless symmetric).
-        let mut give = [[0.0f32; LANES]; 4];
-        for l in 0..LANES {
-            let r2 = dx[l] * dx[l] + dz[l] * dz[l];
-            let inside = r2 < support2;
-            inside_count[l] += inside as u32 + (inside & sym[l]) as u32;
-            let f = if inside { f0 * ex[l] } else { 0.0 };
-            let first = q.vol[l].is_sign_negative();
-            // A first-layer wall particle carries its outward normal in the
-            // velocity slots (walls are at rest).
-            let (uj, wj) = if first { (0.0, 0.0) } else { (q.u[l], q.w[l]) };
-            let vol_j = q.vol[l].abs();
-            let (rho_j, p_j, roc2_j) = eos.fields::<SEVEN>(q.dev[l]);
-            let r = r2.sqrt();
-            // Continuity: ρ_i Σ V_j (u_i − u_j)·∇_i W_ij; for j the same
-            // with V_i (both factors change sign).
-            let cont = ((ui - uj) * dx[l] + (wi - wj) * dz[l]) * f;
-            div[l] += vol_j * cont;
-            // Diffusion, n_ij·∇_i W_ij = −F r (n_ij = −x_ij / r), with Π_ij
-            // (9); antisymmetric (Π_ji = −Π_ij).
-            let pi = hydrostatic_correction(half_g, roc2_i, roc2_j, dz[l]);
-            let cmax = eos.max_sound_speed::<SEVEN>(dev_i, q.dev[l]);
-            let dterm = pair_term(cmax, 1.0, dev_i, q.dev[l], pi, -f * r);
-            diff[l] += vol_j * dterm;
-            // Hu–Adams (10): equal and opposite.
-            let pt = pair_pressure(rho_i, rho_j, p_i, p_j);
-            let ff = pair_force_factor(vol_i2, vol_j, pt, f);
-            ax[l] += ff * dx[l];
-            az[l] += ff * dz[l];
-            let s = if sym[l] { 1.0 } else { 0.0 };
-            give[0][l] = s * vol_i * cont;
-            give[1][l] = -s * vol_i * dterm;
-            give[2][l] = -s * ff * dx[l];
-            give[3][l] = -s * ff * dz[l];
-            // Repulsion from first-layer wall particles: radial from the
-            // node, or along its outward normal for a particle behind it.
-            let near = first && r2 < r02 && r2 > 0.0;
-            let rs = if r2 > 0.0 { r } else { 1.0 };
-            let mag = if near {
-                repulsion_magnitude(r, inv_r0, a_rep)
-            } else {
-                0.0
-            };
-            let [ra, rb] = repulsion_acceleration(mag, dx[l], dz[l], rs, [q.u[l], q.w[l]]);
-            rx[l] += ra;
-            rz[l] += rb;
-        }
-        // A lane that gives nothing adds its zeros to a scratch slot of its
-        // own at the end of `buf`, so such lanes do not queue on one slot.
-        let spare = buf.len() - LANES;
-        let slot = std::array::from_fn(|l| if sym[l] { idx[l] - base } else { spare + l });
-        lanes::scatter(buf, &slot, &give);
     }
+    let LaneSums {
+        div,
+        diff,
+        ax,
+        az,
+        rx,
+        rz,
+        inside_count,
+    } = acc;
     let sum = lane_sum;
     let mine = buf[i - base];
     Partial {
