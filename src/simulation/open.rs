@@ -66,7 +66,7 @@ impl Simulation {
     /// threshold, inflow and fluid through the inflow threshold. The
     /// crossings are found in parallel and added in particle order, as
     /// [`gauges::crossings`] adds them.
-    fn crossed_volumes(&self) -> Vec<f64> {
+    pub(super) fn crossed_volumes(&self) -> Vec<f64> {
         let flowing: &[Kind] = &[Kind::Fluid, Kind::Outflow];
         let threshold = |x: f64| Line {
             name: String::new(),

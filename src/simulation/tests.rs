@@ -1,5 +1,5 @@
 //! Unit tests of the simulation: the paper's lattice, thread-count and
-//! save/restore bit-identity, the neighbour lists' reach.
+//! save/restore bit-identity, the neighbour lists' reach, the gauges' parallel count.
 
 use super::*;
 use crate::sph::neighbours::SYMMETRIC;
@@ -152,4 +152,45 @@ fn state_restored_in_place_continues_bit_exactly() {
     a.advance_to(0.34).unwrap();
     assert_eq!(a.steps(), steps);
     assert!(a.particles() == &p, "continues bit-identically");
+}
+
+/// The gauges' parallel crossing count adds, bit for bit, what the serial
+/// [`gauges::crossings`] adds, for the discharge lines and both thresholds,
+/// over steps in which water crosses all of them (the inflow threshold as
+/// the buffer turns fluid, the weir line as the nappe forms, the outflow
+/// threshold downstream).
+#[test]
+fn parallel_crossings_add_as_the_serial_count() {
+    use crate::sph::gauges::{self, Line};
+    let mut sim = Simulation::new(coarse_weir()).unwrap();
+    sim.set_threads(2).unwrap();
+    let threshold = |x: f64| Line {
+        name: String::new(),
+        x,
+        z: [f64::MIN, f64::MAX],
+    };
+    let flowing = [Kind::Fluid, Kind::Outflow];
+    let mut seen = vec![false; sim.open.lines.len() + 2];
+    while sim.time() < 2.0 {
+        sim.step_until(2.0).unwrap();
+        // Particles injected after the step have no start position yet.
+        let n = sim.p.len();
+        sim.ensure_buffers(n);
+        let par = sim.crossed_volumes();
+        let (p, x0, rho0, dx) = (&sim.p, &sim.y0[0], sim.eos.rho0, sim.dx);
+        let nl = sim.open.lines.len();
+        let mut ser = vec![0.0; nl + 2];
+        gauges::crossings(p, x0, rho0, dx, &sim.open.lines, &flowing, &mut ser[..nl]);
+        let inflow = [threshold(sim.open.inflow.as_ref().unwrap().x)];
+        let (a, b) = ser.split_at_mut(nl + 1);
+        gauges::crossings(p, x0, rho0, dx, &inflow, &[Kind::Inflow, Kind::Fluid], &mut a[nl..]);
+        let outflow = [threshold(sim.scene.outflow.as_ref().unwrap().x)];
+        gauges::crossings(p, x0, rho0, dx, &outflow, &flowing, b);
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&par), bits(&ser), "t = {}", sim.time());
+        for (s, v) in seen.iter_mut().zip(&par) {
+            *s |= *v != 0.0;
+        }
+    }
+    assert!(seen.iter().all(|&s| s), "every gauge crossed: {seen:?}");
 }
