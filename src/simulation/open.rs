@@ -73,8 +73,12 @@ impl Simulation {
             x,
             z: [f64::MIN, f64::MAX],
         };
-        let mut gauges: Vec<(Line, &[Kind])> =
-            self.open.lines.iter().map(|l| (l.clone(), flowing)).collect();
+        let mut gauges: Vec<(Line, &[Kind])> = self
+            .open
+            .lines
+            .iter()
+            .map(|l| (l.clone(), flowing))
+            .collect();
         let lines = gauges.len();
         if let Some(f) = &self.open.inflow {
             gauges.push((threshold(f.x), &[Kind::Inflow, Kind::Fluid]));
@@ -89,13 +93,16 @@ impl Simulation {
                 .into_par_iter()
                 .with_min_len(1024)
                 .flat_map_iter(|i| {
-                    gauges.iter().enumerate().filter_map(move |(k, (line, kinds))| {
-                        if !kinds.contains(&p.kind[i]) {
-                            return None;
-                        }
-                        gauges::crossed(line, [x0[i], p.x[i]], p.z[i], dx)
-                            .map(|d| (k, d * p.mass[i] / rho0))
-                    })
+                    gauges
+                        .iter()
+                        .enumerate()
+                        .filter_map(move |(k, (line, kinds))| {
+                            if !kinds.contains(&p.kind[i]) {
+                                return None;
+                            }
+                            gauges::crossed(line, [x0[i], p.x[i]], p.z[i], dx)
+                                .map(|d| (k, d * p.mass[i] / rho0))
+                        })
                 })
                 .collect()
         });

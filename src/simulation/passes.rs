@@ -351,11 +351,34 @@ impl Simulation {
                 .map(
                     |(c, ((rates, x, z, u, w, rho), (pres, vol, packed), mut acc, y0))| {
                         let first = c * len;
+                        // Every array sliced to the chunk's length, so the
+                        // loops below index them without bounds checks.
+                        let n = rates.len();
+                        let span = first..first + n;
+                        let (kind, mass, ext) =
+                            (&kind[span.clone()], &mass[span.clone()], &ext[span.clone()]);
+                        let (partial, left) = (&partial[span.clone()], &left[span]);
+                        let (x, z, u, w, rho) = (
+                            &mut x[..n],
+                            &mut z[..n],
+                            &mut u[..n],
+                            &mut w[..n],
+                            &mut rho[..n],
+                        );
+                        let (pres, vol, packed) = (&mut pres[..n], &mut vol[..n], &mut packed[..n]);
                         let (y0x, y0z, y0u, y0w, y0r) = y0;
+                        let (y0x, y0z, y0u, y0w, y0r) = (
+                            &mut y0x[..n],
+                            &mut y0z[..n],
+                            &mut y0u[..n],
+                            &mut y0w[..n],
+                            &mut y0r[..n],
+                        );
                         if begin {
-                            for (dst, src) in [&mut *y0x, &mut *y0z, &mut *y0u, &mut *y0w, &mut *y0r]
-                                .into_iter()
-                                .zip([&*x, &*z, &*u, &*w, &*rho])
+                            for (dst, src) in
+                                [&mut *y0x, &mut *y0z, &mut *y0u, &mut *y0w, &mut *y0r]
+                                    .into_iter()
+                                    .zip([&*x, &*z, &*u, &*w, &*rho])
                             {
                                 dst.copy_from_slice(src);
                             }
@@ -365,30 +388,35 @@ impl Simulation {
                         }
                         if compute {
                             for (k, r) in rates.iter_mut().enumerate() {
-                                let i = first + k;
-                                *r = if kind[i] == Kind::Fluid {
-                                    partial[i].rates(&left[i], &prm, mass[i])
+                                *r = if kind[k] == Kind::Fluid {
+                                    partial[k].rates(&left[k], &prm, mass[k])
                                 } else {
                                     Rates::default()
                                 };
                             }
                         }
                         let (ax, az, au, aw, ar) = acc;
+                        let (ax, az, au, aw, ar) = (
+                            &mut ax[..n],
+                            &mut az[..n],
+                            &mut au[..n],
+                            &mut aw[..n],
+                            &mut ar[..n],
+                        );
                         let mut pairs = 0u64;
                         let mut amax2: f64 = 0.0;
-                        for k in 0..rates.len() {
-                            let i = first + k;
+                        for k in 0..n {
                             let r = &rates[k];
                             pairs += if compute { r.pairs as u64 } else { 0 };
-                            if kind[i] == Kind::Fluid {
+                            if kind[k] == Kind::Fluid {
                                 amax2 = amax2.max(r.du * r.du + r.dw * r.dw);
                             }
-                            if kind[i].is_extrapolated() {
-                                let d = &ext[i];
+                            if kind[k].is_extrapolated() {
+                                let d = &ext[k];
                                 (rho[k], pres[k], vol[k]) = (d.rho, d.p, d.vol);
                             }
                             let Some(st) = stage else { continue };
-                            if !kind[i].moves() {
+                            if !kind[k].moves() {
                                 continue;
                             }
                             let s0 = [y0x[k], y0z[k], y0u[k], y0w[k], y0r[k]];
@@ -398,8 +426,8 @@ impl Simulation {
                                 s0,
                                 r,
                             );
-                            if !st.is_last() && matches!(kind[i], Kind::Fluid | Kind::Outflow) {
-                                (pres[k], vol[k]) = eos.derived(rho[k], mass[i]);
+                            if !st.is_last() && matches!(kind[k], Kind::Fluid | Kind::Outflow) {
+                                (pres[k], vol[k]) = eos.derived(rho[k], mass[k]);
                                 // The next stage's packed record, as
                                 // [`Self::pack_pass`] would make it.
                                 packed[k] = Packed::new(

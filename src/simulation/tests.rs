@@ -183,7 +183,15 @@ fn parallel_crossings_add_as_the_serial_count() {
         gauges::crossings(p, x0, rho0, dx, &sim.open.lines, &flowing, &mut ser[..nl]);
         let inflow = [threshold(sim.open.inflow.as_ref().unwrap().x)];
         let (a, b) = ser.split_at_mut(nl + 1);
-        gauges::crossings(p, x0, rho0, dx, &inflow, &[Kind::Inflow, Kind::Fluid], &mut a[nl..]);
+        gauges::crossings(
+            p,
+            x0,
+            rho0,
+            dx,
+            &inflow,
+            &[Kind::Inflow, Kind::Fluid],
+            &mut a[nl..],
+        );
         let outflow = [threshold(sim.scene.outflow.as_ref().unwrap().x)];
         gauges::crossings(p, x0, rho0, dx, &outflow, &flowing, b);
         let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();

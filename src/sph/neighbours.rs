@@ -328,8 +328,11 @@ impl NeighbourList {
                     let mut over = None;
                     let mut list = [0u32; MAX_NEIGHBOURS];
                     let mut at = 0;
-                    for (k, ((count, first), sh)) in
-                        cnt.iter_mut().zip(start.iter_mut()).zip(shared.iter_mut()).enumerate()
+                    for (k, ((count, first), sh)) in cnt
+                        .iter_mut()
+                        .zip(start.iter_mut())
+                        .zip(shared.iter_mut())
+                        .enumerate()
                     {
                         let i = c * CH + k;
                         let (xi, zi, r2max) = (x[i], z[i], radius2(i));
