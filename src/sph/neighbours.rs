@@ -349,8 +349,11 @@ impl NeighbourList {
                                     ranges: [(usize, usize); 3],
                                     flag: u32| {
                             for (a, b) in ranges {
-                                for j in a..b {
-                                    let (ddx, ddz) = (xi - x[j], zi - z[j]);
+                                // The range's positions as slices: no bounds
+                                // check per candidate.
+                                let (xs, zs) = (&x[a..b], &z[a..b]);
+                                for (j, (xj, zj)) in (a..b).zip(xs.iter().zip(zs)) {
+                                    let (ddx, ddz) = (xi - xj, zi - zj);
                                     let hit = ddx * ddx + ddz * ddz < r2max;
                                     list[m.min(MAX_NEIGHBOURS - 1)] = j as u32 | flag;
                                     m += hit as usize;
