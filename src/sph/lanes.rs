@@ -63,18 +63,66 @@ pub fn scatter(buf: &mut [PairSums], slot: &[usize; LANES], give: &[[f32; LANES]
     }
 }
 
+/// The sum of the lanes in double precision by pairwise halving: (a0 +
+/// a4) + (a2 + a6) + ((a1 + a5) + (a3 + a7)), in that order.
+#[inline(always)]
+pub fn sum(a: &[f32; LANES]) -> f64 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        sum_sse(a)
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        sum_elementwise(a)
+    }
+}
+
+/// [`sum`], one element at a time.
+#[inline(always)]
+pub fn sum_elementwise(a: &[f32; LANES]) -> f64 {
+    let mut a = a.map(f64::from);
+    let mut w = LANES;
+    while w > 1 {
+        w /= 2;
+        for l in 0..w {
+            a[l] += a[l + w];
+        }
+    }
+    a[0]
+}
+
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn sum_sse(a: &[f32; LANES]) -> f64 {
+    use safe_arch::{
+        add_m128d, add_m128d_s, convert_to_m128d_from_lower2_m128, get_f64_from_m128d_s,
+        load_unaligned_m128, move_high_low_m128, unpack_high_m128d,
+    };
+    let lo = load_unaligned_m128(a[..4].try_into().unwrap());
+    let hi = load_unaligned_m128(a[4..].try_into().unwrap());
+    let cvt = convert_to_m128d_from_lower2_m128;
+    // [a0 + a4, a1 + a5] and [a2 + a6, a3 + a7].
+    let s01 = add_m128d(cvt(lo), cvt(hi));
+    let s23 = add_m128d(
+        cvt(move_high_low_m128(lo, lo)),
+        cvt(move_high_low_m128(hi, hi)),
+    );
+    let t = add_m128d(s01, s23);
+    get_f64_from_m128d_s(add_m128d_s(t, unpack_high_m128d(t, t)))
+}
+
 /// [`gather`], one element at a time.
 #[inline(always)]
 pub fn gather_elementwise(packed: &[Packed], idx: &[usize; LANES]) -> Lanes {
     let mut q = Lanes::default();
     for (l, &j) in idx.iter().enumerate() {
         let p = &packed[j];
-        q.x[l] = p.x;
-        q.z[l] = p.z;
-        q.u[l] = p.u;
-        q.w[l] = p.w;
-        q.dev[l] = p.rho_dev;
-        q.vol[l] = p.vol_signed;
+        q.x[l] = p.x();
+        q.z[l] = p.z();
+        q.u[l] = p.u();
+        q.w[l] = p.w();
+        q.dev[l] = p.rho_dev();
+        q.vol[l] = p.vol_signed();
     }
     q
 }
@@ -92,15 +140,15 @@ pub fn scatter_elementwise(buf: &mut [PairSums], slot: &[usize; LANES], give: &[
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
 fn gather_sse(packed: &[Packed], idx: &[usize; LANES]) -> Lanes {
-    use safe_arch::{m128, m128d, transpose_four_m128, unpack_high_m128d, unpack_low_m128d};
+    use safe_arch::{
+        load_unaligned_m128, load_unaligned_m128d, transpose_four_m128, unpack_high_m128d,
+        unpack_low_m128d,
+    };
     let r: [&Packed; LANES] = idx.map(|j| &packed[j]);
     let mut q = Lanes::default();
     for h in 0..2 {
         // The second halves of four records, [u w ρ−ρ0 V] each, transposed.
-        let mut f = [0, 1, 2, 3].map(|k| {
-            let p = r[4 * h + k];
-            m128::from_array([p.u, p.w, p.rho_dev, p.vol_signed])
-        });
+        let mut f = [0, 1, 2, 3].map(|k| load_unaligned_m128(&r[4 * h + k].fields));
         let [a, b, c, d] = &mut f;
         transpose_four_m128(a, b, c, d);
         let s = 4 * h..4 * h + 4;
@@ -112,7 +160,7 @@ fn gather_sse(packed: &[Packed], idx: &[usize; LANES]) -> Lanes {
     for k in 0..LANES / 2 {
         // The first halves of two records, [x z] each.
         let (a, b) = (r[2 * k], r[2 * k + 1]);
-        let (a, b) = (m128d::from_array([a.x, a.z]), m128d::from_array([b.x, b.z]));
+        let (a, b) = (load_unaligned_m128d(&a.pos), load_unaligned_m128d(&b.pos));
         let s = 2 * k..2 * k + 2;
         q.x[s.clone()].copy_from_slice(&unpack_low_m128d(a, b).to_array());
         q.z[s].copy_from_slice(&unpack_high_m128d(a, b).to_array());
@@ -156,6 +204,18 @@ mod tests {
                 )
             })
             .collect()
+    }
+
+    #[test]
+    fn sum_matches_the_elementwise_form_bit_for_bit() {
+        for k in 0..50 {
+            let a: [f32; LANES] = std::array::from_fn(|l| {
+                let v = ((k * 7 + l * 13) % 17) as f32 - 8.0;
+                v * 1.37e-3f32.powi(l as i32 % 3) * (1.0 + 1e-7 * k as f32)
+            });
+            assert_eq!(sum(&a).to_bits(), sum_elementwise(&a).to_bits(), "{a:?}");
+        }
+        assert_eq!(sum(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0]), 36.0);
     }
 
     #[test]

@@ -118,18 +118,11 @@ pub struct Derived {
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 #[repr(C, align(32))]
 pub struct Packed {
-    /// x.
-    pub x: f64,
-    /// z.
-    pub z: f64,
-    /// u.
-    pub u: f32,
-    /// w.
-    pub w: f32,
-    /// ρ − ρ0.
-    pub rho_dev: f32,
-    /// V = m/ρ, negated for a first-layer (repulsive) wall particle.
-    pub vol_signed: f32,
+    /// (x, z): one 16-byte half of the record.
+    pub pos: [f64; 2],
+    /// (u, w, ρ − ρ0, V), V negated for a first-layer (repulsive) wall
+    /// particle: the other 16-byte half.
+    pub fields: [f32; 4],
 }
 
 impl Packed {
@@ -138,41 +131,69 @@ impl Packed {
     pub fn new(x: [f64; 2], vel: [f64; 2], rho: f64, rho0: f64, vol: f64, first: bool) -> Packed {
         let v = vol as f32;
         Packed {
-            x: x[0],
-            z: x[1],
-            u: vel[0] as f32,
-            w: vel[1] as f32,
-            rho_dev: (rho - rho0) as f32,
-            vol_signed: if first { -v } else { v },
+            pos: x,
+            fields: [
+                vel[0] as f32,
+                vel[1] as f32,
+                (rho - rho0) as f32,
+                if first { -v } else { v },
+            ],
         }
+    }
+
+    /// x.
+    #[inline(always)]
+    pub fn x(&self) -> f64 {
+        self.pos[0]
+    }
+
+    /// z.
+    #[inline(always)]
+    pub fn z(&self) -> f64 {
+        self.pos[1]
+    }
+
+    /// u (a first-layer wall particle's outward normal, x).
+    #[inline(always)]
+    pub fn u(&self) -> f32 {
+        self.fields[0]
+    }
+
+    /// w (a first-layer wall particle's outward normal, z).
+    #[inline(always)]
+    pub fn w(&self) -> f32 {
+        self.fields[1]
+    }
+
+    /// ρ − ρ0.
+    #[inline(always)]
+    pub fn rho_dev(&self) -> f32 {
+        self.fields[2]
+    }
+
+    /// V, negated for a first-layer wall particle.
+    #[inline(always)]
+    pub fn vol_signed(&self) -> f32 {
+        self.fields[3]
     }
 
     /// V = m/ρ.
     #[inline(always)]
     pub fn vol(&self) -> f32 {
-        self.vol_signed.abs()
+        self.vol_signed().abs()
     }
 
     /// Whether it is a first-layer wall particle.
     #[inline(always)]
     pub fn first(&self) -> bool {
-        self.vol_signed.is_sign_negative()
+        self.vol_signed().is_sign_negative()
     }
 }
 
 /// Sum of the lanes by pairwise halving (a fixed order), in double precision.
 #[inline(always)]
 fn lane_sum(a: [f32; LANES]) -> f64 {
-    const _: () = assert!(LANES.is_power_of_two());
-    let mut a = a.map(f64::from);
-    let mut w = LANES;
-    while w > 1 {
-        w /= 2;
-        for l in 0..w {
-            a[l] += a[l + w];
-        }
-    }
-    a[0]
+    lanes::sum(&a)
 }
 
 /// Rates of one fluid particle: Dρ/Dt, Du/Dt, Dw/Dt, and the number of
@@ -398,8 +419,8 @@ pub fn fluid_pairs<const SEVEN: bool>(
     let k = &prm.kernel;
     let eos = EosF32::new(&prm.eos);
     let pi_ = v.packed[i];
-    let (xi, zi, ui, wi) = (pi_.x, pi_.z, pi_.u, pi_.w);
-    let (dev_i, vol_i) = (pi_.rho_dev, pi_.vol());
+    let (xi, zi, ui, wi) = (pi_.x(), pi_.z(), pi_.u(), pi_.w());
+    let (dev_i, vol_i) = (pi_.rho_dev(), pi_.vol());
     let (rho_i, p_i, roc2_i) = eos.fields::<SEVEN>(dev_i);
     let corr = if prm.hydrostatic_correction { 1.0 } else { 0.0 };
     let rep = if prm.repulsion { 1.0 } else { 0.0 };
@@ -504,15 +525,15 @@ fn fluid_rates_reference(v: &PairView, prm: &Params, i: usize) -> Rates {
     let k = &prm.kernel;
     let e = &prm.eos;
     let unpack = |p: &Packed| {
-        let rho = e.rho0 + p.rho_dev as f64;
+        let rho = e.rho0 + p.rho_dev() as f64;
         let c = e.sound_speed(rho);
         Reference {
-            x: p.x,
-            z: p.z,
-            u: p.u as f64,
-            w: p.w as f64,
+            x: p.x(),
+            z: p.z(),
+            u: p.u() as f64,
+            w: p.w() as f64,
             rho,
-            rho_dev: p.rho_dev as f64,
+            rho_dev: p.rho_dev() as f64,
             p: e.pressure(rho),
             vol: p.vol() as f64,
             c,
@@ -799,8 +820,8 @@ mod tests {
                 // tests may disagree).
                 let jitter = |a: usize| 0.16 * dx * (((k * a) % 1009) as f64 / 1009.0 - 0.5);
                 Packed::new(
-                    [q.x + jitter(104729), q.z + jitter(7919)],
-                    [q.u as f64, q.w as f64],
+                    [q.x() + jitter(104729), q.z() + jitter(7919)],
+                    [q.u() as f64, q.w() as f64],
                     rho0 + rho0 * 1e-3 * ((k * 7919) % 13) as f64,
                     rho0,
                     q.vol() as f64,
