@@ -142,6 +142,9 @@ pub struct Simulation {
     /// the next one ([`crate::sph::operators::fluid_pairs_column`]).
     partial: Vec<Partial>,
     left: Vec<PairSums>,
+    /// The pair pass's buffer of each cell column (kept, so the pass
+    /// allocates nothing).
+    column_bufs: Vec<Vec<PairSums>>,
     // RK4 start-of-step state and accumulators.
     y0: [Vec<f64>; 5],
     acc: [Vec<f64>; 5],

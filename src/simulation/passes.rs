@@ -273,14 +273,20 @@ impl Simulation {
         }
         // One job per column: the fluid may fill a few columns only (a dam
         // break's first quarter), which rayon's halving of the task list
-        // would leave on one thread (measured: 1.27× on 2 threads).
+        // would leave on one thread (measured: 1.27× on 2 threads). Each
+        // job has a buffer of its own, kept from pass to pass.
+        let bufs = &mut self.column_bufs;
+        if bufs.len() < tasks.len() {
+            bufs.resize_with(tasks.len(), Vec::new);
+        }
         self.pool.install(|| {
-            tasks.into_par_iter().with_max_len(1).for_each_init(
-                Vec::new,
-                |buf, (span, out, right)| {
+            tasks
+                .into_par_iter()
+                .zip(bufs.par_iter_mut())
+                .with_max_len(1)
+                .for_each(|((span, out, right), buf)| {
                     operators::fluid_pairs_column(&pv, &prm, span, out, right, buf)
-                },
-            )
+                })
         });
     }
 

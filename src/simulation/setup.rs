@@ -210,6 +210,7 @@ impl Simulation {
             rates: vec![Rates::default(); n],
             partial: vec![Partial::default(); n],
             left: vec![[0.0; 4]; n],
+            column_bufs: Vec::new(),
             y0: Default::default(),
             acc: Default::default(),
             order: Vec::new(),
