@@ -355,7 +355,7 @@ impl Simulation {
                 .into_par_iter()
                 .enumerate()
                 .map(
-                    |(c, ((rates, x, z, u, w, rho), (pres, vol, packed), mut acc, y0))| {
+                    |(c, ((rates, x, z, u, w, rho), (pres, vol, packed), acc, y0))| {
                         let first = c * len;
                         // Every array sliced to the chunk's length, so the
                         // loops below index them without bounds checks.
@@ -364,22 +364,16 @@ impl Simulation {
                         let (kind, mass, ext) =
                             (&kind[span.clone()], &mass[span.clone()], &ext[span.clone()]);
                         let (partial, left) = (&partial[span.clone()], &left[span]);
-                        let (x, z, u, w, rho) = (
-                            &mut x[..n],
-                            &mut z[..n],
-                            &mut u[..n],
-                            &mut w[..n],
-                            &mut rho[..n],
-                        );
+                        let [x, z, u, w, rho] = [x, z, u, w, rho].map(|a| &mut a[..n]);
                         let (pres, vol, packed) = (&mut pres[..n], &mut vol[..n], &mut packed[..n]);
-                        let (y0x, y0z, y0u, y0w, y0r) = y0;
-                        let (y0x, y0z, y0u, y0w, y0r) = (
-                            &mut y0x[..n],
-                            &mut y0z[..n],
-                            &mut y0u[..n],
-                            &mut y0w[..n],
-                            &mut y0r[..n],
-                        );
+                        let [y0x, y0z, y0u, y0w, y0r] = {
+                            let (a, b, c, d, e) = y0;
+                            [a, b, c, d, e].map(|a| &mut a[..n])
+                        };
+                        let [ax, az, au, aw, ar] = {
+                            let (a, b, c, d, e) = acc;
+                            [a, b, c, d, e].map(|a| &mut a[..n])
+                        };
                         if begin {
                             for (dst, src) in
                                 [&mut *y0x, &mut *y0z, &mut *y0u, &mut *y0w, &mut *y0r]
@@ -388,7 +382,7 @@ impl Simulation {
                             {
                                 dst.copy_from_slice(src);
                             }
-                            for a in [&mut acc.0, &mut acc.1, &mut acc.2, &mut acc.3, &mut acc.4] {
+                            for a in [&mut *ax, &mut *az, &mut *au, &mut *aw, &mut *ar] {
                                 a.fill(0.0);
                             }
                         }
@@ -401,14 +395,6 @@ impl Simulation {
                                 };
                             }
                         }
-                        let (ax, az, au, aw, ar) = acc;
-                        let (ax, az, au, aw, ar) = (
-                            &mut ax[..n],
-                            &mut az[..n],
-                            &mut au[..n],
-                            &mut aw[..n],
-                            &mut ar[..n],
-                        );
                         let mut pairs = 0u64;
                         let mut amax2: f64 = 0.0;
                         for k in 0..n {

@@ -33,12 +33,12 @@ pub const LANES: usize = 8;
 /// ≲ 2e-7, the rounding of f32), 2ⁿ built from the exponent bits. Inputs
 /// below −80 are clamped (the result is then ≈ 2e-35, not 0).
 #[inline(always)]
-pub fn exp_neg_lanes_f32(x: [f32; LANES]) -> [f32; LANES] {
+pub fn exp_neg_lanes_f32<const N: usize>(x: [f32; N]) -> [f32; N] {
     const MAGIC: f32 = 12_582_912.0; // 1.5 · 2²³: adding it rounds to an integer
     const LN2_HI: f32 = 0.693_359_4; // ln 2 to 12 bits, so n·LN2_HI is exact
     const LN2_LO: f32 = -2.121_944_4e-4;
-    let mut out = [0.0; LANES];
-    for l in 0..LANES {
+    let mut out = [0.0; N];
+    for l in 0..N {
         let xl = if x[l] > -80.0 { x[l] } else { -80.0 };
         let big = xl * std::f32::consts::LOG2_E + MAGIC;
         let n = big - MAGIC;

@@ -16,28 +16,42 @@
 use crate::sph::colagrossi2003_kernel::LANES;
 use crate::sph::operators::{Packed, PairSums};
 
-/// The neighbour fields of one lane chunk, field by field.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Lanes {
+/// The neighbour fields of one lane chunk of `N` lanes ([`LANES`] or a
+/// half chunk of 4), field by field.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Lanes<const N: usize = LANES> {
     /// x.
-    pub x: [f64; LANES],
+    pub x: [f64; N],
     /// z.
-    pub z: [f64; LANES],
+    pub z: [f64; N],
     /// u (a first-layer wall particle's normal, x).
-    pub u: [f32; LANES],
+    pub u: [f32; N],
     /// w (a first-layer wall particle's normal, z).
-    pub w: [f32; LANES],
+    pub w: [f32; N],
     /// ρ − ρ0.
-    pub dev: [f32; LANES],
+    pub dev: [f32; N],
     /// V, negated for a first-layer wall particle.
-    pub vol: [f32; LANES],
+    pub vol: [f32; N],
+}
+
+impl<const N: usize> Default for Lanes<N> {
+    fn default() -> Self {
+        Lanes {
+            x: [0.0; N],
+            z: [0.0; N],
+            u: [0.0; N],
+            w: [0.0; N],
+            dev: [0.0; N],
+            vol: [0.0; N],
+        }
+    }
 }
 
 const _: () = assert!(LANES == 8);
 
-/// The packed fields of the records `idx`, lane by lane.
+/// The packed fields of the records `idx`, lane by lane (`N` a multiple of 4).
 #[inline(always)]
-pub fn gather(packed: &[Packed], idx: &[usize; LANES]) -> Lanes {
+pub fn gather<const N: usize>(packed: &[Packed], idx: &[usize; N]) -> Lanes<N> {
     #[cfg(target_arch = "x86_64")]
     {
         gather_sse(packed, idx)
@@ -52,7 +66,7 @@ pub fn gather(packed: &[Packed], idx: &[usize; LANES]) -> Lanes {
 /// slots must be distinct (a lane that gives nothing has a scratch slot of
 /// its own).
 #[inline(always)]
-pub fn scatter(buf: &mut [PairSums], slot: &[usize; LANES], give: &[[f32; LANES]; 4]) {
+pub fn scatter<const N: usize>(buf: &mut [PairSums], slot: &[usize; N], give: &[[f32; N]; 4]) {
     #[cfg(target_arch = "x86_64")]
     {
         scatter_sse(buf, slot, give)
@@ -113,7 +127,7 @@ fn sum_sse(a: &[f32; LANES]) -> f64 {
 
 /// [`gather`], one element at a time.
 #[inline(always)]
-pub fn gather_elementwise(packed: &[Packed], idx: &[usize; LANES]) -> Lanes {
+pub fn gather_elementwise<const N: usize>(packed: &[Packed], idx: &[usize; N]) -> Lanes<N> {
     let mut q = Lanes::default();
     for (l, &j) in idx.iter().enumerate() {
         let p = &packed[j];
@@ -129,7 +143,11 @@ pub fn gather_elementwise(packed: &[Packed], idx: &[usize; LANES]) -> Lanes {
 
 /// [`scatter`], one element at a time.
 #[inline(always)]
-pub fn scatter_elementwise(buf: &mut [PairSums], slot: &[usize; LANES], give: &[[f32; LANES]; 4]) {
+pub fn scatter_elementwise<const N: usize>(
+    buf: &mut [PairSums],
+    slot: &[usize; N],
+    give: &[[f32; N]; 4],
+) {
     for (l, &t) in slot.iter().enumerate() {
         for (s, g) in buf[t].iter_mut().zip(give) {
             *s += g[l];
@@ -139,14 +157,15 @@ pub fn scatter_elementwise(buf: &mut [PairSums], slot: &[usize; LANES], give: &[
 
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-fn gather_sse(packed: &[Packed], idx: &[usize; LANES]) -> Lanes {
+fn gather_sse<const N: usize>(packed: &[Packed], idx: &[usize; N]) -> Lanes<N> {
     use safe_arch::{
         load_unaligned_m128, load_unaligned_m128d, transpose_four_m128, unpack_high_m128d,
         unpack_low_m128d,
     };
-    let r: [&Packed; LANES] = idx.map(|j| &packed[j]);
+    const { assert!(N % 4 == 0) };
+    let r: [&Packed; N] = idx.map(|j| &packed[j]);
     let mut q = Lanes::default();
-    for h in 0..2 {
+    for h in 0..N / 4 {
         // The second halves of four records, [u w ρ−ρ0 V] each, transposed.
         let mut f = [0, 1, 2, 3].map(|k| load_unaligned_m128(&r[4 * h + k].fields));
         let [a, b, c, d] = &mut f;
@@ -157,7 +176,7 @@ fn gather_sse(packed: &[Packed], idx: &[usize; LANES]) -> Lanes {
         q.dev[s.clone()].copy_from_slice(&f[2].to_array());
         q.vol[s].copy_from_slice(&f[3].to_array());
     }
-    for k in 0..LANES / 2 {
+    for k in 0..N / 2 {
         // The first halves of two records, [x z] each.
         let (a, b) = (r[2 * k], r[2 * k + 1]);
         let (a, b) = (load_unaligned_m128d(&a.pos), load_unaligned_m128d(&b.pos));
@@ -170,9 +189,10 @@ fn gather_sse(packed: &[Packed], idx: &[usize; LANES]) -> Lanes {
 
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-fn scatter_sse(buf: &mut [PairSums], slot: &[usize; LANES], give: &[[f32; LANES]; 4]) {
+fn scatter_sse<const N: usize>(buf: &mut [PairSums], slot: &[usize; N], give: &[[f32; N]; 4]) {
     use safe_arch::{add_m128, m128, transpose_four_m128};
-    for h in 0..2 {
+    const { assert!(N % 4 == 0) };
+    for h in 0..N / 4 {
         let mut g = [0, 1, 2, 3].map(|k| {
             let v = &give[k];
             m128::from_array([v[4 * h], v[4 * h + 1], v[4 * h + 2], v[4 * h + 3]])

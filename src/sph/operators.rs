@@ -286,6 +286,10 @@ struct LaneSums {
     inside_count: [u32; LANES],
 }
 
+/// Half a chunk: the lanes computed of a list's last chunk when it holds
+/// at most this many entries.
+const HALF: usize = LANES / 2;
+
 /// A chunk of [`chunk_lanes`] with no symmetric entry: its shares are zero
 /// and go nowhere.
 const GIVE_NONE: u8 = 0;
@@ -301,10 +305,13 @@ const GIVE_ALL: u8 = 2;
 /// [`GIVE_SOME`], [`GIVE_ALL`]), whose shares are scattered into `buf`.
 /// `REPEL`: the chunk may hold first-layer wall particles; without it no
 /// lane is one, so their velocity and volume are taken as they are and the
-/// repulsion (zero) is not computed.
+/// repulsion (zero) is not computed. `W`: the lanes computed, [`LANES`] or
+/// the first 4 (a list's last chunk with at most 4 entries: its other
+/// lanes are copies of i, whose terms are zero and whose shares go to
+/// scratch slots, so leaving them out changes no bit).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn chunk_lanes<const SEVEN: bool, const GIVE: u8, const REPEL: bool>(
+fn chunk_lanes<const SEVEN: bool, const GIVE: u8, const REPEL: bool, const W: usize>(
     v: &PairView,
     c: &ChunkConsts,
     chunk: &[u32],
@@ -315,21 +322,21 @@ fn chunk_lanes<const SEVEN: bool, const GIVE: u8, const REPEL: bool>(
 ) {
     let eos = &c.eos;
     let (xi, zi, ui, wi, dev_i, vol_i) = (c.xi, c.zi, c.ui, c.wi, c.dev_i, c.vol_i);
-    let idx: [usize; LANES] = std::array::from_fn(|l| entry_index(chunk[l]));
-    let sym: [bool; LANES] = std::array::from_fn(|l| chunk[l] & SYMMETRIC != 0);
+    let idx: [usize; W] = std::array::from_fn(|l| entry_index(chunk[l]));
+    let sym: [bool; W] = std::array::from_fn(|l| chunk[l] & SYMMETRIC != 0);
     let q = lanes::gather(v.packed, &idx);
-    let mut dx = [0.0f32; LANES];
-    let mut dz = [0.0f32; LANES];
-    let mut e = [0.0f32; LANES];
-    for l in 0..LANES {
+    let mut dx = [0.0f32; W];
+    let mut dz = [0.0f32; W];
+    let mut e = [0.0f32; W];
+    for l in 0..W {
         dx[l] = (xi - q.x[l]) as f32;
         dz[l] = (zi - q.z[l]) as f32;
         e[l] = -(dx[l] * dx[l] + dz[l] * dz[l]) * c.inv_d2;
     }
     let ex = exp_neg_lanes_f32(e);
     // What each lane gives its neighbour (zero unless symmetric).
-    let mut give = [[0.0f32; LANES]; 4];
-    for l in 0..LANES {
+    let mut give = [[0.0f32; W]; 4];
+    for l in 0..W {
         let r2 = dx[l] * dx[l] + dz[l] * dz[l];
         let inside = r2 < c.support2;
         acc.inside_count[l] += inside as u32 + (inside & sym[l]) as u32;
@@ -456,6 +463,8 @@ pub fn fluid_pairs<const SEVEN: bool>(
     let mut acc = LaneSums::default();
     let spare = buf.len() - LANES;
     let (count, shared) = v.nbrs.sizes(i);
+    // Copies of i the loop computes (whose pair counts come off).
+    let mut pads = pads;
     for (k, chunk) in list.chunks_exact(LANES).enumerate() {
         // A fluid list holds the fluid ahead (symmetric) first, then the
         // walls and buffers, then copies of i: a chunk with no symmetric
@@ -463,17 +472,34 @@ pub fn fluid_pairs<const SEVEN: bool>(
         // to repel from. Each kind of chunk runs the general lane code with
         // the terms that are zero for it left out, so the bits are those of
         // the general code.
-        let (lo, hi) = (k * LANES, k * LANES + LANES);
-        let other = lo.max(shared) < hi.min(count);
+        let lo = k * LANES;
         let (a, e) = (&mut acc, &mut *buf);
+        if count - lo <= HALF {
+            // The last chunk, at most half of it entries: its first half only.
+            pads -= LANES - HALF;
+            let hi = lo + HALF;
+            let other = lo.max(shared) < hi.min(count);
+            if hi <= shared {
+                chunk_lanes::<SEVEN, GIVE_ALL, false, HALF>(v, &c, chunk, a, e, base, spare);
+            } else if lo >= shared {
+                chunk_lanes::<SEVEN, GIVE_NONE, true, HALF>(v, &c, chunk, a, e, base, spare);
+            } else if other {
+                chunk_lanes::<SEVEN, GIVE_SOME, true, HALF>(v, &c, chunk, a, e, base, spare);
+            } else {
+                chunk_lanes::<SEVEN, GIVE_SOME, false, HALF>(v, &c, chunk, a, e, base, spare);
+            }
+            continue;
+        }
+        let hi = lo + LANES;
+        let other = lo.max(shared) < hi.min(count);
         if hi <= shared {
-            chunk_lanes::<SEVEN, GIVE_ALL, false>(v, &c, chunk, a, e, base, spare);
+            chunk_lanes::<SEVEN, GIVE_ALL, false, LANES>(v, &c, chunk, a, e, base, spare);
         } else if lo >= shared {
-            chunk_lanes::<SEVEN, GIVE_NONE, true>(v, &c, chunk, a, e, base, spare);
+            chunk_lanes::<SEVEN, GIVE_NONE, true, LANES>(v, &c, chunk, a, e, base, spare);
         } else if other {
-            chunk_lanes::<SEVEN, GIVE_SOME, true>(v, &c, chunk, a, e, base, spare);
+            chunk_lanes::<SEVEN, GIVE_SOME, true, LANES>(v, &c, chunk, a, e, base, spare);
         } else {
-            chunk_lanes::<SEVEN, GIVE_SOME, false>(v, &c, chunk, a, e, base, spare);
+            chunk_lanes::<SEVEN, GIVE_SOME, false, LANES>(v, &c, chunk, a, e, base, spare);
         }
     }
     let LaneSums {
