@@ -1,6 +1,6 @@
 //! The array values of a [`Model`] ([`ARRAYS`]: the face pressure and the
 //! surface levels, with their heights and stations) and the plate loads
-//! computed with them ([`Simulation::plate_loads`]).
+//! computed with them ([`crate::Simulation::plate_loads`]).
 
 use super::Model;
 use crate::error::{Error, Instability, Result};

@@ -692,7 +692,7 @@ pub fn simd_path() -> &'static str {
 }
 
 /// The index into [`simd_path`]'s names of the target the run-time
-/// dispatch picks: the same target list as [`fluid_rates_block`], so the
+/// dispatch picks: the same target list as [`fluid_pairs_column`], so the
 /// same choice.
 #[multiversion(targets(
     "x86_64+avx512f+avx512dq+avx512vl+avx2+avx",

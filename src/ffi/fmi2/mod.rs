@@ -18,7 +18,7 @@
 //!
 //! # Phases
 //! Which function may be called in which phase is one table,
-//! [`instance::Call::allowed`] (the standard's section 4.2.4); a call
+//! `instance::Call::allowed` (the standard's section 4.2.4); a call
 //! outside it returns fmi2Error with the reason logged and changes
 //! nothing. A call that fails returns fmi2Error and then either
 //! * changes nothing and keeps the phase, when it was *refused*: a bad

@@ -16,7 +16,7 @@
 //! used from one thread at a time. NULL instances and arrays are rejected.
 //!
 //! # Phases
-//! One table, [`instance::Call::allowed`]; a call outside it returns
+//! One table, `instance::Call::allowed`; a call outside it returns
 //! fmi3Error with the reason logged and changes nothing. As in the FMI 2.0
 //! shell, a *refused* call (bad argument or value, a step that does not
 //! start at the FMU's time or ends past `stopTime`) changes nothing; a

@@ -1,6 +1,6 @@
 //! FMI 3.0 FMU-state functions: get/set/free, serialize/deserialize. The
 //! bytes are the model's ([`Model::save`]) with the phase, sealed by
-//! [`crate::ffi::seal`] (tag `WSPHFMI3`, format version, checksum), as the
+//! `crate::ffi::seal` (tag `WSPHFMI3`, format version, checksum), as the
 //! FMI 2.0 shell does; corrupted, truncated or foreign bytes are refused
 //! at fmi3DeserializeFMUState. Same safety contract as [`crate::ffi::fmi3`].
 #![allow(non_snake_case, clippy::missing_safety_doc)]
