@@ -73,19 +73,17 @@ impl Simulation {
             x,
             z: [f64::MIN, f64::MAX],
         };
-        let mut gauges: Vec<(Line, &[Kind])> = self
-            .open
-            .lines
-            .iter()
-            .map(|l| (l.clone(), flowing))
-            .collect();
+        let inflow = self.open.inflow.as_ref().map(|f| threshold(f.x));
+        let outflow_line = self.scene.outflow.as_ref().map(|o| threshold(o.x));
+        let mut gauges: Vec<(&Line, &[Kind])> =
+            self.open.lines.iter().map(|l| (l, flowing)).collect();
         let lines = gauges.len();
-        if let Some(f) = &self.open.inflow {
-            gauges.push((threshold(f.x), &[Kind::Inflow, Kind::Fluid]));
+        if let Some(l) = &inflow {
+            gauges.push((l, &[Kind::Inflow, Kind::Fluid]));
         }
         let outflow = gauges.len();
-        if let Some(o) = &self.scene.outflow {
-            gauges.push((threshold(o.x), flowing));
+        if let Some(l) = &outflow_line {
+            gauges.push((l, flowing));
         }
         let (p, x0, rho0, dx) = (&self.p, &self.y0[0], self.eos.rho0, self.dx);
         let found: Vec<(usize, f64)> = self.pool.install(|| {

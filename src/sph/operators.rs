@@ -401,6 +401,34 @@ fn chunk_lanes<const SEVEN: bool, const GIVE: u8, const REPEL: bool, const W: us
     }
 }
 
+/// [`chunk_lanes`] of the kind of the chunk whose first `W` lanes are the
+/// list entries from `lo` on, given the list's `count` entries of which the
+/// first `shared` are [`SYMMETRIC`] (`[lo, count, shared]`).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn chunk_of_kind<const SEVEN: bool, const W: usize>(
+    v: &PairView,
+    c: &ChunkConsts,
+    chunk: &[u32],
+    [lo, count, shared]: [usize; 3],
+    acc: &mut LaneSums,
+    buf: &mut [PairSums],
+    base: usize,
+    spare: usize,
+) {
+    let hi = lo + W;
+    let other = lo.max(shared) < hi.min(count);
+    if hi <= shared {
+        chunk_lanes::<SEVEN, GIVE_ALL, false, W>(v, c, chunk, acc, buf, base, spare);
+    } else if lo >= shared {
+        chunk_lanes::<SEVEN, GIVE_NONE, true, W>(v, c, chunk, acc, buf, base, spare);
+    } else if other {
+        chunk_lanes::<SEVEN, GIVE_SOME, true, W>(v, c, chunk, acc, buf, base, spare);
+    } else {
+        chunk_lanes::<SEVEN, GIVE_SOME, false, W>(v, c, chunk, acc, buf, base, spare);
+    }
+}
+
 /// The pairs of fluid particle `i`'s list: continuity (7) with Ferrari
 /// diffusion and Π_ij, momentum (10), and the wall repulsion. A
 /// [`SYMMETRIC`] entry j is computed once for both particles: i keeps its
@@ -473,33 +501,30 @@ pub fn fluid_pairs<const SEVEN: bool>(
         // the terms that are zero for it left out, so the bits are those of
         // the general code.
         let lo = k * LANES;
-        let (a, e) = (&mut acc, &mut *buf);
         if count - lo <= HALF {
             // The last chunk, at most half of it entries: its first half only.
             pads -= LANES - HALF;
-            let hi = lo + HALF;
-            let other = lo.max(shared) < hi.min(count);
-            if hi <= shared {
-                chunk_lanes::<SEVEN, GIVE_ALL, false, HALF>(v, &c, chunk, a, e, base, spare);
-            } else if lo >= shared {
-                chunk_lanes::<SEVEN, GIVE_NONE, true, HALF>(v, &c, chunk, a, e, base, spare);
-            } else if other {
-                chunk_lanes::<SEVEN, GIVE_SOME, true, HALF>(v, &c, chunk, a, e, base, spare);
-            } else {
-                chunk_lanes::<SEVEN, GIVE_SOME, false, HALF>(v, &c, chunk, a, e, base, spare);
-            }
-            continue;
-        }
-        let hi = lo + LANES;
-        let other = lo.max(shared) < hi.min(count);
-        if hi <= shared {
-            chunk_lanes::<SEVEN, GIVE_ALL, false, LANES>(v, &c, chunk, a, e, base, spare);
-        } else if lo >= shared {
-            chunk_lanes::<SEVEN, GIVE_NONE, true, LANES>(v, &c, chunk, a, e, base, spare);
-        } else if other {
-            chunk_lanes::<SEVEN, GIVE_SOME, true, LANES>(v, &c, chunk, a, e, base, spare);
+            chunk_of_kind::<SEVEN, HALF>(
+                v,
+                &c,
+                chunk,
+                [lo, count, shared],
+                &mut acc,
+                buf,
+                base,
+                spare,
+            );
         } else {
-            chunk_lanes::<SEVEN, GIVE_SOME, false, LANES>(v, &c, chunk, a, e, base, spare);
+            chunk_of_kind::<SEVEN, LANES>(
+                v,
+                &c,
+                chunk,
+                [lo, count, shared],
+                &mut acc,
+                buf,
+                base,
+                spare,
+            );
         }
     }
     let LaneSums {
