@@ -18,6 +18,7 @@
 //! else); outflow-buffer particles have no list.
 
 use crate::sph::particles::Kind;
+use multiversion::multiversion;
 use rayon::prelude::*;
 
 /// The class of a particle in the sort: 0 for fluid, 1 for the rest.
@@ -192,6 +193,71 @@ impl CellGrid {
 mod tests {
     use super::*;
 
+    /// The lists hold every pair within each particle's radius once: a
+    /// pair of fluid particles in the list of the first (flagged
+    /// [`SYMMETRIC`], counted in `shared`, ahead of the rest), a fluid
+    /// particle's other neighbours plainly, a wall's fluid neighbours; in
+    /// index order within each part, padded with the particle itself.
+    #[test]
+    fn lists_hold_each_pair_once() {
+        let mut s: u64 = 987654321;
+        let mut rnd = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let n = 3000;
+        let (x0, z0): (Vec<f64>, Vec<f64>) = (0..n).map(|_| (rnd() * 2.0, rnd() * 0.5)).unzip();
+        let kind0: Vec<Kind> = (0..n)
+            .map(|k| match k % 5 {
+                0 => Kind::Wall,
+                1 => Kind::Outflow,
+                _ => Kind::Fluid,
+            })
+            .collect();
+        let cell = 0.05;
+        let mut g = CellGrid::new([0.0, 2.0], [0.0, 0.5], cell);
+        let mut order = Vec::new();
+        g.sort(&x0, &z0, &kind0, &mut order);
+        let x: Vec<f64> = order.iter().map(|&k| x0[k]).collect();
+        let z: Vec<f64> = order.iter().map(|&k| z0[k]).collect();
+        let kind: Vec<Kind> = order.iter().map(|&k| kind0[k]).collect();
+        // Radii up to the cell side, varying by particle.
+        let r2 = |i: usize| (cell * (0.7 + 0.3 * ((i * 7919) % 101) as f64 / 100.0)).powi(2);
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
+        let mut nb = NeighbourList::default();
+        assert!(nb.build(&pool, &g, &x, &z, &kind, r2).is_none());
+        let d2 = |i: usize, j: usize| (x[i] - x[j]).powi(2) + (z[i] - z[j]).powi(2);
+        for i in 0..n {
+            let (list, pads) = nb.padded(i);
+            let (count, shared) = nb.sizes(i);
+            assert!(list[count..].iter().all(|&e| e as usize == i) && pads == list.len() - count);
+            let want: Vec<u32> = match kind[i] {
+                Kind::Outflow => vec![],
+                Kind::Fluid => {
+                    let ahead = (i + 1..n)
+                        .filter(|&j| kind[j] == Kind::Fluid && d2(i, j) < r2(i))
+                        .map(|j| j as u32 | SYMMETRIC);
+                    let others = (0..n)
+                        .filter(|&j| j != i && kind[j] != Kind::Fluid && d2(i, j) < r2(i))
+                        .map(|j| j as u32);
+                    ahead.chain(others).collect()
+                }
+                _ => (0..n)
+                    .filter(|&j| kind[j] == Kind::Fluid && d2(i, j) < r2(i))
+                    .map(|j| j as u32)
+                    .collect(),
+            };
+            assert_eq!(&list[..count], &want[..], "particle {i}");
+            let flagged = want.iter().filter(|&&e| e & SYMMETRIC != 0).count();
+            assert_eq!(shared, flagged, "particle {i}");
+        }
+    }
+
     #[test]
     fn matches_brute_force() {
         // Pseudo-random points (LCG, deterministic), one in three not fluid.
@@ -289,6 +355,130 @@ pub struct NeighbourList {
     pub shared: Vec<u32>,
 }
 
+/// One build chunk's part of a [`NeighbourList`]: its region of `idx` and
+/// its particles' starts, counts and shared counts.
+struct ChunkLists<'a> {
+    idx: &'a mut [u32],
+    start: &'a mut [usize],
+    count: &'a mut [u32],
+    shared: &'a mut [u32],
+}
+
+/// The lists of the particles `first..first + lists.count.len()` (see
+/// [`NeighbourList::build`]), packed one after the other into the chunk's
+/// region. Returns the first particle whose list overflowed, if any.
+/// Compiled per CPU feature level, like the pair loop: the candidate tests
+/// are the same IEEE operations on every level (no fused multiply-add), so
+/// every level lists the same entries.
+#[multiversion(targets("x86_64+avx2+avx", "x86_64+avx"))]
+fn build_chunk(
+    grid: &CellGrid,
+    [x, z]: [&[f64]; 2],
+    kind: &[Kind],
+    radius2: &(dyn Fn(usize) -> f64 + Sync),
+    first: usize,
+    lists: ChunkLists,
+) -> Option<usize> {
+    let ChunkLists {
+        idx,
+        start,
+        count,
+        shared,
+    } = lists;
+    let base = first / BUILD_CHUNK * BUILD_CHUNK * MAX_NEIGHBOURS;
+    let mut over = None;
+    let mut list = [0u32; MAX_NEIGHBOURS];
+    let mut at = 0;
+    for (k, ((count, start), sh)) in count
+        .iter_mut()
+        .zip(start.iter_mut())
+        .zip(shared.iter_mut())
+        .enumerate()
+    {
+        let i = first + k;
+        let (xi, zi, r2max) = (x[i], z[i], radius2(i));
+        let scan = |list: &mut [u32; MAX_NEIGHBOURS], m, ranges, flag| {
+            scan_ranges(list, m, ranges, flag, [x, z], [xi, zi], r2max)
+        };
+        let (mut m, ms) = match kind[i] {
+            Kind::Fluid => {
+                // The fluid ahead of i: the rest of its column's block, the
+                // column to the right; then the others.
+                let [_, mut same, above] = grid.block_ranges(xi, zi);
+                same.0 = i + 1;
+                let m = scan(&mut list, 0, [same, above, (0, 0)], SYMMETRIC);
+                (scan(&mut list, m, grid.other_ranges(xi, zi), 0), m)
+            }
+            Kind::Outflow => (0, 0),
+            _ => (scan(&mut list, 0, grid.block_ranges(xi, zi), 0), 0),
+        };
+        *sh = ms.min(MAX_NEIGHBOURS - 1) as u32;
+        if m >= MAX_NEIGHBOURS {
+            over = over.or(Some(i));
+            m = MAX_NEIGHBOURS - 1;
+        }
+        *count = m as u32;
+        *start = base + at;
+        let padded = m.div_ceil(LIST_PAD) * LIST_PAD;
+        list[m..padded].iter_mut().for_each(|e| *e = i as u32);
+        idx[at..at + padded].copy_from_slice(&list[..padded]);
+        at += padded;
+    }
+    over
+}
+
+/// Appends to `list` from position `m` the candidates j of `ranges` with
+/// |x_i − x_j|² < `r2max` (as `j | flag`), in index order; returns the new
+/// position. At most `MAX_NEIGHBOURS − 1` are kept (the last slot is
+/// scratch); the position counts on, so the caller sees an overflow.
+///
+/// Eight candidates at a time: their tests make a bit mask (branch-free,
+/// so the compiler vectorises them), whose set bits are then appended in
+/// order. Measured against writing every candidate and advancing on a hit
+/// (callgrind, case D at H/Δx 40, 30 steps): the build went from 104 M to
+/// 73 M instructions, with the same lists.
+#[inline(always)]
+fn scan_ranges(
+    list: &mut [u32; MAX_NEIGHBOURS],
+    mut m: usize,
+    ranges: [(usize, usize); 3],
+    flag: u32,
+    [x, z]: [&[f64]; 2],
+    [xi, zi]: [f64; 2],
+    r2max: f64,
+) -> usize {
+    const W: usize = 8;
+    for (a, b) in ranges {
+        // The range's positions as slices: no bounds check per candidate.
+        let (xs, zs) = (&x[a..b], &z[a..b]);
+        let (xc, zc) = (xs.chunks_exact(W), zs.chunks_exact(W));
+        let tail = xc.remainder().len();
+        let mut j0 = a;
+        for (xk, zk) in xc.zip(zc) {
+            let mut mask = 0u32;
+            for l in 0..W {
+                let (ddx, ddz) = (xi - xk[l], zi - zk[l]);
+                mask |= ((ddx * ddx + ddz * ddz < r2max) as u32) << l;
+            }
+            while mask != 0 {
+                let l = mask.trailing_zeros() as usize;
+                list[m.min(MAX_NEIGHBOURS - 1)] = (j0 + l) as u32 | flag;
+                m += 1;
+                mask &= mask - 1;
+            }
+            j0 += W;
+        }
+        for j in b - tail..b {
+            let (ddx, ddz) = (xi - x[j], zi - z[j]);
+            if ddx * ddx + ddz * ddz < r2max {
+                list[m.min(MAX_NEIGHBOURS - 1)] = j as u32 | flag;
+                m += 1;
+            }
+        }
+    }
+    m
+}
+
 /// Particles per chunk of the list build (a region of `idx` each).
 pub const BUILD_CHUNK: usize = 256;
 
@@ -317,6 +507,7 @@ impl NeighbourList {
         self.start.resize(n, 0);
         self.count.resize(n, 0);
         self.shared.resize(n, 0);
+        let radius2 = &radius2;
         let overflow = pool.install(|| {
             self.idx
                 .par_chunks_mut(CH * MAX_NEIGHBOURS)
@@ -325,68 +516,13 @@ impl NeighbourList {
                 .zip(self.shared.par_chunks_mut(CH))
                 .enumerate()
                 .map(|(c, (((idx, start), cnt), shared))| {
-                    let mut over = None;
-                    let mut list = [0u32; MAX_NEIGHBOURS];
-                    let mut at = 0;
-                    for (k, ((count, first), sh)) in cnt
-                        .iter_mut()
-                        .zip(start.iter_mut())
-                        .zip(shared.iter_mut())
-                        .enumerate()
-                    {
-                        let i = c * CH + k;
-                        let (xi, zi, r2max) = (x[i], z[i], radius2(i));
-                        // Branch-free compaction: every candidate is written,
-                        // the write position only advances for a neighbour;
-                        // the last slot is scratch, so at most
-                        // MAX_NEIGHBOURS − 1 neighbours are kept. The count
-                        // goes in and out by value, so it stays in a
-                        // register (measured: held behind a closure's
-                        // reference, its store and reload per candidate were
-                        // a third of the build).
-                        let scan = |list: &mut [u32; MAX_NEIGHBOURS],
-                                    mut m: usize,
-                                    ranges: [(usize, usize); 3],
-                                    flag: u32| {
-                            for (a, b) in ranges {
-                                // The range's positions as slices: no bounds
-                                // check per candidate.
-                                let (xs, zs) = (&x[a..b], &z[a..b]);
-                                for (j, (xj, zj)) in (a..b).zip(xs.iter().zip(zs)) {
-                                    let (ddx, ddz) = (xi - xj, zi - zj);
-                                    let hit = ddx * ddx + ddz * ddz < r2max;
-                                    list[m.min(MAX_NEIGHBOURS - 1)] = j as u32 | flag;
-                                    m += hit as usize;
-                                }
-                            }
-                            m
-                        };
-                        let (mut m, ms) = match kind[i] {
-                            Kind::Fluid => {
-                                // The fluid ahead of i: the rest of its
-                                // column's block, the column to the right;
-                                // then the others.
-                                let [_, mut same, above] = grid.block_ranges(xi, zi);
-                                same.0 = i + 1;
-                                let m = scan(&mut list, 0, [same, above, (0, 0)], SYMMETRIC);
-                                (scan(&mut list, m, grid.other_ranges(xi, zi), 0), m)
-                            }
-                            Kind::Outflow => (0, 0),
-                            _ => (scan(&mut list, 0, grid.block_ranges(xi, zi), 0), 0),
-                        };
-                        *sh = ms.min(MAX_NEIGHBOURS - 1) as u32;
-                        if m >= MAX_NEIGHBOURS {
-                            over = over.or(Some(i));
-                            m = MAX_NEIGHBOURS - 1;
-                        }
-                        *count = m as u32;
-                        *first = c * CH * MAX_NEIGHBOURS + at;
-                        let padded = m.div_ceil(LIST_PAD) * LIST_PAD;
-                        list[m..padded].iter_mut().for_each(|e| *e = i as u32);
-                        idx[at..at + padded].copy_from_slice(&list[..padded]);
-                        at += padded;
-                    }
-                    over
+                    let lists = ChunkLists {
+                        idx,
+                        start,
+                        count: cnt,
+                        shared,
+                    };
+                    build_chunk(grid, [x, z], kind, radius2, c * CH, lists)
                 })
                 .reduce(|| None, |a, b| a.or(b))
         });
