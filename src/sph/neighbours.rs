@@ -193,6 +193,18 @@ impl CellGrid {
 mod tests {
     use super::*;
 
+    /// Pseudo-random numbers in [0, 1) from a linear congruential
+    /// generator (deterministic).
+    fn lcg(seed: u64) -> impl FnMut() -> f64 {
+        let mut s = seed;
+        move || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
     /// The lists hold every pair within each particle's radius once: a
     /// pair of fluid particles in the list of the first (flagged
     /// [`SYMMETRIC`], counted in `shared`, ahead of the rest), a fluid
@@ -200,13 +212,7 @@ mod tests {
     /// index order within each part, padded with the particle itself.
     #[test]
     fn lists_hold_each_pair_once() {
-        let mut s: u64 = 987654321;
-        let mut rnd = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = lcg(987654321);
         let n = 3000;
         let (x0, z0): (Vec<f64>, Vec<f64>) = (0..n).map(|_| (rnd() * 2.0, rnd() * 0.5)).unzip();
         let kind0: Vec<Kind> = (0..n)
@@ -261,13 +267,7 @@ mod tests {
     #[test]
     fn matches_brute_force() {
         // Pseudo-random points (LCG, deterministic), one in three not fluid.
-        let mut s: u64 = 12345;
-        let mut rnd = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = lcg(12345);
         let n = 2000;
         let x: Vec<f64> = (0..n).map(|_| rnd() * 2.0 - 0.5).collect();
         let z: Vec<f64> = (0..n).map(|_| rnd() * 1.0).collect();
