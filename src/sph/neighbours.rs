@@ -448,6 +448,10 @@ fn scan_ranges(
     r2max: f64,
 ) -> usize {
     const W: usize = 8;
+    let near = |xj: f64, zj: f64| {
+        let (ddx, ddz) = (xi - xj, zi - zj);
+        ddx * ddx + ddz * ddz < r2max
+    };
     for (a, b) in ranges {
         // The range's positions as slices: no bounds check per candidate.
         let (xs, zs) = (&x[a..b], &z[a..b]);
@@ -457,8 +461,7 @@ fn scan_ranges(
         for (xk, zk) in xc.zip(zc) {
             let mut mask = 0u32;
             for l in 0..W {
-                let (ddx, ddz) = (xi - xk[l], zi - zk[l]);
-                mask |= ((ddx * ddx + ddz * ddz < r2max) as u32) << l;
+                mask |= (near(xk[l], zk[l]) as u32) << l;
             }
             while mask != 0 {
                 let l = mask.trailing_zeros() as usize;
@@ -469,8 +472,7 @@ fn scan_ranges(
             j0 += W;
         }
         for j in b - tail..b {
-            let (ddx, ddz) = (xi - x[j], zi - z[j]);
-            if ddx * ddx + ddz * ddz < r2max {
+            if near(x[j], z[j]) {
                 list[m.min(MAX_NEIGHBOURS - 1)] = j as u32 | flag;
                 m += 1;
             }

@@ -286,6 +286,16 @@ struct LaneSums {
     inside_count: [u32; LANES],
 }
 
+/// Where the chunks of particle i's list put what they compute: i's lane
+/// sums, and the shares of its symmetric neighbours (`buf[j − base]`, with
+/// `LANES` scratch slots from `spare` on).
+struct ListOut<'a> {
+    acc: LaneSums,
+    buf: &'a mut [PairSums],
+    base: usize,
+    spare: usize,
+}
+
 /// Half a chunk: the lanes computed of a list's last chunk when it holds
 /// at most this many entries.
 const HALF: usize = LANES / 2;
@@ -310,16 +320,19 @@ const GIVE_ALL: u8 = 2;
 /// lanes are copies of i, whose terms are zero and whose shares go to
 /// scratch slots, so leaving them out changes no bit).
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 fn chunk_lanes<const SEVEN: bool, const GIVE: u8, const REPEL: bool, const W: usize>(
     v: &PairView,
     c: &ChunkConsts,
     chunk: &[u32],
-    acc: &mut LaneSums,
-    buf: &mut [PairSums],
-    base: usize,
-    spare: usize,
+    out: &mut ListOut,
 ) {
+    let ListOut {
+        acc,
+        buf,
+        base,
+        spare,
+    } = out;
+    let (base, spare) = (*base, *spare);
     let eos = &c.eos;
     let (xi, zi, ui, wi, dev_i, vol_i) = (c.xi, c.zi, c.ui, c.wi, c.dev_i, c.vol_i);
     let idx: [usize; W] = std::array::from_fn(|l| entry_index(chunk[l]));
@@ -405,27 +418,23 @@ fn chunk_lanes<const SEVEN: bool, const GIVE: u8, const REPEL: bool, const W: us
 /// list entries from `lo` on, given the list's `count` entries of which the
 /// first `shared` are [`SYMMETRIC`] (`[lo, count, shared]`).
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 fn chunk_of_kind<const SEVEN: bool, const W: usize>(
     v: &PairView,
     c: &ChunkConsts,
     chunk: &[u32],
     [lo, count, shared]: [usize; 3],
-    acc: &mut LaneSums,
-    buf: &mut [PairSums],
-    base: usize,
-    spare: usize,
+    out: &mut ListOut,
 ) {
     let hi = lo + W;
     let other = lo.max(shared) < hi.min(count);
     if hi <= shared {
-        chunk_lanes::<SEVEN, GIVE_ALL, false, W>(v, c, chunk, acc, buf, base, spare);
+        chunk_lanes::<SEVEN, GIVE_ALL, false, W>(v, c, chunk, out);
     } else if lo >= shared {
-        chunk_lanes::<SEVEN, GIVE_NONE, true, W>(v, c, chunk, acc, buf, base, spare);
+        chunk_lanes::<SEVEN, GIVE_NONE, true, W>(v, c, chunk, out);
     } else if other {
-        chunk_lanes::<SEVEN, GIVE_SOME, true, W>(v, c, chunk, acc, buf, base, spare);
+        chunk_lanes::<SEVEN, GIVE_SOME, true, W>(v, c, chunk, out);
     } else {
-        chunk_lanes::<SEVEN, GIVE_SOME, false, W>(v, c, chunk, acc, buf, base, spare);
+        chunk_lanes::<SEVEN, GIVE_SOME, false, W>(v, c, chunk, out);
     }
 }
 
@@ -488,8 +497,13 @@ pub fn fluid_pairs<const SEVEN: bool>(
         a_rep,
         eos,
     };
-    let mut acc = LaneSums::default();
     let spare = buf.len() - LANES;
+    let mut out = ListOut {
+        acc: LaneSums::default(),
+        buf,
+        base,
+        spare,
+    };
     let (count, shared) = v.nbrs.sizes(i);
     // Copies of i the loop computes (whose pair counts come off).
     let mut pads = pads;
@@ -504,27 +518,9 @@ pub fn fluid_pairs<const SEVEN: bool>(
         if count - lo <= HALF {
             // The last chunk, at most half of it entries: its first half only.
             pads -= LANES - HALF;
-            chunk_of_kind::<SEVEN, HALF>(
-                v,
-                &c,
-                chunk,
-                [lo, count, shared],
-                &mut acc,
-                buf,
-                base,
-                spare,
-            );
+            chunk_of_kind::<SEVEN, HALF>(v, &c, chunk, [lo, count, shared], &mut out);
         } else {
-            chunk_of_kind::<SEVEN, LANES>(
-                v,
-                &c,
-                chunk,
-                [lo, count, shared],
-                &mut acc,
-                buf,
-                base,
-                spare,
-            );
+            chunk_of_kind::<SEVEN, LANES>(v, &c, chunk, [lo, count, shared], &mut out);
         }
     }
     let LaneSums {
@@ -535,7 +531,8 @@ pub fn fluid_pairs<const SEVEN: bool>(
         rx,
         rz,
         inside_count,
-    } = acc;
+    } = out.acc;
+    let buf = out.buf;
     let sum = lane_sum;
     let mine = buf[i - base];
     Partial {
