@@ -27,6 +27,7 @@ fn a_bad_value_is_refused_naming_the_flag() {
         (&["validate", "weir", "--h-over-dx", "forty"], "--h-over-dx"),
         (&["bench", "--steps", "2.5"], "--steps"),
         (&["bench", "--cases", "weir40"], "--cases"),
+        (&["bench", "--from", "-1"], "--from"),
         (&["sweep", "heads", "--ladder", "10,x,40"], "--ladder"),
         (&["sweep", "envelope", "--heads", "0"], "--heads"),
         (&["sweep", "stability", "--threads", "two"], "--threads"),
@@ -112,7 +113,10 @@ fn each_verb_lists_its_flags_in_its_help() {
                 "weir-gate",
             ],
         ),
-        (&["bench"], &["--steps", "--cases", "--threads", "--out"]),
+        (
+            &["bench"],
+            &["--steps", "--cases", "--threads", "--out", "--from"],
+        ),
         (
             &["sweep"],
             &[

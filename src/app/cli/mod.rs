@@ -187,6 +187,10 @@ struct BenchArgs {
     /// Output folder for bench.json [default: out/bench]
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
+    /// Time the steps from this simulated time (s) on, after running up to
+    /// it untimed [default: 0, the scene's start]
+    #[arg(long, value_name = "S", value_parser = positive, allow_negative_numbers = true)]
+    from: Option<f64>,
 }
 
 #[derive(Debug, Args)]

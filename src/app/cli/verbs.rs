@@ -92,6 +92,9 @@ pub(super) fn bench(a: BenchArgs) -> Result<()> {
         o.threads = vec![1, t];
         o.threads.dedup();
     }
+    if let Some(t) = a.from {
+        o.from = t;
+    }
     crate::studies::bench::run(&o)?;
     eprintln!("bench outputs in {}", o.out.display());
     Ok(())

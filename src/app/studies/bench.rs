@@ -20,6 +20,11 @@ pub struct BenchOptions {
     pub cases: Vec<(String, f64)>,
     /// Thread counts to time.
     pub threads: Vec<usize>,
+    /// Simulated time (s) run untimed before the timed steps: the flow of
+    /// a case changes over its run (case D: the nappe lands on the bed
+    /// from about 0.35 s, water leaves through the outflow from about
+    /// 0.6 s), and with it the cost of a step.
+    pub from: f64,
 }
 
 impl Default for BenchOptions {
@@ -34,6 +39,7 @@ impl Default for BenchOptions {
                 ("weir-paper".into(), 80.0),
             ],
             threads: vec![1, 2],
+            from: 0.0,
         }
     }
 }
@@ -45,6 +51,8 @@ pub struct BenchRow {
     pub scene: String,
     /// H/Δx.
     pub h_over_dx: f64,
+    /// Simulated time (s) the timed steps start from.
+    pub from_s: f64,
     /// Threads.
     pub threads: usize,
     /// Particles (all kinds) at the start.
@@ -94,9 +102,24 @@ pub fn run(opts: &BenchOptions) -> Result<Vec<BenchRow>> {
         scene.set_h_over_dx(*n)?;
         let t_end = scene.t_end();
         let mut reference: Option<(f64, weirsph::sph::particles::Particles)> = None;
-        for &th in &opts.threads {
+        // The state the timed steps start from, run up to once (on the
+        // most threads; the bits do not depend on it).
+        let start_state = if opts.from > 0.0 {
             let mut sim = Simulation::new(scene.clone())?;
+            sim.set_threads(opts.threads.iter().copied().max().unwrap_or(1))?;
+            eprintln!("bench {name} H/dx={n}: running up to t = {} s", opts.from);
+            sim.advance_to(opts.from)?;
+            Some(sim.save_state())
+        } else {
+            None
+        };
+        for &th in &opts.threads {
+            let mut sim = match &start_state {
+                Some(bytes) => Simulation::from_state(bytes)?,
+                None => Simulation::new(scene.clone())?,
+            };
             sim.set_threads(th)?;
+            let t0 = sim.time();
             let particles = sim.particles().len();
             let fluid = sim.particles().count(weirsph::sph::particles::Kind::Fluid);
             eprintln!(
@@ -112,7 +135,8 @@ pub fn run(opts: &BenchOptions) -> Result<Vec<BenchRow>> {
                 sim.step_until(f64::MAX)?;
             }
             let wall = start.elapsed().as_secs_f64();
-            let dt = sim.time() / opts.steps as f64;
+            let simulated = sim.time() - t0;
+            let dt = simulated / opts.steps as f64;
             let pairs = (sim.total_pairs() - pairs0) as f64;
             let (speedup, identical) = match (&reference, th) {
                 (None, 1) => {
@@ -125,6 +149,7 @@ pub fn run(opts: &BenchOptions) -> Result<Vec<BenchRow>> {
             rows.push(BenchRow {
                 scene: name.clone(),
                 h_over_dx: *n,
+                from_s: t0,
                 threads: th,
                 particles,
                 fluid_particles: fluid,
@@ -133,8 +158,8 @@ pub fn run(opts: &BenchOptions) -> Result<Vec<BenchRow>> {
                 wall_s: wall,
                 particle_steps_per_s: psteps as f64 / wall,
                 pair_interactions_per_s: pairs / wall,
-                wall_per_simulated_s: wall / sim.time(),
-                projected_full_run_s: wall / sim.time() * t_end,
+                wall_per_simulated_s: wall / simulated,
+                projected_full_run_s: wall / simulated * t_end,
                 ns_per_particle_step: wall / psteps as f64 * 1e9,
                 speedup,
                 identical_to_1_thread: identical,
@@ -152,9 +177,14 @@ pub fn run(opts: &BenchOptions) -> Result<Vec<BenchRow>> {
     for r in &rows {
         let _ = writeln!(
             t,
-            "| {} H/dx={} | {} | {} | {} | {:.2e} | {:.2} | {:.2} M | {:.1} M | {:.1} | {:.0} | {:.0} | {} | {} | {} |",
+            "| {} H/dx={}{} | {} | {} | {} | {:.2e} | {:.2} | {:.2} M | {:.1} M | {:.1} | {:.0} | {:.0} | {} | {} | {} |",
             r.scene,
             r.h_over_dx,
+            if r.from_s > 0.0 {
+                format!(" from t = {} s", r.from_s)
+            } else {
+                String::new()
+            },
             r.threads,
             r.particles,
             r.steps,
