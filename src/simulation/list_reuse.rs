@@ -18,12 +18,27 @@
 //! max_j max(|a_i − a_j|, |e_i − e_j|) + margin ≤ R_i − support,
 //!
 //! bounded by the farthest corner, from a_i and e_i, of the boxes of the a
-//! and e of the 3 × 3 cells around i's build cell (both classes). Every
-//! particle must also stay within the skin of where it was sorted, since
-//! the point sampler reads the build's cells. Water that moves together
-//! keeps its lists; a wall beside fast water does not. Results stay the
-//! same bits for any thread count: the check is exact and order-free
-//! (maxima), and the lists are rebuilt from the same inputs.
+//! and e of the 3 × 3 cells around i's build cell (both classes). A
+//! particle j beyond those cells is in no list of i's, and was at least
+//! D_i apart, D_i being the distance from i's build position to the edge
+//! of the 3 × 3 cells (one cell side, support + skin, or more); for those
+//! in the 5 × 5 cells around, the same bound with the boxes of the 5 × 5
+//! cells must stay within D_i − support − margin. Every particle must also
+//! stay within the skin of where it was sorted, since the point sampler
+//! reads the build's cells; this also covers the particles beyond the
+//! 5 × 5 cells, two cell sides away. Water that moves together keeps its
+//! lists; a wall beside fast water does not. Results stay the same bits
+//! for any thread count: the check is exact and order-free (maxima), and
+//! the lists are rebuilt from the same inputs.
+//!
+//! Without the 5 × 5 bound (before 2026-12-18) the check let two particles
+//! from cells two apart close in by twice the skin's room, more than one
+//! cell side leaves: `lists_are_dropped_when_particles_from_two_cells_away_close_in`
+//! builds such a pair. In case D at H/Δx = 40 the bound drops the lists in
+//! 192 of the first 4 000 checks (to t = 2.37 s) that the 3 × 3 bound
+//! alone passed. A stricter bound (D_i taken as one cell side) dropped
+//! them in 1 293 of 4 779 over the whole run; a brute-force search at each
+//! of those found no pair within the support missing from the lists.
 //!
 //! The lists are rebuilt anyway when particles were added or removed, when
 //! inflow-buffer particles became fluid (the fluid come first in the sort),
@@ -74,6 +89,11 @@ pub(super) struct BuiltLists {
     pub cell: Vec<u32>,
     /// See `cell`.
     pub room2: Vec<f64>,
+    /// The room of the pairs beyond the 3 × 3 cells around the build cell,
+    /// (D_i − support − margin)², D_i being the distance from where i was
+    /// built to the edge of those cells (at least one cell side); infinite
+    /// for an outflow particle (no list).
+    pub ring2: Vec<f64>,
 }
 
 impl BuiltLists {
@@ -83,22 +103,34 @@ impl BuiltLists {
         let n = self.x.len();
         self.cell.resize(n, 0);
         self.room2.resize(n, 0.0);
+        self.ring2.resize(n, 0.0);
         let (x, z, r2, kind) = (&self.x, &self.z, &self.r2, &self.kind);
+        let side = grid.cell;
         pool.install(|| {
-            (self.cell.par_iter_mut(), self.room2.par_iter_mut())
+            (
+                self.cell.par_iter_mut(),
+                self.room2.par_iter_mut(),
+                self.ring2.par_iter_mut(),
+            )
                 .into_par_iter()
                 .enumerate()
-                .for_each(|(i, (c, room2))| {
+                .for_each(|(i, (c, room2, ring2))| {
                     let (ix, iz) = grid.cell_coords(x[i], z[i]);
                     *c = grid.cell_index(ix, iz) as u32;
+                    if kind[i] == Kind::Outflow {
+                        // No list.
+                        (*room2, *ring2) = (f64::INFINITY, f64::INFINITY);
+                        return;
+                    }
                     let room = r2[i].sqrt() - support - margin;
-                    *room2 = if kind[i] == Kind::Outflow {
-                        f64::INFINITY // no list
-                    } else if room >= 0.0 {
-                        room * room
-                    } else {
-                        -1.0
-                    };
+                    *room2 = if room >= 0.0 { room * room } else { -1.0 };
+                    // From i to the nearest side of its cell (zero for a
+                    // point clamped into the grid), then one cell on.
+                    let ox = x[i] - (grid.origin[0] + ix as f64 * side);
+                    let oz = z[i] - (grid.origin[1] + iz as f64 * side);
+                    let inner = ox.min(side - ox).min(oz).min(side - oz).max(0.0);
+                    let ring = side + inner - support - margin;
+                    *ring2 = ring * ring;
                 })
         });
     }
@@ -144,26 +176,35 @@ impl Simulation {
             std::array::from_fn(|k| m[k].max(q[k]))
         });
         let mut tmp = std::mem::take(&mut self.reuse_tmp);
-        cells::union_3x3(&mut boxes, g.nx, g.nz, &mut tmp, empty, |a, b| {
-            std::array::from_fn(|k| a[k].max(b[k]))
-        });
+        let union = |a: Boxes, b: &Boxes| std::array::from_fn(|k| a[k].max(b[k]));
+        cells::union_3x3(&mut boxes, g.nx, g.nz, &mut tmp, empty, union);
+        // The same over the 5 × 5 cells around (the 3 × 3 unions' 3 × 3).
+        let mut ring = std::mem::take(&mut self.reuse_ring);
+        ring.clear();
+        ring.extend_from_slice(&boxes);
+        cells::union_3x3(&mut ring, g.nx, g.nz, &mut tmp, empty, union);
         self.reuse_tmp = tmp;
         let margin = SKIN_MARGIN * self.dx;
         let own_room = self.skin - margin;
         let own2 = own_room * own_room;
-        let boxes_ref = &boxes;
+        let (boxes_ref, ring_ref) = (&boxes, &ring);
         let ok = self.pool.install(|| {
             (0..n).into_par_iter().all(|i| {
                 let [a, e] = disp(i);
                 // Every particle stays within the skin of where it was sorted
                 // (the point sampler reads the build's cells).
                 let own = (a[0] * a[0] + a[1] * a[1]).max(e[0] * e[0] + e[1] * e[1]);
-                // The farthest any particle around can have come closer.
-                let bx = &boxes_ref[b.cell[i] as usize];
-                let closer2 = farthest2(a, &bx[..4]).max(farthest2(e, &bx[4..]));
-                own <= own2 && closer2 <= b.room2[i]
+                let closer = |bx: &Boxes| farthest2(a, &bx[..4]).max(farthest2(e, &bx[4..]));
+                let c = b.cell[i] as usize;
+                // The farthest any particle of the 3 × 3 cells around can
+                // have come closer (the pairs the list may hold), and of
+                // the 5 × 5 (the pairs it cannot hold).
+                own <= own2
+                    && closer(&boxes_ref[c]) <= b.room2[i]
+                    && (b.ring2[i] == f64::INFINITY || closer(&ring_ref[c]) <= b.ring2[i])
             })
         });
+        self.reuse_ring = ring;
         self.reuse_boxes = boxes;
         ok
     }

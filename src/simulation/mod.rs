@@ -171,8 +171,10 @@ pub struct Simulation {
     /// Steps that kept the lists of an earlier one.
     list_reuses: u64,
     /// Scratch of [`Self::lists_cover`]: per cell, the boxes of the
-    /// displacements, and the union pass's.
+    /// displacements over the 3 × 3 and the 5 × 5 cells around, and the
+    /// union pass's.
     reuse_boxes: Vec<[f64; 8]>,
+    reuse_ring: Vec<[f64; 8]>,
     reuse_tmp: Vec<[f64; 8]>,
 }
 

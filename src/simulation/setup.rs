@@ -229,6 +229,7 @@ impl Simulation {
             built: Default::default(),
             list_reuses: 0,
             reuse_boxes: Vec::new(),
+            reuse_ring: Vec::new(),
             reuse_tmp: Vec::new(),
         };
         sim.record_history();

@@ -98,6 +98,62 @@ fn per_neighbourhood_lists_cover_the_support_through_the_step() {
     );
 }
 
+/// Two particles in cells two columns apart are never in each other's
+/// lists (they were farther apart than the cell side, which no list
+/// reaches). Moved towards each other by 0.2 Δx each, less than the room
+/// of lists built at their full reach (0.25 Δx) and the same displacement
+/// nobody else in their 3 × 3 cells has, they come within the support:
+/// the check must see it from the 5 × 5 cells around.
+#[test]
+fn lists_are_dropped_when_particles_from_two_cells_away_close_in() {
+    let mut s = Scene::builtin("tank").unwrap();
+    s.set_h_over_dx(20.0).unwrap();
+    let mut sim = Simulation::new(s).unwrap();
+    let (dx, support) = (sim.dx, sim.prm.kernel.support());
+    let cell = sim.grid.cell;
+    // A fluid particle i at rest near the middle, moved to just short of
+    // its cell's right side; j moved to the same height 3.35 Δx to its
+    // right, past the next cell's right side.
+    let n = sim.p.len();
+    let mid = |k: usize| sim.p.kind[k] == Kind::Fluid && (sim.p.z[k] - 0.25).abs() < 0.5 * dx;
+    let i = (0..n).filter(|&k| mid(k)).min_by(|&a, &b| {
+        let d = |k: usize| (sim.p.x[k] - 0.5).abs();
+        d(a).total_cmp(&d(b))
+    });
+    let i = i.unwrap();
+    let cell_left = |x: f64| sim.grid.origin[0] + ((x - sim.grid.origin[0]) / cell).floor() * cell;
+    let xi = cell_left(sim.p.x[i]) + 0.995 * cell;
+    let (zi, xj) = (sim.p.z[i], xi + 3.35 * dx);
+    let j = (0..n)
+        .find(|&k| k != i && mid(k) && (sim.p.x[k] - xj).abs() < 0.6 * dx)
+        .unwrap();
+    let (id_i, id_j) = (sim.p.id[i], sim.p.id[j]);
+    (sim.p.x[i], sim.p.x[j], sim.p.z[j]) = (xi, xj, zi);
+    assert!(xj - xi > cell && xj - xi - 0.4 * dx < support);
+    // Lists at their full reach: built with every particle moving, then
+    // the particles at rest again.
+    sim.p.u.iter_mut().for_each(|u| *u = 1.0);
+    sim.sort(Some(1.0)).unwrap();
+    sim.p.u.iter_mut().for_each(|u| *u = 0.0);
+    let find = |id| sim.p.id.iter().position(|&k| k == id).unwrap();
+    let (i, j) = (find(id_i), find(id_j));
+    let (gi, gj) = (
+        sim.grid.cell_coords(sim.p.x[i], 0.0).0,
+        sim.grid.cell_coords(sim.p.x[j], 0.0).0,
+    );
+    assert_eq!(gj, gi + 2);
+    assert!(sim.lists_cover(1e-6), "lists built for reuse");
+    let (lo, hi) = (i.min(j), i.max(j));
+    assert!(!sim.nbrs.of(lo).contains(&(hi as u32 | SYMMETRIC)));
+    sim.p.x[i] += 0.2 * dx;
+    sim.p.x[j] -= 0.2 * dx;
+    assert!((sim.p.x[j] - sim.p.x[i]) < support);
+    assert!(
+        !sim.lists_cover(1e-6),
+        "the pair is within the support but in no list"
+    );
+}
+
 /// A state saved while the lists may be kept restores to the same lists and
 /// the same decisions: case D (outflow buffer, fluid turning outflow
 /// between sorts), saved at five successive steps, each restored copy run
