@@ -19,26 +19,30 @@
 //!
 //! bounded by the farthest corner, from a_i and e_i, of the boxes of the a
 //! and e of the 3 × 3 cells around i's build cell (both classes). A
-//! particle j beyond those cells is in no list of i's, and was at least
-//! D_i apart, D_i being the distance from i's build position to the edge
-//! of the 3 × 3 cells (one cell side, support + skin, or more); for those
-//! in the 5 × 5 cells around, the same bound with the boxes of the 5 × 5
-//! cells must stay within D_i − support − margin. Every particle must also
-//! stay within the skin of where it was sorted, since the point sampler
-//! reads the build's cells; this also covers the particles beyond the
-//! 5 × 5 cells, two cell sides away. Water that moves together keeps its
-//! lists; a wall beside fast water does not. Results stay the same bits
-//! for any thread count: the check is exact and order-free (maxima), and
-//! the lists are rebuilt from the same inputs.
+//! particle j beyond those cells is in no list of i's. Within the 5 × 5
+//! cells around, it lies in the cells two away on at least one side of
+//! i's, so at the build it was farther from i along that axis than the gap
+//! G from i to those cells (one cell side, support + skin, plus i's
+//! distance from its own cell's side). The pair stays beyond the support
+//! while, along each axis, the displacements of the 5 × 5 cells (their
+//! boxes) close no gap by more than G − support − margin. Every particle
+//! must also stay within the skin of where it was sorted, since the point
+//! sampler reads the build's cells; this also covers the particles beyond
+//! the 5 × 5 cells, two cell sides away. Water that moves together keeps
+//! its lists; a wall beside fast water does not. Results stay the same
+//! bits for any thread count: the check is exact and order-free (maxima),
+//! and the lists are rebuilt from the same inputs.
 //!
 //! Without the 5 × 5 bound (before 2026-12-18) the check let two particles
 //! from cells two apart close in by twice the skin's room, more than one
 //! cell side leaves: `lists_are_dropped_when_particles_from_two_cells_away_close_in`
-//! builds such a pair. In case D at H/Δx = 40 the bound drops the lists in
-//! 192 of the first 4 000 checks (to t = 2.37 s) that the 3 × 3 bound
-//! alone passed. A stricter bound (D_i taken as one cell side) dropped
-//! them in 1 293 of 4 779 over the whole run; a brute-force search at each
-//! of those found no pair within the support missing from the lists.
+//! builds such a pair. In the whole run of case D at H/Δx = 40 the bound
+//! drops the lists in 7 of 4 500 checks that the 3 × 3 bound alone passed.
+//! A stricter, Euclidean form of it (the farthest corner of the 5 × 5
+//! boxes within one cell side less the support and margin) dropped them
+//! in 1 293 of 4 779; a brute-force search at each of those steps found no
+//! pair within the support missing from the lists, so the hole was not hit
+//! there.
 //!
 //! The lists are rebuilt anyway when particles were added or removed, when
 //! inflow-buffer particles became fluid (the fluid come first in the sort),
@@ -90,10 +94,10 @@ pub(super) struct BuiltLists {
     /// See `cell`.
     pub room2: Vec<f64>,
     /// The room of the pairs beyond the 3 × 3 cells around the build cell,
-    /// (D_i − support − margin)², D_i being the distance from where i was
-    /// built to the edge of those cells (at least one cell side); infinite
-    /// for an outflow particle (no list).
-    pub ring2: Vec<f64>,
+    /// one per side (−x, +x, −z, +z): the gap at the build between i and
+    /// the cells two away on that side (at least one cell side), less the
+    /// support and the margin; infinite for an outflow particle (no list).
+    pub ring: Vec<[f64; 4]>,
 }
 
 impl BuiltLists {
@@ -103,34 +107,34 @@ impl BuiltLists {
         let n = self.x.len();
         self.cell.resize(n, 0);
         self.room2.resize(n, 0.0);
-        self.ring2.resize(n, 0.0);
+        self.ring.resize(n, [0.0; 4]);
         let (x, z, r2, kind) = (&self.x, &self.z, &self.r2, &self.kind);
         let side = grid.cell;
         pool.install(|| {
             (
                 self.cell.par_iter_mut(),
                 self.room2.par_iter_mut(),
-                self.ring2.par_iter_mut(),
+                self.ring.par_iter_mut(),
             )
                 .into_par_iter()
                 .enumerate()
-                .for_each(|(i, (c, room2, ring2))| {
+                .for_each(|(i, (c, room2, ring))| {
                     let (ix, iz) = grid.cell_coords(x[i], z[i]);
                     *c = grid.cell_index(ix, iz) as u32;
                     if kind[i] == Kind::Outflow {
                         // No list.
-                        (*room2, *ring2) = (f64::INFINITY, f64::INFINITY);
+                        (*room2, *ring) = (f64::INFINITY, [f64::INFINITY; 4]);
                         return;
                     }
                     let room = r2[i].sqrt() - support - margin;
                     *room2 = if room >= 0.0 { room * room } else { -1.0 };
-                    // From i to the nearest side of its cell (zero for a
-                    // point clamped into the grid), then one cell on.
-                    let ox = x[i] - (grid.origin[0] + ix as f64 * side);
-                    let oz = z[i] - (grid.origin[1] + iz as f64 * side);
-                    let inner = ox.min(side - ox).min(oz).min(side - oz).max(0.0);
-                    let ring = side + inner - support - margin;
-                    *ring2 = ring * ring;
+                    // Where i lies in its cell (clamped into it: a point
+                    // clamped into the grid has no cells beyond it on that
+                    // side, and on the other its gap is only larger).
+                    let ox = (x[i] - (grid.origin[0] + ix as f64 * side)).clamp(0.0, side);
+                    let oz = (z[i] - (grid.origin[1] + iz as f64 * side)).clamp(0.0, side);
+                    let gap = |o: f64| side + o - support - margin;
+                    *ring = [gap(ox), gap(side - ox), gap(oz), gap(side - oz)];
                 })
         });
     }
@@ -197,11 +201,19 @@ impl Simulation {
                 let closer = |bx: &Boxes| farthest2(a, &bx[..4]).max(farthest2(e, &bx[4..]));
                 let c = b.cell[i] as usize;
                 // The farthest any particle of the 3 × 3 cells around can
-                // have come closer (the pairs the list may hold), and of
-                // the 5 × 5 (the pairs it cannot hold).
-                own <= own2
-                    && closer(&boxes_ref[c]) <= b.room2[i]
-                    && (b.ring2[i] == f64::INFINITY || closer(&ring_ref[c]) <= b.ring2[i])
+                // have come closer (the pairs the list may hold).
+                let listed = closer(&boxes_ref[c]) <= b.room2[i];
+                // A particle of the 5 × 5 cells beyond them lies in the
+                // cells two away on at least one side, and the gap on that
+                // side alone keeps it beyond the support: how far any of
+                // them can have closed it along that axis.
+                let (r, bx) = (&b.ring[i], &ring_ref[c]);
+                let beyond = r[0] == f64::INFINITY
+                    || (bx[1] - a[0]).max(bx[5] - e[0]) <= r[0]
+                        && (a[0] + bx[0]).max(e[0] + bx[4]) <= r[1]
+                        && (bx[3] - a[1]).max(bx[7] - e[1]) <= r[2]
+                        && (a[1] + bx[2]).max(e[1] + bx[6]) <= r[3];
+                own <= own2 && listed && beyond
             })
         });
         self.reuse_ring = ring;
