@@ -197,6 +197,36 @@ fn help_runs_nothing() {
     assert!(!dir.exists(), "a run was started");
 }
 
+/// `summary.json` counts the steps that built new neighbour lists: water
+/// at rest (the tank) keeps its first lists, falling water (case D, its
+/// nappe landing within the first 0.6 s) rebuilds them in most steps.
+#[test]
+fn the_summary_counts_the_list_builds() {
+    let builds = |args: &[&str], tag: &str| {
+        let dir = std::env::temp_dir().join(format!("weirsph-cli-{tag}-{}", std::process::id()));
+        let mut all = vec!["run"];
+        all.extend_from_slice(args);
+        all.extend_from_slice(&["--quiet", "--out", dir.to_str().unwrap()]);
+        let o = weirsph(&all);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+        let _ = std::fs::remove_dir_all(&dir);
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let get = |k: &str| v[k].as_u64().unwrap_or_else(|| panic!("{k} in {text}"));
+        (get("list_builds"), get("steps"))
+    };
+    let (b, steps) = builds(&["tank", "--h-over-dx", "10", "--t-end", "0.2"], "tank");
+    assert!(
+        b >= 1 && b * 10 <= steps,
+        "tank: {b} builds in {steps} steps"
+    );
+    let (b, steps) = builds(&["weir", "--h-over-dx", "10", "--t-end", "0.6"], "weir");
+    assert!(
+        b * 2 > steps && b < steps,
+        "weir: {b} builds in {steps} steps"
+    );
+}
+
 #[test]
 fn progress_into_a_pipe_is_plain_lines() {
     let dir = std::env::temp_dir().join(format!("weirsph-cli-progress-{}", std::process::id()));

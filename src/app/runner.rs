@@ -75,6 +75,9 @@ pub struct Summary {
     pub cfl: f64,
     /// Worker threads.
     pub threads: usize,
+    /// Steps that built new neighbour lists (the others kept an earlier
+    /// step's, as long as they provably held every pair within the support).
+    pub list_builds: u64,
     /// With `h_over_dx = "auto"`: the target and the H/Δx chosen for it (else null).
     pub auto_resolution: Option<weirsph::scene::auto_resolution::Choice>,
     /// Error message if the run stopped early (the summary is still written).
@@ -553,6 +556,7 @@ pub fn run(scene: Scene, opts: &RunOptions) -> Result<(Summary, Vec<Sample>)> {
         c0: sim.c0(),
         cfl: scene.scheme.cfl,
         threads: sim.threads(),
+        list_builds: sim.steps() - sim.list_reuses(),
         auto_resolution,
         error: error.as_ref().map(|e| e.to_string()),
         t_reached: sim.time(),
