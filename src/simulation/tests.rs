@@ -101,9 +101,9 @@ fn per_neighbourhood_lists_cover_the_support_through_the_step() {
 /// Two particles in cells two columns apart are never in each other's
 /// lists (they were farther apart than the cell side, which no list
 /// reaches). Moved towards each other by 0.2 Δx each, less than the room
-/// of lists built at their full reach (0.25 Δx) and the same displacement
-/// nobody else in their 3 × 3 cells has, they come within the support:
-/// the check must see it from the 5 × 5 cells around.
+/// of lists built at their full reach (0.25 Δx), by displacements no other
+/// particle in their 3 × 3 cells shares, they come within the support: the
+/// check must see it from the 5 × 5 cells around.
 #[test]
 fn lists_are_dropped_when_particles_from_two_cells_away_close_in() {
     let mut s = Scene::builtin("tank").unwrap();
@@ -151,6 +151,107 @@ fn lists_are_dropped_when_particles_from_two_cells_away_close_in() {
     assert!(
         !sim.lists_cover(1e-6),
         "the pair is within the support but in no list"
+    );
+}
+
+/// Whenever the check keeps the lists, they hold every pair within the
+/// support: lists built at their full reach in the tank (its lattice
+/// jittered by up to ±0.3 Δx), then the fluid displaced by random waves in
+/// x and z (amplitude up to 0.3 Δx, the skin; wavelength 1 to 6 cell
+/// sides), or along one axis by steps of a, 0, −a, 0 from cell column to
+/// column (row to row; a from 0.15 to 0.25 Δx). Each state the check keeps
+/// is compared with brute force, 300 of them. Without the 3 × 3 bound the
+/// test fails at the 57th state; the pairs from two cells away, which
+/// these states do not bring within the support, are the test above's.
+#[test]
+fn kept_lists_hold_every_pair_under_random_displacements() {
+    let mut s = Scene::builtin("tank").unwrap();
+    s.set_h_over_dx(20.0).unwrap();
+    let mut sim = Simulation::new(s).unwrap();
+    let mut seed = 20261218u64;
+    let mut rnd = move || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    // The lattice jittered by up to ±0.3 Δx (on a regular lattice two
+    // particles from cells two apart are at least 4 Δx apart along the axis).
+    let dx = sim.dx;
+    for i in 0..sim.p.len() {
+        if sim.p.kind[i] == Kind::Fluid {
+            sim.p.x[i] += 0.6 * dx * (rnd() - 0.5);
+            sim.p.z[i] += 0.6 * dx * (rnd() - 0.5);
+        }
+    }
+    sim.p.u.iter_mut().for_each(|u| *u = 1.0);
+    sim.sort(Some(1.0)).unwrap();
+    sim.p.u.iter_mut().for_each(|u| *u = 0.0);
+    let (x0, z0) = (sim.p.x.clone(), sim.p.z.clone());
+    let (cell, support2) = (sim.grid.cell, sim.prm.kernel.support2);
+    let origin = sim.grid.origin;
+    let kind = sim.p.kind.clone();
+    let n = x0.len();
+    type Shift = Box<dyn Fn(f64) -> f64>;
+    let (mut kept, mut trials) = (0, 0);
+    while trials < 5000 && kept < 300 {
+        trials += 1;
+        let wave = |rnd: &mut dyn FnMut() -> f64| -> Shift {
+            let amp = 0.3 * dx * rnd();
+            let k = std::f64::consts::TAU / (cell * (1.0 + 5.0 * rnd()));
+            let phase = std::f64::consts::TAU * rnd();
+            Box::new(move |s: f64| amp * (k * s + phase).sin())
+        };
+        let (wx, wz): (Shift, Shift) = if rnd() < 0.4 {
+            (wave(&mut rnd), wave(&mut rnd))
+        } else {
+            let a = 0.25 * dx * (0.6 + 0.4 * rnd());
+            let (o, turn) = (if rnd() < 0.5 { 0 } else { 1 }, (4.0 * rnd()) as usize);
+            let steps = move |s: f64| {
+                let k = (((s - origin[o]) / cell).max(0.0) as usize + turn) % 4;
+                [a, 0.0, -a, 0.0][k]
+            };
+            let still: Shift = Box::new(|_| 0.0);
+            if o == 0 {
+                (Box::new(steps), still)
+            } else {
+                (still, Box::new(steps))
+            }
+        };
+        for i in 0..n {
+            if kind[i] != Kind::Fluid {
+                continue; // the walls stay put
+            }
+            sim.p.x[i] = x0[i] + wx(x0[i]);
+            sim.p.z[i] = z0[i] + wz(z0[i]);
+        }
+        if !sim.lists_cover(1e-9) {
+            continue;
+        }
+        kept += 1;
+        let p = &sim.p;
+        for i in 0..n {
+            for j in 0..n {
+                let d2 = (p.x[i] - p.x[j]).powi(2) + (p.z[i] - p.z[j]).powi(2);
+                let (fi, fj) = (kind[i] == Kind::Fluid, kind[j] == Kind::Fluid);
+                if i == j || d2 >= support2 || !(fi || fj) || (fi && fj && j < i) {
+                    continue;
+                }
+                let listed = if fi && fj {
+                    sim.nbrs.of(i).contains(&(j as u32 | SYMMETRIC))
+                } else {
+                    sim.nbrs.of(i).contains(&(j as u32))
+                };
+                assert!(
+                    listed,
+                    "trial {trials}: {j} within the support of {i}, not in its list"
+                );
+            }
+        }
+    }
+    assert!(
+        kept >= 10,
+        "the lists were kept in {kept} of {trials} trials"
     );
 }
 
