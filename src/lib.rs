@@ -27,6 +27,8 @@ pub mod io;
 pub mod scene;
 pub mod simulation;
 pub mod sph;
+#[cfg(test)]
+mod test_util;
 
 pub use error::{Error, Instability, Result};
 pub use scene::Scene;

@@ -98,6 +98,15 @@ fn per_neighbourhood_lists_cover_the_support_through_the_step() {
     );
 }
 
+/// Sorts and builds lists that may be kept, each at its full reach
+/// (support + skin): built with every particle moving at 1 m/s, then the
+/// particles at rest again.
+fn lists_at_full_reach(sim: &mut Simulation) {
+    sim.p.u.iter_mut().for_each(|u| *u = 1.0);
+    sim.sort(Some(1.0)).unwrap();
+    sim.p.u.iter_mut().for_each(|u| *u = 0.0);
+}
+
 /// Two particles in cells two columns apart are never in each other's
 /// lists (they were farther apart than the cell side, which no list
 /// reaches). Moved towards each other by 0.2 Δx each, less than the room
@@ -130,11 +139,7 @@ fn lists_are_dropped_when_particles_from_two_cells_away_close_in() {
     let (id_i, id_j) = (sim.p.id[i], sim.p.id[j]);
     (sim.p.x[i], sim.p.x[j], sim.p.z[j]) = (xi, xj, zi);
     assert!(xj - xi > cell && xj - xi - 0.4 * dx < support);
-    // Lists at their full reach: built with every particle moving, then
-    // the particles at rest again.
-    sim.p.u.iter_mut().for_each(|u| *u = 1.0);
-    sim.sort(Some(1.0)).unwrap();
-    sim.p.u.iter_mut().for_each(|u| *u = 0.0);
+    lists_at_full_reach(&mut sim);
     let find = |id| sim.p.id.iter().position(|&k| k == id).unwrap();
     let (i, j) = (find(id_i), find(id_j));
     let (gi, gj) = (
@@ -168,13 +173,7 @@ fn kept_lists_hold_every_pair_under_random_displacements() {
     let mut s = Scene::builtin("tank").unwrap();
     s.set_h_over_dx(20.0).unwrap();
     let mut sim = Simulation::new(s).unwrap();
-    let mut seed = 20261218u64;
-    let mut rnd = move || {
-        seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (seed >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut rnd = crate::test_util::lcg(20261218);
     // The lattice jittered by up to ±0.3 Δx (on a regular lattice two
     // particles from cells two apart are at least 4 Δx apart along the axis).
     let dx = sim.dx;
@@ -184,9 +183,7 @@ fn kept_lists_hold_every_pair_under_random_displacements() {
             sim.p.z[i] += 0.6 * dx * (rnd() - 0.5);
         }
     }
-    sim.p.u.iter_mut().for_each(|u| *u = 1.0);
-    sim.sort(Some(1.0)).unwrap();
-    sim.p.u.iter_mut().for_each(|u| *u = 0.0);
+    lists_at_full_reach(&mut sim);
     let (x0, z0) = (sim.p.x.clone(), sim.p.z.clone());
     let (cell, support2) = (sim.grid.cell, sim.prm.kernel.support2);
     let origin = sim.grid.origin;

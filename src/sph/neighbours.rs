@@ -192,18 +192,7 @@ impl CellGrid {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// Pseudo-random numbers in [0, 1) from a linear congruential
-    /// generator (deterministic).
-    fn lcg(seed: u64) -> impl FnMut() -> f64 {
-        let mut s = seed;
-        move || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        }
-    }
+    use crate::test_util::lcg;
 
     /// The lists hold every pair within each particle's radius once: a
     /// pair of fluid particles in the list of the first (flagged
