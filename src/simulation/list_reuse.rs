@@ -181,12 +181,13 @@ impl Simulation {
         });
         let mut tmp = std::mem::take(&mut self.reuse_tmp);
         let union = |a: Boxes, b: &Boxes| std::array::from_fn(|k| a[k].max(b[k]));
-        cells::union_3x3(&mut boxes, g.nx, g.nz, &mut tmp, empty, union);
+        let dims = [g.nx, g.nz];
+        cells::union_3x3(&self.pool, &mut boxes, dims, &mut tmp, empty, union);
         // The same over the 5 × 5 cells around (the 3 × 3 unions' 3 × 3).
         let mut ring = std::mem::take(&mut self.reuse_ring);
         ring.clear();
         ring.extend_from_slice(&boxes);
-        cells::union_3x3(&mut ring, g.nx, g.nz, &mut tmp, empty, union);
+        cells::union_3x3(&self.pool, &mut ring, dims, &mut tmp, empty, union);
         self.reuse_tmp = tmp;
         let margin = SKIN_MARGIN * self.dx;
         let own_room = self.skin - margin;

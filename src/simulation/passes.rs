@@ -52,7 +52,10 @@ impl Simulation {
         if reach.is_some() {
             cells::reduce(&self.pool, g, &mut cell_speed, 0.0, |m, j| m.max(speed(j)));
             let tmp = &mut self.scratch_cells;
-            cells::union_3x3(&mut cell_speed, g.nx, g.nz, tmp, 0.0, |a, b| a.max(*b));
+            let dims = [g.nx, g.nz];
+            cells::union_3x3(&self.pool, &mut cell_speed, dims, tmp, 0.0, |a, b| {
+                a.max(*b)
+            });
         }
         let radius2 = |i: usize| match reach {
             None => full * full,
@@ -168,7 +171,9 @@ impl Simulation {
     ///
     /// [`CellGrid::fluid_count`]: crate::sph::neighbours::CellGrid::fluid_count
     fn pack_pass(&mut self, first: usize) {
-        let len = chunk_len(self.p.len() - first);
+        // Finer chunks than the other passes': a wall particle beside the
+        // fluid costs its list, one beyond the fluid's reach nothing.
+        let len = (self.p.len() - first).div_ceil(64).clamp(32, 512);
         let eos = self.eos;
         let prm = self.prm;
         let inflow_top = self
@@ -273,8 +278,12 @@ impl Simulation {
         }
         // One job per column: the fluid may fill a few columns only (a dam
         // break's first quarter), which rayon's halving of the task list
-        // would leave on one thread (measured: 1.27× on 2 threads). Each
-        // job has a buffer of its own, kept from pass to pass.
+        // would leave on one thread (measured: 1.27× on 2 threads). The
+        // columns with the most fluid go first, so that the last jobs, which
+        // one thread may run while the others wait, are short ones (the
+        // order of the jobs changes no bit). Each job has a buffer of its
+        // own, kept from pass to pass.
+        tasks.sort_by_key(|([a, b, _], _, _)| std::cmp::Reverse(b - a));
         let bufs = &mut self.column_bufs;
         if bufs.len() < tasks.len() {
             bufs.resize_with(tasks.len(), Vec::new);
