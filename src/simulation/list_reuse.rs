@@ -98,7 +98,16 @@ pub(super) struct BuiltLists {
     /// the cells two away on that side (at least one cell side), less the
     /// support and the margin; infinite for an outflow particle (no list).
     pub ring: Vec<[f64; 4]>,
+    /// The least of `room2` over the particles, and of each side's `ring`:
+    /// [`Simulation::lists_cover`]'s quick test compares the largest
+    /// motion with them.
+    pub least: [f64; 5],
 }
+
+/// The largest displacement since the build, and the largest velocity,
+/// per axis, over every particle: |a_x|, |a_z|, |u_x|, |u_z| (infinite for
+/// a value that is not a number).
+pub(super) type Motion = [f64; 4];
 
 impl BuiltLists {
     /// Fills `cell` and `room2` from the record (the same bits in the run
@@ -110,7 +119,7 @@ impl BuiltLists {
         self.ring.resize(n, [0.0; 4]);
         let (x, z, r2, kind) = (&self.x, &self.z, &self.r2, &self.kind);
         let side = grid.cell;
-        pool.install(|| {
+        self.least = pool.install(|| {
             (
                 self.cell.par_iter_mut(),
                 self.room2.par_iter_mut(),
@@ -118,13 +127,13 @@ impl BuiltLists {
             )
                 .into_par_iter()
                 .enumerate()
-                .for_each(|(i, (c, room2, ring))| {
+                .map(|(i, (c, room2, ring))| {
                     let (ix, iz) = grid.cell_coords(x[i], z[i]);
                     *c = grid.cell_index(ix, iz) as u32;
                     if kind[i] == Kind::Outflow {
                         // No list.
                         (*room2, *ring) = (f64::INFINITY, [f64::INFINITY; 4]);
-                        return;
+                        return [f64::INFINITY; 5];
                     }
                     let room = r2[i].sqrt() - support - margin;
                     *room2 = if room >= 0.0 { room * room } else { -1.0 };
@@ -135,7 +144,12 @@ impl BuiltLists {
                     let oz = (z[i] - (grid.origin[1] + iz as f64 * side)).clamp(0.0, side);
                     let gap = |o: f64| side + o - support - margin;
                     *ring = [gap(ox), gap(side - ox), gap(oz), gap(side - oz)];
+                    [*room2, ring[0], ring[1], ring[2], ring[3]]
                 })
+                .reduce(
+                    || [f64::INFINITY; 5],
+                    |a, b| std::array::from_fn(|k| a[k].min(b[k])),
+                )
         });
     }
 }
@@ -154,14 +168,90 @@ fn farthest2(p: [f64; 2], b: &[f64]) -> f64 {
 }
 
 impl Simulation {
+    /// The largest motion since the build ([`Motion`]; zeros unless the
+    /// lists may be kept) and the largest squared speed of the fluid, in one
+    /// parallel pass.
+    pub(super) fn motion_and_speed(&self) -> (Motion, f64) {
+        let (p, b) = (&self.p, &self.built);
+        let since_build = b.reusable && b.x.len() == p.len();
+        let magnitude = |v: f64| if v.is_nan() { f64::INFINITY } else { v.abs() };
+        self.pool.install(|| {
+            (0..p.len())
+                .into_par_iter()
+                .with_min_len(1024)
+                .map(|i| {
+                    let (u, w) = (p.u[i], p.w[i]);
+                    let speed2 = if p.kind[i] == Kind::Fluid {
+                        u * u + w * w
+                    } else {
+                        0.0
+                    };
+                    let m = if since_build {
+                        let a = [p.x[i] - b.x[i], p.z[i] - b.z[i]];
+                        [a[0], a[1], u, w].map(magnitude)
+                    } else {
+                        [0.0; 4]
+                    };
+                    (m, speed2)
+                })
+                .reduce(
+                    || ([0.0; 4], 0.0),
+                    |(a, s), (b, t)| (std::array::from_fn(|k| a[k].max(b[k])), s.max(t)),
+                )
+        })
+    }
+
     /// Whether the current lists hold every pair within the support through
-    /// a step of at most `t` (see the module's text).
-    pub(super) fn lists_cover(&mut self, t: f64) -> bool {
-        let n = self.p.len();
+    /// a step of at most `t` (see the module's text), given the largest
+    /// `motion` since the build ([`Self::motion_and_speed`]).
+    ///
+    /// First a quick test, sufficient for the exact one: with D_x, D_z the
+    /// largest |a| and |e| along each axis over all particles (|e_x| ≤
+    /// |a_x| + t |u_x|), no pair has closed in by more than 2 D_x along x
+    /// (2 D_z along z), nor by more than 2 |D| in all, and no particle has
+    /// moved by more than |D|. If that leaves every list its room, and
+    /// every gap to the cells two away, with a factor 1 + 1e-9 over the
+    /// rounding, the lists hold. Water at rest (the tank) passes it and is
+    /// spared the cell boxes; moving water takes the exact test, as before.
+    /// Whenever the quick test passes, the exact one does too
+    /// (`the_quick_list_check_keeps_lists_only_where_the_exact_one_does`),
+    /// so the bits do not change.
+    pub(super) fn lists_cover(&mut self, t: f64, motion: Motion) -> bool {
+        self.lists_cover_quickly(t, motion) || self.lists_cover_exactly(t)
+    }
+
+    /// Whether the lists may be kept at all: built for stepping, with
+    /// nothing added, removed or turned fluid since.
+    fn lists_kept(&self, t: f64) -> bool {
         let b = &self.built;
-        if self.stale || !b.reusable || b.x.len() != n || !t.is_finite() {
+        !self.stale && b.reusable && b.x.len() == self.p.len() && t.is_finite()
+    }
+
+    /// The quick test of [`Self::lists_cover`].
+    pub(super) fn lists_cover_quickly(&self, t: f64, motion: Motion) -> bool {
+        if !self.lists_kept(t) {
             return false;
         }
+        let own_room = self.skin - SKIN_MARGIN * self.dx;
+        let [ax, az, ux, uz] = motion;
+        let slack = 1.0 + 1e-9;
+        let (dx, dz) = ((ax + t * ux) * slack, (az + t * uz) * slack);
+        let d2 = dx * dx + dz * dz;
+        let [room2, gx0, gx1, gz0, gz1] = self.built.least;
+        4.0 * d2 <= room2
+            && 2.0 * dx <= gx0.min(gx1)
+            && 2.0 * dz <= gz0.min(gz1)
+            && d2 <= own_room * own_room
+    }
+
+    /// The exact test of [`Self::lists_cover`], particle by particle.
+    pub(super) fn lists_cover_exactly(&mut self, t: f64) -> bool {
+        if !self.lists_kept(t) {
+            return false;
+        }
+        let n = self.p.len();
+        let b = &self.built;
+
         let p = &self.p;
         // Each particle's displacement since the build, now (a) and at the
         // step's end at its present velocity (e).

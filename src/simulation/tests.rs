@@ -147,14 +147,17 @@ fn lists_are_dropped_when_particles_from_two_cells_away_close_in() {
         sim.grid.cell_coords(sim.p.x[j], 0.0).0,
     );
     assert_eq!(gj, gi + 2);
-    assert!(sim.lists_cover(1e-6), "lists built for reuse");
+    assert!(
+        sim.lists_cover(1e-6, sim.motion_and_speed().0),
+        "lists built for reuse"
+    );
     let (lo, hi) = (i.min(j), i.max(j));
     assert!(!sim.nbrs.of(lo).contains(&(hi as u32 | SYMMETRIC)));
     sim.p.x[i] += 0.2 * dx;
     sim.p.x[j] -= 0.2 * dx;
     assert!((sim.p.x[j] - sim.p.x[i]) < support);
     assert!(
-        !sim.lists_cover(1e-6),
+        !sim.lists_cover(1e-6, sim.motion_and_speed().0),
         "the pair is within the support but in no list"
     );
 }
@@ -222,7 +225,10 @@ fn kept_lists_hold_every_pair_under_random_displacements() {
             sim.p.x[i] = x0[i] + wx(x0[i]);
             sim.p.z[i] = z0[i] + wz(z0[i]);
         }
-        if !sim.lists_cover(1e-9) {
+        let quick = sim.lists_cover_quickly(1e-9, sim.motion_and_speed().0);
+        let exact = sim.lists_cover_exactly(1e-9);
+        assert!(exact || !quick, "the quick check alone kept the lists");
+        if !exact {
             continue;
         }
         kept += 1;
@@ -355,4 +361,30 @@ fn parallel_crossings_add_as_the_serial_count() {
         }
     }
     assert!(seen.iter().all(|&s| s), "every gauge crossed: {seen:?}");
+}
+
+/// The quick list check is sufficient for the exact one: over still water
+/// (the tank, where it keeps the lists in most steps) and case D (where
+/// the water moves too fast for it), in every step in which it passes, the
+/// exact check, particle by particle, passes too, for twice the step's dt.
+#[test]
+fn the_quick_list_check_keeps_lists_only_where_the_exact_one_does() {
+    for (scene, t_end, least_quick) in [(coarse_tank(), 0.1, 0.8), (coarse_weir(), 0.3, 0.0)] {
+        let mut sim = Simulation::new(scene).unwrap();
+        let (mut quick, mut steps) = (0, 0);
+        while sim.time() < t_end {
+            sim.step_until(t_end).unwrap();
+            steps += 1;
+            let t = 2.0 * sim.last.dt;
+            let (motion, _) = sim.motion_and_speed();
+            if sim.lists_cover_quickly(t, motion) {
+                quick += 1;
+                assert!(sim.lists_cover_exactly(t), "step {steps}: quick alone");
+            }
+        }
+        assert!(
+            quick as f64 >= least_quick * steps as f64,
+            "quick check passed in {quick} of {steps} steps"
+        );
+    }
 }
