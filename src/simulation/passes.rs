@@ -278,12 +278,10 @@ impl Simulation {
         }
         // One job per column: the fluid may fill a few columns only (a dam
         // break's first quarter), which rayon's halving of the task list
-        // would leave on one thread (measured: 1.27× on 2 threads). The
-        // columns with the most fluid go first, so that the last jobs, which
-        // one thread may run while the others wait, are short ones (the
-        // order of the jobs changes no bit). Each job has a buffer of its
-        // own, kept from pass to pass.
-        tasks.sort_by_key(|([a, b, _], _, _)| std::cmp::Reverse(b - a));
+        // would leave on one thread (measured: 1.27× on 2 threads). Each
+        // job has a buffer of its own, kept from pass to pass. (Jobs in
+        // order of their fluid, most first, were 7 % slower at H/Δx 20 on
+        // 2 threads: consecutive columns share their particles in cache.)
         let bufs = &mut self.column_bufs;
         if bufs.len() < tasks.len() {
             bufs.resize_with(tasks.len(), Vec::new);
