@@ -169,41 +169,25 @@ fn farthest2(p: [f64; 2], b: &[f64]) -> f64 {
 
 impl Simulation {
     /// The largest motion since the build ([`Motion`]; zeros unless the
-    /// lists may be kept) and the largest squared speed of the fluid, in one
-    /// parallel pass.
-    pub(super) fn motion_and_speed(&self) -> (Motion, f64) {
+    /// lists may be kept), in one parallel pass.
+    pub(super) fn motion_since_build(&self) -> Motion {
         let (p, b) = (&self.p, &self.built);
-        let since_build = b.reusable && b.x.len() == p.len();
+        if !(b.reusable && b.x.len() == p.len()) {
+            return [0.0; 4];
+        }
         let magnitude = |v: f64| if v.is_nan() { f64::INFINITY } else { v.abs() };
         self.pool.install(|| {
             (0..p.len())
                 .into_par_iter()
                 .with_min_len(1024)
-                .map(|i| {
-                    let (u, w) = (p.u[i], p.w[i]);
-                    let speed2 = if p.kind[i] == Kind::Fluid {
-                        u * u + w * w
-                    } else {
-                        0.0
-                    };
-                    let m = if since_build {
-                        let a = [p.x[i] - b.x[i], p.z[i] - b.z[i]];
-                        [a[0], a[1], u, w].map(magnitude)
-                    } else {
-                        [0.0; 4]
-                    };
-                    (m, speed2)
-                })
-                .reduce(
-                    || ([0.0; 4], 0.0),
-                    |(a, s), (b, t)| (std::array::from_fn(|k| a[k].max(b[k])), s.max(t)),
-                )
+                .map(|i| [p.x[i] - b.x[i], p.z[i] - b.z[i], p.u[i], p.w[i]].map(magnitude))
+                .reduce(|| [0.0; 4], |a, b| std::array::from_fn(|k| a[k].max(b[k])))
         })
     }
 
     /// Whether the current lists hold every pair within the support through
-    /// a step of at most `t` (see the module's text), given the largest
-    /// `motion` since the build ([`Self::motion_and_speed`]).
+    /// a step of at most `t` (see the module's text), given the fluid's
+    /// largest speed `umax`.
     ///
     /// First a quick test, sufficient for the exact one: with D_x, D_z the
     /// largest |a| and |e| along each axis over all particles (|e_x| ≤
@@ -212,12 +196,16 @@ impl Simulation {
     /// moved by more than |D|. If that leaves every list its room, and
     /// every gap to the cells two away, with a factor 1 + 1e-9 over the
     /// rounding, the lists hold. Water at rest (the tank) passes it and is
-    /// spared the cell boxes; moving water takes the exact test, as before.
+    /// spared the cell boxes; moving water takes the exact test, as before,
+    /// and where the fluid's speed alone rules the quick test out (D ≥ t
+    /// umax), the motion is not even gathered.
     /// Whenever the quick test passes, the exact one does too
     /// (`the_quick_list_check_keeps_lists_only_where_the_exact_one_does`),
     /// so the bits do not change.
-    pub(super) fn lists_cover(&mut self, t: f64, motion: Motion) -> bool {
-        self.lists_cover_quickly(t, motion) || self.lists_cover_exactly(t)
+    pub(super) fn lists_cover(&mut self, t: f64, umax: f64) -> bool {
+        let hopeful = self.lists_kept(t) && 4.0 * (t * umax).powi(2) <= self.built.least[0];
+        hopeful && self.lists_cover_quickly(t, self.motion_since_build())
+            || self.lists_cover_exactly(t)
     }
 
     /// Whether the lists may be kept at all: built for stepping, with

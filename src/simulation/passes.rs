@@ -465,8 +465,16 @@ impl Simulation {
         }
         let n = self.p.len();
         let s = &self.scene.scheme;
-        let (motion, umax2) = self.motion_and_speed();
-        let umax = umax2.sqrt();
+        let umax = {
+            let p = &self.p;
+            (0..n)
+                .into_par_iter()
+                .with_min_len(1024)
+                .filter(|&i| p.kind[i] == Kind::Fluid)
+                .map(|i| p.u[i] * p.u[i] + p.w[i] * p.w[i])
+                .reduce(|| 0.0, f64::max)
+                .sqrt()
+        };
         let dt_cfl = s.cfl * self.dx / (self.eos.c0 + umax);
         // The neighbour lists' skin must cover the relative motion of two
         // particles within the step (≤ 2 max|u| dt), beside the margin.
@@ -479,7 +487,7 @@ impl Simulation {
         // The lists of an earlier step are kept while they hold every pair
         // within the support through this one; new ones are built for
         // [`LIST_STEPS`] steps.
-        if self.lists_cover(dt_cfl.min(dt_skin).min(remaining), motion) {
+        if self.lists_cover(dt_cfl.min(dt_skin).min(remaining), umax) {
             self.list_reuses += 1;
         } else {
             self.sort(Some(LIST_STEPS * dt_cfl.min(dt_skin)))?;

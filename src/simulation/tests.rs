@@ -147,17 +147,14 @@ fn lists_are_dropped_when_particles_from_two_cells_away_close_in() {
         sim.grid.cell_coords(sim.p.x[j], 0.0).0,
     );
     assert_eq!(gj, gi + 2);
-    assert!(
-        sim.lists_cover(1e-6, sim.motion_and_speed().0),
-        "lists built for reuse"
-    );
+    assert!(sim.lists_cover(1e-6, 0.0), "lists built for reuse");
     let (lo, hi) = (i.min(j), i.max(j));
     assert!(!sim.nbrs.of(lo).contains(&(hi as u32 | SYMMETRIC)));
     sim.p.x[i] += 0.2 * dx;
     sim.p.x[j] -= 0.2 * dx;
     assert!((sim.p.x[j] - sim.p.x[i]) < support);
     assert!(
-        !sim.lists_cover(1e-6, sim.motion_and_speed().0),
+        !sim.lists_cover(1e-6, 0.0),
         "the pair is within the support but in no list"
     );
 }
@@ -225,7 +222,7 @@ fn kept_lists_hold_every_pair_under_random_displacements() {
             sim.p.x[i] = x0[i] + wx(x0[i]);
             sim.p.z[i] = z0[i] + wz(z0[i]);
         }
-        let quick = sim.lists_cover_quickly(1e-9, sim.motion_and_speed().0);
+        let quick = sim.lists_cover_quickly(1e-9, sim.motion_since_build());
         let exact = sim.lists_cover_exactly(1e-9);
         assert!(exact || !quick, "the quick check alone kept the lists");
         if !exact {
@@ -376,7 +373,7 @@ fn the_quick_list_check_keeps_lists_only_where_the_exact_one_does() {
             sim.step_until(t_end).unwrap();
             steps += 1;
             let t = 2.0 * sim.last.dt;
-            let (motion, _) = sim.motion_and_speed();
+            let motion = sim.motion_since_build();
             if sim.lists_cover_quickly(t, motion) {
                 quick += 1;
                 assert!(sim.lists_cover_exactly(t), "step {steps}: quick alone");
