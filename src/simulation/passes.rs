@@ -171,9 +171,7 @@ impl Simulation {
     ///
     /// [`CellGrid::fluid_count`]: crate::sph::neighbours::CellGrid::fluid_count
     fn pack_pass(&mut self, first: usize) {
-        // Finer chunks than the other passes': a wall particle beside the
-        // fluid costs its list, one beyond the fluid's reach nothing.
-        let len = (self.p.len() - first).div_ceil(64).clamp(32, 512);
+        let len = chunk_len(self.p.len() - first);
         let eos = self.eos;
         let prm = self.prm;
         let inflow_top = self
