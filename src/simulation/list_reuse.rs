@@ -110,8 +110,9 @@ pub(super) struct BuiltLists {
 pub(super) type Motion = [f64; 4];
 
 impl BuiltLists {
-    /// Fills `cell` and `room2` from the record (the same bits in the run
-    /// that built the lists and in one restored from its state).
+    /// Fills `cell`, `room2`, `ring` and `least` from the record (the same
+    /// bits in the run that built the lists and in one restored from its
+    /// state).
     fn derive(&mut self, pool: &rayon::ThreadPool, grid: &CellGrid, support: f64, margin: f64) {
         let n = self.x.len();
         self.cell.resize(n, 0);
@@ -239,7 +240,6 @@ impl Simulation {
         }
         let n = self.p.len();
         let b = &self.built;
-
         let p = &self.p;
         // Each particle's displacement since the build, now (a) and at the
         // step's end at its present velocity (e).
