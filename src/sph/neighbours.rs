@@ -253,6 +253,69 @@ mod tests {
         }
     }
 
+    /// A cluster of more particles than a list holds: the build reports
+    /// the first particle whose list overflowed, and every list keeps its
+    /// first `MAX_NEIGHBOURS − 1` entries, in order, padded as usual.
+    #[test]
+    fn overflowing_lists_are_reported_and_truncated_in_order() {
+        let mut rnd = lcg(4242);
+        // 150 fluid particles and 50 walls within a square of side 0.01,
+        // then a fluid particle far away.
+        let n = 201;
+        let mut x: Vec<f64> = (0..n - 1).map(|_| 0.5 + 0.01 * rnd()).collect();
+        let mut z: Vec<f64> = (0..n - 1).map(|_| 0.5 + 0.01 * rnd()).collect();
+        x.push(0.05);
+        z.push(0.05);
+        let kind: Vec<Kind> = (0..n)
+            .map(|k| {
+                if k % 4 == 3 && k < n - 1 {
+                    Kind::Wall
+                } else {
+                    Kind::Fluid
+                }
+            })
+            .collect();
+        let cell = 0.05;
+        let mut g = CellGrid::new([0.0, 1.0], [0.0, 1.0], cell);
+        let mut order = Vec::new();
+        g.sort(&x, &z, &kind, &mut order);
+        let [x, z]: [Vec<f64>; 2] = [&x, &z].map(|v| order.iter().map(|&k| v[k]).collect());
+        let kind: Vec<Kind> = order.iter().map(|&k| kind[k]).collect();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let mut nb = NeighbourList::default();
+        let over = nb.build(&pool, &g, &x, &z, &kind, |_| cell * cell);
+        let lone = (0..n).find(|&i| x[i] < 0.1).unwrap();
+        let first_clustered = (0..n).find(|&i| i != lone).unwrap();
+        assert_eq!(over, Some(first_clustered));
+        for i in 0..n {
+            let (list, _) = nb.padded(i);
+            let (count, shared) = nb.sizes(i);
+            let fluid = (0..n).filter(|&j| j > i && j != lone && kind[j] == Kind::Fluid);
+            let rest = (0..n).filter(|&j| j != i && kind[j] != Kind::Fluid);
+            let want: Vec<u32> = match kind[i] {
+                _ if i == lone => vec![],
+                Kind::Fluid => fluid
+                    .map(|j| j as u32 | SYMMETRIC)
+                    .chain(rest.map(|j| j as u32))
+                    .take(MAX_NEIGHBOURS - 1)
+                    .collect(),
+                _ => (0..n)
+                    .filter(|&j| j != lone && kind[j] == Kind::Fluid)
+                    .map(|j| j as u32)
+                    .take(MAX_NEIGHBOURS - 1)
+                    .collect(),
+            };
+            assert_eq!(&list[..count], &want[..], "particle {i}");
+            assert!(list[count..].iter().all(|&e| e as usize == i));
+            assert_eq!(list.len() % LIST_PAD, 0);
+            let flagged = want.iter().filter(|&&e| e & SYMMETRIC != 0).count();
+            assert_eq!(shared, flagged.min(MAX_NEIGHBOURS - 1), "particle {i}");
+        }
+    }
+
     #[test]
     fn matches_brute_force() {
         // Pseudo-random points (LCG, deterministic), one in three not fluid.
@@ -376,7 +439,7 @@ fn build_chunk(
     } = lists;
     let base = first / BUILD_CHUNK * BUILD_CHUNK * MAX_NEIGHBOURS;
     let mut over = None;
-    let mut list = [0u32; MAX_NEIGHBOURS];
+    let mut list = [0u32; LIST_BUF];
     let mut at = 0;
     for (k, ((count, start), sh)) in count
         .iter_mut()
@@ -386,7 +449,7 @@ fn build_chunk(
     {
         let i = first + k;
         let (xi, zi, r2max) = (x[i], z[i], radius2(i));
-        let scan = |list: &mut [u32; MAX_NEIGHBOURS], m, ranges, flag| {
+        let scan = |list: &mut [u32; LIST_BUF], m, ranges, flag| {
             scan_ranges(list, m, ranges, flag, [x, z], [xi, zi], r2max)
         };
         let (mut m, ms) = match kind[i] {
@@ -416,19 +479,46 @@ fn build_chunk(
     over
 }
 
+/// The candidates [`scan_ranges`] tests at a time.
+const SCAN_LANES: usize = 8;
+
+/// The length of [`build_chunk`]'s list buffer: [`MAX_NEIGHBOURS`] and
+/// room for [`scan_ranges`] to write a whole chunk of candidates from the
+/// last slot on.
+const LIST_BUF: usize = MAX_NEIGHBOURS + SCAN_LANES;
+
+/// For each mask of [`SCAN_LANES`] bits, the positions of its set bits in
+/// increasing order (then zeros): the lanes [`scan_ranges`] keeps.
+const LEFT_PACK: [[u8; SCAN_LANES]; 1 << SCAN_LANES] = {
+    let mut t = [[0u8; SCAN_LANES]; 1 << SCAN_LANES];
+    let mut mask = 0;
+    while mask < 1 << SCAN_LANES {
+        let (mut l, mut k) = (0, 0);
+        while l < SCAN_LANES {
+            if mask & (1 << l) != 0 {
+                t[mask][k] = l as u8;
+                k += 1;
+            }
+            l += 1;
+        }
+        mask += 1;
+    }
+    t
+};
+
 /// Appends to `list` from position `m` the candidates j of `ranges` with
 /// |x_i − x_j|² < `r2max` (as `j | flag`), in index order; returns the new
 /// position. At most `MAX_NEIGHBOURS − 1` are kept (the last slot is
 /// scratch); the position counts on, so the caller sees an overflow.
 ///
-/// Eight candidates at a time: their tests make a bit mask (branch-free,
-/// so the compiler vectorises them), whose set bits are then appended in
-/// order. Measured against writing every candidate and advancing on a hit
-/// (callgrind, case D at H/Δx 40, 30 steps): the build went from 104 M to
-/// 73 M instructions, with the same lists.
+/// Eight candidates at a time, with no branch on their tests: the tests
+/// make a bit mask, and [`LEFT_PACK`] gives the lanes to keep, which are
+/// written as a whole chunk (the slots beyond the kept ones are written
+/// over later). A range's last, partial chunk is tested against copies
+/// of its last candidate, masked off.
 #[inline(always)]
 fn scan_ranges(
-    list: &mut [u32; MAX_NEIGHBOURS],
+    list: &mut [u32; LIST_BUF],
     mut m: usize,
     ranges: [(usize, usize); 3],
     flag: u32,
@@ -436,35 +526,42 @@ fn scan_ranges(
     [xi, zi]: [f64; 2],
     r2max: f64,
 ) -> usize {
-    const W: usize = 8;
+    const W: usize = SCAN_LANES;
     let near = |xj: f64, zj: f64| {
         let (ddx, ddz) = (xi - xj, zi - zj);
         ddx * ddx + ddz * ddz < r2max
+    };
+    let keep = |list: &mut [u32; LIST_BUF], m: &mut usize, mask: u32, j0: usize| {
+        let lanes = &LEFT_PACK[mask as usize];
+        let at = (*m).min(MAX_NEIGHBOURS - 1);
+        let dst = &mut list[at..at + W];
+        for l in 0..W {
+            dst[l] = (j0 as u32 + lanes[l] as u32) | flag;
+        }
+        *m += mask.count_ones() as usize;
     };
     for (a, b) in ranges {
         // The range's positions as slices: no bounds check per candidate.
         let (xs, zs) = (&x[a..b], &z[a..b]);
         let (xc, zc) = (xs.chunks_exact(W), zs.chunks_exact(W));
-        let tail = xc.remainder().len();
+        let (xt, zt) = (xc.remainder(), zc.remainder());
         let mut j0 = a;
         for (xk, zk) in xc.zip(zc) {
             let mut mask = 0u32;
             for l in 0..W {
                 mask |= (near(xk[l], zk[l]) as u32) << l;
             }
-            while mask != 0 {
-                let l = mask.trailing_zeros() as usize;
-                list[m.min(MAX_NEIGHBOURS - 1)] = (j0 + l) as u32 | flag;
-                m += 1;
-                mask &= mask - 1;
-            }
+            keep(list, &mut m, mask, j0);
             j0 += W;
         }
-        for j in b - tail..b {
-            if near(x[j], z[j]) {
-                list[m.min(MAX_NEIGHBOURS - 1)] = j as u32 | flag;
-                m += 1;
+        if let (Some(&xl), Some(&zl)) = (xt.last(), zt.last()) {
+            let n = xt.len();
+            let mut mask = 0u32;
+            for l in 0..W {
+                let (xj, zj) = if l < n { (xt[l], zt[l]) } else { (xl, zl) };
+                mask |= ((near(xj, zj) & (l < n)) as u32) << l;
             }
+            keep(list, &mut m, mask, j0);
         }
     }
     m
