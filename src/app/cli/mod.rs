@@ -54,6 +54,15 @@ fn positive(s: &str) -> std::result::Result<f64, String> {
         .ok_or_else(|| "expected a positive number".to_string())
 }
 
+/// A finite number of at least 0.
+fn non_negative(s: &str) -> std::result::Result<f64, String> {
+    s.trim()
+        .parse::<f64>()
+        .ok()
+        .filter(|x| x.is_finite() && *x >= 0.0)
+        .ok_or_else(|| "expected a number of at least 0".to_string())
+}
+
 /// A whole number of at least 1.
 fn at_least_one<T: std::str::FromStr + PartialOrd + From<u8>>(
     s: &str,
@@ -189,7 +198,7 @@ struct BenchArgs {
     out: Option<PathBuf>,
     /// Time the steps from this simulated time (s) on, after running up to
     /// it untimed [default: 0, the scene's start]
-    #[arg(long, value_name = "S", value_parser = positive, allow_negative_numbers = true)]
+    #[arg(long, value_name = "S", value_parser = non_negative, allow_negative_numbers = true)]
     from: Option<f64>,
 }
 
@@ -406,6 +415,26 @@ mod tests {
     #[test]
     fn the_command_is_consistent() {
         Cli::command().debug_assert();
+    }
+
+    /// `bench --from 0` is the default said aloud, and is taken; a
+    /// negative or non-finite time is not.
+    #[test]
+    fn bench_from_takes_zero_and_refuses_negative_times() {
+        let from = |v: &str| match parse(["bench", "--from", v]).map(|c| c.verb) {
+            Ok(Verb::Bench(b)) => Ok(b.from),
+            Ok(_) => unreachable!("bench parses as bench"),
+            Err(e) => Err(e.kind()),
+        };
+        assert_eq!(from("0"), Ok(Some(0.0)));
+        assert_eq!(from("1.5"), Ok(Some(1.5)));
+        for bad in ["-0.1", "inf", "NaN", "soon"] {
+            assert_eq!(
+                from(bad),
+                Err(clap::error::ErrorKind::ValueValidation),
+                "{bad}"
+            );
+        }
     }
 
     #[test]
