@@ -24,7 +24,7 @@ fn columns_per_job(nz: usize) -> usize {
 }
 
 /// One value per cell of `grid` into `out`: `add` folded from `empty` over
-/// the cell's particles of both classes; one task per cell column.
+/// the cell's particles of both classes; whole cell columns per task.
 pub(super) fn reduce<T, F>(
     pool: &rayon::ThreadPool,
     grid: &CellGrid,
@@ -56,7 +56,7 @@ pub(super) fn reduce<T, F>(
 /// Replaces each value of a column-major `nx × nz` cell array by the union
 /// of the values of the 3 × 3 cells around it (`union` folded from
 /// `empty`): along each column into `tmp`, then across the columns; both
-/// passes one task per column.
+/// passes whole columns per task.
 pub(super) fn union_3x3<T, F>(
     pool: &rayon::ThreadPool,
     v: &mut [T],
@@ -70,14 +70,14 @@ pub(super) fn union_3x3<T, F>(
 {
     sized(tmp, nx * nz, empty);
     pool.install(|| {
-        along_columns(v, &mut tmp[..], nz, 1, empty, &union);
-        across_columns(&tmp[..], v, [nx, nz], 1, empty, &union);
+        along_columns(v, &mut tmp[..], nz, empty, &union);
+        across_columns(&tmp[..], v, [nx, nz], empty, &union);
     });
 }
 
-/// `out[c]` ← the union of `v` over the cells within `half` of cell c in
-/// its column (one task per column).
-fn along_columns<T, F>(v: &[T], out: &mut [T], nz: usize, half: usize, empty: T, union: &F)
+/// `out[c]` ← the union of `v` over cell c and its neighbours in its
+/// column.
+fn along_columns<T, F>(v: &[T], out: &mut [T], nz: usize, empty: T, union: &F)
 where
     T: Copy + Send + Sync,
     F: Fn(T, &T) -> T + Sync,
@@ -87,34 +87,25 @@ where
         .with_min_len(columns_per_job(nz))
         .for_each(|(out, col)| {
             for (iz, o) in out.iter_mut().enumerate() {
-                let span = iz.saturating_sub(half)..(iz + half + 1).min(nz);
+                let span = iz.saturating_sub(1)..(iz + 2).min(nz);
                 *o = col[span].iter().fold(empty, union);
             }
         });
 }
 
-/// `out[c]` ← the union of `v` over the cells within `half` columns of
-/// cell c in its row, folded column by column (one task per column).
-fn across_columns<T, F>(
-    v: &[T],
-    out: &mut [T],
-    [nx, nz]: [usize; 2],
-    half: usize,
-    empty: T,
-    union: &F,
-) where
+/// `out[c]` ← the union of `v` over cell c and its neighbours in its row,
+/// folded column by column.
+fn across_columns<T, F>(v: &[T], out: &mut [T], [nx, nz]: [usize; 2], empty: T, union: &F)
+where
     T: Copy + Send + Sync,
     F: Fn(T, &T) -> T + Sync,
 {
-    let jobs = columns_per_job(nz);
     out.par_chunks_mut(nz)
         .enumerate()
-        .with_min_len(jobs)
+        .with_min_len(columns_per_job(nz))
         .for_each(|(ix, out)| {
             out.fill(empty);
-            for col in
-                v[ix.saturating_sub(half) * nz..(ix + half + 1).min(nx) * nz].chunks_exact(nz)
-            {
+            for col in v[ix.saturating_sub(1) * nz..(ix + 2).min(nx) * nz].chunks_exact(nz) {
                 for (o, c) in out.iter_mut().zip(col) {
                     *o = union(*o, c);
                 }
