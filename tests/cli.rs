@@ -28,6 +28,7 @@ fn a_bad_value_is_refused_naming_the_flag() {
         (&["bench", "--steps", "2.5"], "--steps"),
         (&["bench", "--cases", "weir40"], "--cases"),
         (&["bench", "--from", "-1"], "--from"),
+        (&["bench", "--repeat", "0"], "--repeat"),
         (&["sweep", "heads", "--ladder", "10,x,40"], "--ladder"),
         (&["sweep", "envelope", "--heads", "0"], "--heads"),
         (&["sweep", "stability", "--threads", "two"], "--threads"),

@@ -200,6 +200,11 @@ struct BenchArgs {
     /// it untimed [default: 0, the scene's start]
     #[arg(long, value_name = "S", value_parser = non_negative, allow_negative_numbers = true)]
     from: Option<f64>,
+    /// Time each case and thread count this many times, the thread counts
+    /// alternated; rows report the least wall time and the median
+    /// [default: 1]
+    #[arg(long, value_name = "N", value_parser = at_least_one::<usize>, allow_negative_numbers = true)]
+    repeat: Option<usize>,
 }
 
 #[derive(Debug, Args)]

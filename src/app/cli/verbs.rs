@@ -95,6 +95,9 @@ pub(super) fn bench(a: BenchArgs) -> Result<()> {
     if let Some(t) = a.from {
         o.from = t;
     }
+    if let Some(r) = a.repeat {
+        o.repeat = r;
+    }
     crate::studies::bench::run(&o)?;
     eprintln!("bench outputs in {}", o.out.display());
     Ok(())

@@ -25,6 +25,11 @@ pub struct BenchOptions {
     /// from about 0.35 s, water leaves through the outflow from about
     /// 0.6 s), and with it the cost of a step.
     pub from: f64,
+    /// Timed runs per case and thread count, the thread counts alternated
+    /// (their order reversed every other round): each row then reports the
+    /// least wall time (the one least disturbed by whatever else the
+    /// machine runs) and the median.
+    pub repeat: usize,
 }
 
 impl Default for BenchOptions {
@@ -40,6 +45,7 @@ impl Default for BenchOptions {
             ],
             threads: vec![1, 2],
             from: 0.0,
+            repeat: 1,
         }
     }
 }
@@ -63,8 +69,16 @@ pub struct BenchRow {
     pub steps: u64,
     /// Mean time step (s).
     pub dt: f64,
-    /// Wall time of the timed steps (s), neighbour search included.
+    /// Wall time of the timed steps (s), neighbour search included; the
+    /// least of the runs when there are several (`bench --repeat`), and
+    /// every rate below is from it.
     pub wall_s: f64,
+    /// Timed runs (`bench --repeat`).
+    pub repeats: usize,
+    /// The median wall time of the runs (s).
+    pub wall_s_median: f64,
+    /// Each run's wall time (s), in the order they ran.
+    pub wall_s_runs: Vec<f64>,
     /// Particle-steps per second.
     pub particle_steps_per_s: f64,
     /// Ordered pairs within the support, over every force evaluation, per second.
@@ -75,9 +89,11 @@ pub struct BenchRow {
     pub projected_full_run_s: f64,
     /// Wall time per particle-step (ns).
     pub ns_per_particle_step: f64,
-    /// Speed-up over the 1-thread row of the same case (if timed).
+    /// Speed-up over the 1-thread row of the same case (if timed): the
+    /// ratio of the least wall times.
     pub speedup: Option<f64>,
-    /// Whether the state after the timed steps is bit-identical to the 1-thread run.
+    /// Whether the state after the timed steps is bit-identical to the
+    /// 1-thread run's (in every run).
     pub identical_to_1_thread: Option<bool>,
     /// Peak resident memory of the process so far, per particle (bytes).
     pub peak_rss_bytes_per_particle: Option<f64>,
@@ -93,15 +109,73 @@ fn peak_rss_bytes() -> Option<f64> {
     Some(kb * 1024.0)
 }
 
+/// One timed run of a case at one thread count.
+struct Timed {
+    wall: f64,
+    t0: f64,
+    particles: usize,
+    fluid: usize,
+    psteps: u64,
+    simulated: f64,
+    pairs: f64,
+    builds: u64,
+    end: weirsph::sph::particles::Particles,
+}
+
+/// Times `steps` steps of a case on `threads` threads, from `start` (a
+/// saved state) or from the scene's start.
+fn time_once(scene: &Scene, start: Option<&Vec<u8>>, threads: usize, steps: u64) -> Result<Timed> {
+    let mut sim = match start {
+        Some(bytes) => Simulation::from_state(bytes)?,
+        None => Simulation::new(scene.clone())?,
+    };
+    sim.set_threads(threads)?;
+    let t0 = sim.time();
+    let particles = sim.particles().len();
+    let fluid = sim.particles().count(weirsph::sph::particles::Kind::Fluid);
+    let pairs0 = sim.total_pairs();
+    let reuses0 = sim.list_reuses();
+    let clock = Instant::now();
+    let mut psteps = 0u64;
+    for _ in 0..steps {
+        psteps += sim.particles().len() as u64;
+        sim.step_until(f64::MAX)?;
+    }
+    let wall = clock.elapsed().as_secs_f64();
+    Ok(Timed {
+        wall,
+        t0,
+        particles,
+        fluid,
+        psteps,
+        simulated: sim.time() - t0,
+        pairs: (sim.total_pairs() - pairs0) as f64,
+        builds: steps - (sim.list_reuses() - reuses0),
+        end: sim.particles().clone(),
+    })
+}
+
+/// The median of `v` (not empty).
+fn median(v: &[f64]) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let m = s.len() / 2;
+    if s.len() % 2 == 1 {
+        s[m]
+    } else {
+        0.5 * (s[m - 1] + s[m])
+    }
+}
+
 /// Runs the benchmark, prints a table and writes `bench.json`.
 pub fn run(opts: &BenchOptions) -> Result<Vec<BenchRow>> {
     std::fs::create_dir_all(&opts.out)?;
+    let repeat = opts.repeat.max(1);
     let mut rows: Vec<BenchRow> = Vec::new();
     for (name, n) in &opts.cases {
         let mut scene = Scene::builtin(name)?;
         scene.set_h_over_dx(*n)?;
         let t_end = scene.t_end();
-        let mut reference: Option<(f64, weirsph::sph::particles::Particles)> = None;
         // The state the timed steps start from, run up to once (on the
         // most threads; the bits do not depend on it).
         let start_state = if opts.from > 0.0 {
@@ -113,62 +187,76 @@ pub fn run(opts: &BenchOptions) -> Result<Vec<BenchRow>> {
         } else {
             None
         };
-        for &th in &opts.threads {
-            let mut sim = match &start_state {
-                Some(bytes) => Simulation::from_state(bytes)?,
-                None => Simulation::new(scene.clone())?,
-            };
-            sim.set_threads(th)?;
-            let t0 = sim.time();
-            let particles = sim.particles().len();
-            let fluid = sim.particles().count(weirsph::sph::particles::Kind::Fluid);
-            eprintln!(
-                "bench {name} H/dx={n}, {th} thread(s): {particles} particles, {} steps",
-                opts.steps
-            );
-            let pairs0 = sim.total_pairs();
-            let reuses0 = sim.list_reuses();
-            let start = Instant::now();
-            let mut psteps = 0u64;
-            for _ in 0..opts.steps {
-                psteps += sim.particles().len() as u64;
-                sim.step_until(f64::MAX)?;
+        // Each thread count's runs, the counts alternated round by round.
+        let mut runs: Vec<Vec<Timed>> = opts.threads.iter().map(|_| Vec::new()).collect();
+        let mut reference: Option<weirsph::sph::particles::Particles> = None;
+        let mut identical: Vec<bool> = vec![true; opts.threads.len()];
+        for round in 0..repeat {
+            let mut order: Vec<usize> = (0..opts.threads.len()).collect();
+            if round % 2 == 1 {
+                order.reverse();
             }
-            let wall = start.elapsed().as_secs_f64();
-            let simulated = sim.time() - t0;
-            let dt = simulated / opts.steps as f64;
-            let pairs = (sim.total_pairs() - pairs0) as f64;
-            let (speedup, identical) = match (&reference, th) {
-                (None, 1) => {
-                    reference = Some((wall, sim.particles().clone()));
-                    (Some(1.0), Some(true))
+            for k in order {
+                let th = opts.threads[k];
+                eprintln!(
+                    "bench {name} H/dx={n}, {th} thread(s), {} steps{}",
+                    opts.steps,
+                    if repeat > 1 {
+                        format!(", run {} of {repeat}", round + 1)
+                    } else {
+                        String::new()
+                    }
+                );
+                let run = time_once(&scene, start_state.as_ref(), th, opts.steps)?;
+                match &reference {
+                    None => reference = Some(run.end.clone()),
+                    Some(p) => identical[k] &= *p == run.end,
                 }
-                (Some((w1, p1)), _) => (Some(w1 / wall), Some(p1 == sim.particles())),
-                _ => (None, None),
+                runs[k].push(run);
+            }
+        }
+        let least = |k: usize| runs[k].iter().map(|r| r.wall).fold(f64::INFINITY, f64::min);
+        let one = opts.threads.iter().position(|&t| t == 1);
+        for (k, &th) in opts.threads.iter().enumerate() {
+            let r = &runs[k][0];
+            let walls: Vec<f64> = runs[k].iter().map(|r| r.wall).collect();
+            let wall = least(k);
+            let (speedup, same) = match one {
+                Some(o) => (Some(least(o) / wall), Some(identical[k] && identical[o])),
+                None => (None, None),
             };
             rows.push(BenchRow {
                 scene: name.clone(),
                 h_over_dx: *n,
-                from_s: t0,
+                from_s: r.t0,
                 threads: th,
-                particles,
-                fluid_particles: fluid,
+                particles: r.particles,
+                fluid_particles: r.fluid,
                 steps: opts.steps,
-                dt,
+                dt: r.simulated / opts.steps as f64,
                 wall_s: wall,
-                particle_steps_per_s: psteps as f64 / wall,
-                pair_interactions_per_s: pairs / wall,
-                wall_per_simulated_s: wall / simulated,
-                projected_full_run_s: wall / simulated * t_end,
-                ns_per_particle_step: wall / psteps as f64 * 1e9,
+                repeats: walls.len(),
+                wall_s_median: median(&walls),
+                wall_s_runs: walls,
+                particle_steps_per_s: r.psteps as f64 / wall,
+                pair_interactions_per_s: r.pairs / wall,
+                wall_per_simulated_s: wall / r.simulated,
+                projected_full_run_s: wall / r.simulated * t_end,
+                ns_per_particle_step: wall / r.psteps as f64 * 1e9,
                 speedup,
-                identical_to_1_thread: identical,
-                peak_rss_bytes_per_particle: peak_rss_bytes().map(|b| b / particles as f64),
-                list_builds: opts.steps - (sim.list_reuses() - reuses0),
+                identical_to_1_thread: same,
+                peak_rss_bytes_per_particle: peak_rss_bytes().map(|b| b / r.particles as f64),
+                list_builds: r.builds,
             });
         }
     }
     let mut t = String::new();
+    if repeat > 1 {
+        let _ = writeln!(
+            t,
+            "Each row: the least of {repeat} runs, the thread counts alternated (every run's wall time and the median in bench.json).\n"
+        );
+    }
     let _ = writeln!(t, "| case | threads | particles | steps | dt (s) | wall (s) | particle-steps/s | pairs/s | wall s / sim s | full run (s, projected) | ns / particle-step | speed-up | identical | list builds |");
     let _ = writeln!(
         t,
@@ -212,4 +300,43 @@ pub fn run(opts: &BenchOptions) -> Result<Vec<BenchRow>> {
         serde_json::to_string_pretty(&json).unwrap_or_default(),
     )?;
     Ok(rows)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// With several runs, a row reports the least of its runs, the speed-up
+    /// is the ratio of the least times, and every run gives the same bits.
+    #[test]
+    fn repeated_runs_report_the_least_and_the_median() {
+        let out = std::env::temp_dir().join(format!("weirsph-bench-repeat-{}", std::process::id()));
+        let opts = BenchOptions {
+            out: out.clone(),
+            steps: 3,
+            cases: vec![("tank".into(), 10.0)],
+            threads: vec![1, 2],
+            from: 0.0,
+            repeat: 3,
+        };
+        let rows = run(&opts).unwrap();
+        assert_eq!(rows.len(), 2);
+        for r in &rows {
+            assert_eq!(r.repeats, 3);
+            assert_eq!(r.wall_s_runs.len(), 3);
+            let least = r.wall_s_runs.iter().copied().fold(f64::INFINITY, f64::min);
+            let most = r.wall_s_runs.iter().copied().fold(0.0, f64::max);
+            assert_eq!(r.wall_s, least);
+            assert!(least <= r.wall_s_median && r.wall_s_median <= most);
+            assert_eq!(r.identical_to_1_thread, Some(true));
+            let psteps = r.particle_steps_per_s * r.wall_s;
+            assert!((psteps - (r.particles as f64 * 3.0)).abs() < 1e-6 * psteps);
+        }
+        assert_eq!(rows[1].speedup, Some(rows[0].wall_s / rows[1].wall_s));
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("bench.json")).unwrap())
+                .unwrap();
+        assert_eq!(json["rows"][1]["wall_s_runs"].as_array().unwrap().len(), 3);
+        let _ = std::fs::remove_dir_all(&out);
+    }
 }
