@@ -8,6 +8,7 @@ use std::time::Instant;
 use weirsph::error::Result;
 use weirsph::scene::Scene;
 use weirsph::simulation::Simulation;
+use weirsph::sph::particles::Particles;
 
 /// Options of a benchmark run.
 #[derive(Clone, Debug)]
@@ -119,12 +120,17 @@ struct Timed {
     simulated: f64,
     pairs: f64,
     builds: u64,
-    end: weirsph::sph::particles::Particles,
 }
 
 /// Times `steps` steps of a case on `threads` threads, from `start` (a
-/// saved state) or from the scene's start.
-fn time_once(scene: &Scene, start: Option<&Vec<u8>>, threads: usize, steps: u64) -> Result<Timed> {
+/// saved state) or from the scene's start; returns the timing and the
+/// particles at the end.
+fn time_once(
+    scene: &Scene,
+    start: Option<&Vec<u8>>,
+    threads: usize,
+    steps: u64,
+) -> Result<(Timed, Particles)> {
     let mut sim = match start {
         Some(bytes) => Simulation::from_state(bytes)?,
         None => Simulation::new(scene.clone())?,
@@ -142,7 +148,7 @@ fn time_once(scene: &Scene, start: Option<&Vec<u8>>, threads: usize, steps: u64)
         sim.step_until(f64::MAX)?;
     }
     let wall = clock.elapsed().as_secs_f64();
-    Ok(Timed {
+    let timed = Timed {
         wall,
         t0,
         particles,
@@ -151,8 +157,8 @@ fn time_once(scene: &Scene, start: Option<&Vec<u8>>, threads: usize, steps: u64)
         simulated: sim.time() - t0,
         pairs: (sim.total_pairs() - pairs0) as f64,
         builds: steps - (sim.list_reuses() - reuses0),
-        end: sim.particles().clone(),
-    })
+    };
+    Ok((timed, sim.particles().clone()))
 }
 
 /// The median of `v` (not empty).
@@ -189,7 +195,7 @@ pub fn run(opts: &BenchOptions) -> Result<Vec<BenchRow>> {
         };
         // Each thread count's runs, the counts alternated round by round.
         let mut runs: Vec<Vec<Timed>> = opts.threads.iter().map(|_| Vec::new()).collect();
-        let mut reference: Option<weirsph::sph::particles::Particles> = None;
+        let mut reference: Option<Particles> = None;
         let mut identical: Vec<bool> = vec![true; opts.threads.len()];
         for round in 0..repeat {
             let mut order: Vec<usize> = (0..opts.threads.len()).collect();
@@ -207,10 +213,14 @@ pub fn run(opts: &BenchOptions) -> Result<Vec<BenchRow>> {
                         String::new()
                     }
                 );
-                let run = time_once(&scene, start_state.as_ref(), th, opts.steps)?;
+                // Every run is compared with the first, the 1-thread one
+                // (the first round runs the counts in their order, 1
+                // first); only its particles are kept, so the peak memory
+                // reported does not grow with the runs.
+                let (run, end) = time_once(&scene, start_state.as_ref(), th, opts.steps)?;
                 match &reference {
-                    None => reference = Some(run.end.clone()),
-                    Some(p) => identical[k] &= *p == run.end,
+                    None => reference = Some(end),
+                    Some(p) => identical[k] &= *p == end,
                 }
                 runs[k].push(run);
             }
