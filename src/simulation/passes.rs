@@ -150,11 +150,17 @@ impl Simulation {
                 .into_par_iter()
                 .enumerate()
                 .for_each(|(c, (pres, vol))| {
+                    let span = c * len..c * len + pres.len();
+                    let (kind, rho, mass) =
+                        (&p.kind[span.clone()], &p.rho[span.clone()], &p.mass[span]);
+                    let vol = &mut vol[..pres.len()];
+                    // Computed for every particle and kept for the fluid and
+                    // outflow ones, without a branch (so in vector lanes).
                     for k in 0..pres.len() {
-                        let i = c * len + k;
-                        if matches!(p.kind[i], Kind::Fluid | Kind::Outflow) {
-                            (pres[k], vol[k]) = eos.derived(p.rho[i], p.mass[i]);
-                        }
+                        let (pk, vk) = eos.derived(rho[k], mass[k]);
+                        let keep = matches!(kind[k], Kind::Fluid | Kind::Outflow);
+                        pres[k] = if keep { pk } else { pres[k] };
+                        vol[k] = if keep { vk } else { vol[k] };
                     }
                 })
         })
@@ -325,7 +331,8 @@ impl Simulation {
         let [y0x, y0z, y0u, y0w, y0r] = &mut self.y0;
         let ext = &self.extrapolated;
         let [ax, az, au, aw, ar] = &mut self.acc;
-        // The step's first stage starts from the state as it is: y0 ← state, acc ← 0.
+        // The step's first stage starts from the state as it is: y0 ← state
+        // (and [`rk4::Stage::apply`] starts the sums acc from zero).
         let begin = stage.is_some_and(|st| st.is_first());
         self.pool.install(|| {
             (
@@ -386,9 +393,6 @@ impl Simulation {
                                     .zip([&*x, &*z, &*u, &*w, &*rho])
                             {
                                 dst.copy_from_slice(src);
-                            }
-                            for a in [&mut *ax, &mut *az, &mut *au, &mut *aw, &mut *ar] {
-                                a.fill(0.0);
                             }
                         }
                         if compute {
@@ -514,7 +518,7 @@ impl Simulation {
                 cause: Instability::TimeStep { dt },
             });
         }
-        // Stage 1 applied (its pass first sets y0 ← state and acc ← 0);
+        // Stage 1 applied (its pass first sets y0 ← state);
         // then each of stages 2–4 as a packing pass and a pass that computes
         // its rates and applies them.
         self.rates_pass(false, Some(rk4::Stage::new(0, dt)));

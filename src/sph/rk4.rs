@@ -50,7 +50,8 @@ impl Stage {
         self.finish.is_some()
     }
 
-    /// `acc += w_s · (u, w, rates)`; then the next stage's state
+    /// `acc += w_s · (u, w, rates)` (`acc ← 0 + w_s · …` in the first
+    /// stage, whatever `acc` held); then the next stage's state
     /// `y = y0 + a_{s+1} dt · (u, w, rates)`, or after the last stage
     /// `y = y0 + dt/6 · acc`.
     #[inline(always)]
@@ -58,11 +59,14 @@ impl Stage {
         let [x, z, u, w, rho] = y;
         let [ax, az, au, aw, ar] = acc;
         let wgt = self.weight;
-        *ax += wgt * *u;
-        *az += wgt * *w;
-        *au += wgt * r.du;
-        *aw += wgt * r.dw;
-        *ar += wgt * r.drho;
+        // The first stage starts the sum from zero (0 + w·k, the same
+        // addition as on a zeroed sum), so the sums need no clearing.
+        let sum = |a: &mut f64, k: f64| *a = if self.first { 0.0 } else { *a } + wgt * k;
+        sum(ax, *u);
+        sum(az, *w);
+        sum(au, r.du);
+        sum(aw, r.dw);
+        sum(ar, r.drho);
         let [x0, z0, u0, w0, r0] = y0;
         if let Some(adv) = self.advance {
             *x = x0 + adv * *u;
@@ -91,7 +95,8 @@ mod tests {
         let dt = 0.1;
         let y0 = [1.0, 2.0, 3.0, 0.0, 1.0];
         let mut y = y0;
-        let mut acc = [0.0; 5];
+        // What the sums held before (the first stage does not read them).
+        let mut acc = [f64::NAN; 5];
         for s in 0..4 {
             let r = Rates {
                 drho: y[4],
