@@ -252,7 +252,8 @@ impl Simulation {
         let g = &self.grid;
         let mut boxes = std::mem::take(&mut self.reuse_boxes);
         let empty: Boxes = [f64::NEG_INFINITY; 8];
-        cells::reduce(&self.pool, g, &mut boxes, empty, |m, j| {
+        let mut spans = Vec::new();
+        cells::reduce(&self.pool, g, &mut boxes, &mut spans, empty, |m, j| {
             let [a, e] = disp(j);
             let q = [-a[0], a[0], -a[1], a[1], -e[0], e[0], -e[1], e[1]];
             std::array::from_fn(|k| m[k].max(q[k]))
@@ -260,12 +261,15 @@ impl Simulation {
         let mut tmp = std::mem::take(&mut self.reuse_tmp);
         let union = |a: Boxes, b: &Boxes| std::array::from_fn(|k| a[k].max(b[k]));
         let dims = [g.nx, g.nz];
-        cells::union_3x3(&self.pool, &mut boxes, dims, &mut tmp, empty, union);
+        // Only the cells within the spans are written, and only those of
+        // the build's particles are read below.
+        let pool = &self.pool;
+        cells::union_3x3(pool, &mut boxes, &mut spans, dims, &mut tmp, empty, union);
         // The same over the 5 × 5 cells around (the 3 × 3 unions' 3 × 3).
         let mut ring = std::mem::take(&mut self.reuse_ring);
-        ring.clear();
-        ring.extend_from_slice(&boxes);
-        cells::union_3x3(&self.pool, &mut ring, dims, &mut tmp, empty, union);
+        cells::union_3x3_into(
+            pool, &boxes, &mut ring, &mut spans, dims, &mut tmp, empty, union,
+        );
         self.reuse_tmp = tmp;
         let margin = SKIN_MARGIN * self.dx;
         let own_room = self.skin - margin;

@@ -50,10 +50,15 @@ impl Simulation {
         let mut cell_speed = std::mem::take(&mut self.cell_speed);
         cell_speed.clear();
         if reach.is_some() {
-            cells::reduce(&self.pool, g, &mut cell_speed, 0.0, |m, j| m.max(speed(j)));
+            let mut spans = Vec::new();
+            let pool = &self.pool;
+            cells::reduce(pool, g, &mut cell_speed, &mut spans, 0.0, |m, j| {
+                m.max(speed(j))
+            });
             let tmp = &mut self.scratch_cells;
             let dims = [g.nx, g.nz];
-            cells::union_3x3(&self.pool, &mut cell_speed, dims, tmp, 0.0, |a, b| {
+            // Read at the particles' cells only, which the spans hold.
+            cells::union_3x3(pool, &mut cell_speed, &mut spans, dims, tmp, 0.0, |a, b| {
                 a.max(*b)
             });
         }
