@@ -53,7 +53,8 @@ fn hull(a: Span, b: Span) -> Span {
 /// One value per cell of `grid` into `out`: `add` folded from `empty` over
 /// the cell's particles of both classes; whole cell columns per task. Each
 /// column's `spans` entry gets the rows from its first cell with particles
-/// to its last (the cells beyond hold `empty`).
+/// to its last; only the cells within are written (those beyond hold
+/// anything, and their value would be `empty`).
 pub(super) fn reduce<T, F>(
     pool: &rayon::ThreadPool,
     grid: &CellGrid,
@@ -65,8 +66,7 @@ pub(super) fn reduce<T, F>(
     T: Copy + Send + Sync,
     F: Fn(T, usize) -> T + Sync,
 {
-    out.clear();
-    out.resize(grid.nx * grid.nz, empty);
+    sized(out, grid.nx * grid.nz, empty);
     spans.clear();
     spans.resize(grid.nx, [0, 0]);
     pool.install(|| {
@@ -75,12 +75,18 @@ pub(super) fn reduce<T, F>(
             .enumerate()
             .with_min_len(columns_per_job(grid.nz))
             .for_each(|(ix, (column, span))| {
-                for (iz, v) in column.iter_mut().enumerate() {
-                    let ranges = grid.cell_ranges(ix, iz);
-                    if ranges.iter().any(|r| !r.is_empty()) {
-                        *span = hull(*span, [iz, iz + 1]);
-                    }
-                    *v = ranges.into_iter().flatten().fold(empty, &add);
+                let wet = |iz: &usize| grid.cell_ranges(ix, *iz).iter().any(|r| !r.is_empty());
+                let Some(lo) = (0..grid.nz).find(wet) else {
+                    return;
+                };
+                let hi = (lo..grid.nz).rfind(wet).map_or(lo, |iz| iz + 1);
+                *span = [lo, hi];
+                for (iz, v) in column.iter_mut().enumerate().take(hi).skip(lo) {
+                    *v = grid
+                        .cell_ranges(ix, iz)
+                        .into_iter()
+                        .flatten()
+                        .fold(empty, &add);
                 }
             })
     });
