@@ -1,0 +1,112 @@
+#!/usr/bin/env python3
+"""Speed of one weirsph build against another, measured as a ratio.
+
+The two builds' `weirsph bench` runs alternate, and the order is swapped
+every round, so both see the same minutes of a shared, noisy machine. The
+script prints each round's ns per particle-step and the ratio base/new
+(above 1: the new build is faster). At the end it gives, per case and
+thread count, the median ratio with its range and the least time of each
+build.
+
+    python3 benches/alternate.py --base-commit 2ef7ad9 --new target/release/weirsph \
+        --cases weir-paper@80,tank@60 --steps 200 --rounds 6
+
+`--base-commit C` builds commit C in a git worktree beside this one
+(`target/alternate/C`, release profile) and removes the worktree after the
+build; `--base PATH` takes a binary that is already built. The new build
+defaults to `target/release/weirsph`. Python 3 only, no packages.
+"""
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def build_commit(commit):
+    """Builds `commit` in a temporary worktree; returns its binary's path."""
+    target = os.path.join(ROOT, "target", "alternate", commit)
+    binary = os.path.join(target, "release", "weirsph")
+    if os.path.exists(binary):
+        return binary
+    tree = tempfile.mkdtemp(prefix="weirsph-base-")
+    subprocess.run(["git", "-C", ROOT, "worktree", "add", "--detach", "-f", tree, commit],
+                   check=True, stdout=subprocess.DEVNULL)
+    try:
+        env = dict(os.environ, CARGO_TARGET_DIR=target)
+        subprocess.run(["cargo", "build", "--release", "--quiet"], cwd=tree, env=env, check=True)
+    finally:
+        subprocess.run(["git", "-C", ROOT, "worktree", "remove", "--force", tree], check=False)
+    return binary
+
+
+def bench(binary, args, out):
+    """One `bench` run; returns {(case, threads): ns per particle-step}."""
+    cmd = [binary, "bench", "--cases", args.cases, "--steps", str(args.steps), "--out", out]
+    if args.threads:
+        cmd += ["--threads", args.threads]
+    if args.from_t is not None:
+        cmd += ["--from", str(args.from_t)]
+    run = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    if run.returncode != 0:
+        sys.exit(f"{binary} bench failed:\n{run.stderr.strip()}")
+    with open(os.path.join(out, "bench.json")) as f:
+        rows = json.load(f)["rows"]
+    return {(f"{r['scene']}@{r['h_over_dx']:g}", r["threads"]): r["ns_per_particle_step"]
+            for r in rows}
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    base = ap.add_mutually_exclusive_group(required=True)
+    base.add_argument("--base", help="the baseline weirsph binary")
+    base.add_argument("--base-commit", help="a commit to build as the baseline")
+    ap.add_argument("--new", default=os.path.join(ROOT, "target", "release", "weirsph"),
+                    help="the weirsph binary measured against it")
+    ap.add_argument("--cases", default="weir-paper@80,tank@60")
+    ap.add_argument("--steps", type=int, default=200)
+    ap.add_argument("--rounds", type=int, default=6)
+    ap.add_argument("--threads", help="thread counts, e.g. 1,2 (bench's default if left out)")
+    ap.add_argument("--from", dest="from_t", type=float,
+                    help="bench --from T (builds before it lack the flag)")
+    args = ap.parse_args()
+    if args.rounds < 1 or args.steps < 1:
+        sys.exit("--rounds and --steps must be at least 1")
+    base_bin = args.base or build_commit(args.base_commit)
+    for b in (base_bin, args.new):
+        if not os.access(b, os.X_OK):
+            sys.exit(f"not an executable: {b}")
+    work = tempfile.mkdtemp(prefix="weirsph-alternate-")
+    runs = {"base": [], "new": []}
+    for r in range(args.rounds):
+        order = ["base", "new"] if r % 2 == 0 else ["new", "base"]
+        got = {}
+        for who in order:
+            binary = base_bin if who == "base" else args.new
+            got[who] = bench(binary, args, os.path.join(work, who))
+            runs[who].append(got[who])
+        for key in got["base"]:
+            if key in got["new"]:
+                b, n = got["base"][key], got["new"][key]
+                print(f"round {r + 1} {key[0]} t{key[1]}: base {b:.0f} ns, new {n:.0f} ns, "
+                      f"ratio {b / n:.3f}", flush=True)
+    print(f"\n{args.rounds} rounds; ratio = base ns / new ns per particle-step")
+    print("| case | threads | new, least (ns) | base, least (ns) | ratio, median [range] |")
+    print("|---|---|---|---|---|")
+    for key in runs["base"][0]:
+        if key not in runs["new"][0]:
+            continue
+        b = [run[key] for run in runs["base"]]
+        n = [run[key] for run in runs["new"]]
+        ratios = [x / y for x, y in zip(b, n)]
+        print(f"| {key[0]} | {key[1]} | {min(n):.0f} | {min(b):.0f} | "
+              f"{statistics.median(ratios):.2f} [{min(ratios):.2f}–{max(ratios):.2f}] |")
+
+
+if __name__ == "__main__":
+    main()
