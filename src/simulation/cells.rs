@@ -116,13 +116,8 @@ pub(super) fn union_3x3<T, F>(
     T: Copy + Send + Sync,
     F: Fn(T, &T) -> T + Sync,
 {
-    sized(tmp, nx * nz, empty);
-    let around = spans_around(spans, [nx, nz]);
-    pool.install(|| {
-        along_columns(v, &mut tmp[..], spans, nz, empty, &union);
-        across_columns(&tmp[..], v, spans, &around, [nx, nz], empty, &union);
-    });
-    *spans = around;
+    along_columns(pool, v, tmp, spans, [nx, nz], empty, &union);
+    across_columns(pool, tmp, v, spans, [nx, nz], empty, &union);
 }
 
 /// [`union_3x3`] of `v` into `out` (sized to the grid; its cells beyond
@@ -141,14 +136,9 @@ pub(super) fn union_3x3_into<T, F>(
     T: Copy + Send + Sync,
     F: Fn(T, &T) -> T + Sync,
 {
-    sized(tmp, nx * nz, empty);
     sized(out, nx * nz, empty);
-    let around = spans_around(spans, [nx, nz]);
-    pool.install(|| {
-        along_columns(v, &mut tmp[..], spans, nz, empty, &union);
-        across_columns(&tmp[..], out, spans, &around, [nx, nz], empty, &union);
-    });
-    *spans = around;
+    along_columns(pool, v, tmp, spans, [nx, nz], empty, &union);
+    across_columns(pool, tmp, out, spans, [nx, nz], empty, &union);
 }
 
 /// The rows each column's union across its neighbours covers: the hull of
@@ -165,33 +155,12 @@ fn spans_around(spans: &[Span], [nx, nz]: [usize; 2]) -> Vec<Span> {
 
 /// `out[c]` ← the union of `v` over cell c and its neighbours in its
 /// column, over the rows of the column's span (the rows within one of it
-/// written).
-fn along_columns<T, F>(v: &[T], out: &mut [T], spans: &[Span], nz: usize, empty: T, union: &F)
-where
-    T: Copy + Send + Sync,
-    F: Fn(T, &T) -> T + Sync,
-{
-    out.par_chunks_mut(nz)
-        .zip(v.par_chunks(nz))
-        .zip(spans.par_iter())
-        .with_min_len(columns_per_job(nz))
-        .for_each(|((out, col), &[lo, hi])| {
-            let [a, b] = dilate([lo, hi], nz);
-            for (iz, o) in out.iter_mut().enumerate().take(b).skip(a) {
-                let span = iz.saturating_sub(1).max(lo)..(iz + 2).min(hi);
-                *o = col[span].iter().fold(empty, union);
-            }
-        });
-}
-
-/// `out[c]` ← the union of `v` over cell c and its neighbours in its row,
-/// folded column by column, where [`along_columns`] wrote `v` (the spans
-/// grown by a row); `around` holds the rows of each output column.
-fn across_columns<T, F>(
+/// written; `out` sized to the grid).
+fn along_columns<T, F>(
+    pool: &rayon::ThreadPool,
     v: &[T],
-    out: &mut [T],
+    out: &mut Vec<T>,
     spans: &[Span],
-    around: &[Span],
     [nx, nz]: [usize; 2],
     empty: T,
     union: &F,
@@ -199,20 +168,56 @@ fn across_columns<T, F>(
     T: Copy + Send + Sync,
     F: Fn(T, &T) -> T + Sync,
 {
-    out.par_chunks_mut(nz)
-        .enumerate()
-        .with_min_len(columns_per_job(nz))
-        .for_each(|(ix, out)| {
-            let [a, b] = around[ix];
-            out[a..b].fill(empty);
-            for j in ix.saturating_sub(1)..(ix + 2).min(nx) {
-                let [c, d] = dilate(spans[j], nz);
-                let col = &v[j * nz + c..j * nz + d];
-                for (o, x) in out[c..d].iter_mut().zip(col) {
-                    *o = union(*o, x);
+    sized(out, nx * nz, empty);
+    pool.install(|| {
+        out.par_chunks_mut(nz)
+            .zip(v.par_chunks(nz))
+            .zip(spans.par_iter())
+            .with_min_len(columns_per_job(nz))
+            .for_each(|((out, col), &[lo, hi])| {
+                let [a, b] = dilate([lo, hi], nz);
+                for (iz, o) in out.iter_mut().enumerate().take(b).skip(a) {
+                    let span = iz.saturating_sub(1).max(lo)..(iz + 2).min(hi);
+                    *o = col[span].iter().fold(empty, union);
                 }
-            }
-        });
+            })
+    });
+}
+
+/// `out[c]` ← the union of `v` over cell c and its neighbours in its row,
+/// folded column by column, where [`along_columns`] wrote `v` (the spans
+/// grown by a row); then `spans` ← the rows of each output column.
+fn across_columns<T, F>(
+    pool: &rayon::ThreadPool,
+    v: &[T],
+    out: &mut [T],
+    spans: &mut Vec<Span>,
+    [nx, nz]: [usize; 2],
+    empty: T,
+    union: &F,
+) where
+    T: Copy + Send + Sync,
+    F: Fn(T, &T) -> T + Sync,
+{
+    let around = spans_around(spans, [nx, nz]);
+    let spans_in = &spans[..];
+    pool.install(|| {
+        out.par_chunks_mut(nz)
+            .enumerate()
+            .with_min_len(columns_per_job(nz))
+            .for_each(|(ix, out)| {
+                let [a, b] = around[ix];
+                out[a..b].fill(empty);
+                for j in ix.saturating_sub(1)..(ix + 2).min(nx) {
+                    let [c, d] = dilate(spans_in[j], nz);
+                    let col = &v[j * nz + c..j * nz + d];
+                    for (o, x) in out[c..d].iter_mut().zip(col) {
+                        *o = union(*o, x);
+                    }
+                }
+            })
+    });
+    *spans = around;
 }
 
 /// Makes `v` hold `len` values, not necessarily `fill` (they are to be
