@@ -31,6 +31,8 @@ mod open;
 mod outputs;
 mod passes;
 mod persistence;
+mod phases;
+pub use phases::{PhaseTimes, PHASE_NAMES};
 mod plate;
 pub use plate::PlateLoads;
 mod setup;
@@ -170,6 +172,8 @@ pub struct Simulation {
     built: list_reuse::BuiltLists,
     /// Steps that kept the lists of an earlier one.
     list_reuses: u64,
+    /// Where the steps' wall time went ([`phases`]).
+    phases: PhaseTimes,
     /// Scratch of [`Self::lists_cover`]: per cell, the boxes of the
     /// displacements over the 3 × 3 and the 5 × 5 cells around, and the
     /// union pass's.
@@ -255,6 +259,13 @@ impl Simulation {
     /// step instead of building new ones.
     pub fn list_reuses(&self) -> u64 {
         self.list_reuses
+    }
+
+    /// Wall time spent in each phase of the steps so far (s): a diagnostic
+    /// (`weirsph bench` reports it); take the difference of two readings
+    /// ([`PhaseTimes::since`]) for the steps between them.
+    pub fn phase_times(&self) -> PhaseTimes {
+        self.phases
     }
 
     /// Particle spacing Δx (m).

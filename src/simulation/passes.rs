@@ -6,6 +6,7 @@
 
 use super::cells;
 use super::list_reuse::{LIST_EXTRA, LIST_STEPS};
+use super::phases::Laps;
 use super::{chunk_len, Simulation, StepInfo, SKIN_MARGIN};
 use crate::error::{Error, Instability, Result};
 use crate::sph::mahdavi2015_walls as walls;
@@ -312,10 +313,17 @@ impl Simulation {
     /// applied to each moving particle (with the EOS of its new density,
     /// unless it is the last stage). Returns the ordered pairs evaluated and
     /// max |a|² over the fluid. Without `compute`, the rates of the last pass
-    /// are applied again.
-    fn rates_pass(&mut self, compute: bool, stage: Option<rk4::Stage>) -> (u64, f64) {
+    /// are applied again. The pair pass's time and the rest's go to their
+    /// phases.
+    fn rates_pass(
+        &mut self,
+        compute: bool,
+        stage: Option<rk4::Stage>,
+        laps: &mut Laps,
+    ) -> (u64, f64) {
         if compute {
             self.pair_pass();
+            laps.lap(&mut self.phases.pairs);
         }
         let len = chunk_len(self.p.len());
         let eos = self.eos;
@@ -339,7 +347,7 @@ impl Simulation {
         // The step's first stage starts from the state as it is: y0 ← state
         // (and [`rk4::Stage::apply`] starts the sums acc from zero).
         let begin = stage.is_some_and(|st| st.is_first());
-        self.pool.install(|| {
+        let out = self.pool.install(|| {
             (
                 (
                     self.rates.par_chunks_mut(len),
@@ -450,7 +458,9 @@ impl Simulation {
                     },
                 )
                 .reduce(|| (0, 0.0), |a, b| (a.0 + b.0, a.1.max(b.1)))
-        })
+        });
+        laps.lap(&mut self.phases.rates);
+        out
     }
 
     /// Advances one classic RK4 step, not beyond `t_limit`. Returns the step info.
@@ -470,6 +480,7 @@ impl Simulation {
                 self.time
             )));
         }
+        let mut laps = Laps::start();
         let n = self.p.len();
         let s = &self.scene.scheme;
         let umax = {
@@ -491,6 +502,7 @@ impl Simulation {
             f64::INFINITY
         };
         let remaining = t_limit - self.time;
+        laps.lap(&mut self.phases.limits);
         // The lists of an earlier step are kept while they hold every pair
         // within the support through this one; new ones are built for
         // [`LIST_STEPS`] steps.
@@ -500,10 +512,13 @@ impl Simulation {
             self.sort(Some(LIST_STEPS * dt_cfl.min(dt_skin)))?;
         }
         self.ensure_buffers(n);
+        laps.lap(&mut self.phases.neighbours);
         // Stage 1: derived fields, packed copy, rates; the time step from them.
         self.eos_pass();
+        laps.lap(&mut self.phases.eos);
         self.pack_pass(0);
-        let (mut pairs, amax2) = self.rates_pass(true, None);
+        laps.lap(&mut self.phases.packing);
+        let (mut pairs, amax2) = self.rates_pass(true, None, &mut laps);
         let amax = amax2.sqrt();
         let s = &self.scene.scheme;
         let dt_force = if amax > 0.0 {
@@ -526,10 +541,14 @@ impl Simulation {
         // Stage 1 applied (its pass first sets y0 ← state);
         // then each of stages 2–4 as a packing pass and a pass that computes
         // its rates and applies them.
-        self.rates_pass(false, Some(rk4::Stage::new(0, dt)));
+        laps.lap(&mut self.phases.limits);
+        self.rates_pass(false, Some(rk4::Stage::new(0, dt)), &mut laps);
         for stage in 1..4 {
             self.pack_pass(self.grid.fluid_count());
-            pairs += self.rates_pass(true, Some(rk4::Stage::new(stage, dt))).0;
+            laps.lap(&mut self.phases.packing);
+            pairs += self
+                .rates_pass(true, Some(rk4::Stage::new(stage, dt)), &mut laps)
+                .0;
         }
         self.time = if dt == remaining {
             t_limit
@@ -546,7 +565,9 @@ impl Simulation {
             pairs,
         };
         self.check()?;
+        laps.lap(&mut self.phases.check);
         self.open_boundaries(dt);
+        laps.lap(&mut self.phases.open_boundaries);
         Ok(self.last)
     }
 

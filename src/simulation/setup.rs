@@ -2,7 +2,7 @@
 //! start velocity and hydrostatic density, the inflow buffer), the
 //! discharge lines and the neighbour grid, checked before the first step.
 
-use super::{build_pool, Open, Simulation, StepInfo, SKIN};
+use super::{build_pool, Open, PhaseTimes, Simulation, StepInfo, SKIN};
 use crate::error::Result;
 use crate::scene::Scene;
 use crate::sph::colagrossi2003_kernel::Kernel;
@@ -228,6 +228,7 @@ impl Simulation {
             stale: false,
             built: Default::default(),
             list_reuses: 0,
+            phases: PhaseTimes::default(),
             reuse_boxes: Vec::new(),
             reuse_ring: Vec::new(),
             reuse_tmp: Vec::new(),

@@ -385,3 +385,46 @@ fn the_quick_list_check_keeps_lists_only_where_the_exact_one_does() {
         );
     }
 }
+
+/// The phase clock partitions the steps: every phase of a step is visited,
+/// and none is counted twice (their sum stays within the wall time of the
+/// calls); case D at H/Δx = 10 on 1 thread, whose outflow and inflow make
+/// every phase work. (How much of the calls' time the phases hold is not
+/// asserted: on a loaded machine the hand-over of each step to the pool's
+/// worker can take longer than the step.)
+#[test]
+fn phase_times_add_up_to_the_steps() {
+    let mut sim = Simulation::new(coarse_weir()).unwrap();
+    sim.set_threads(1).unwrap();
+    sim.advance_to(0.05).unwrap();
+    let before = sim.phase_times();
+    let clock = std::time::Instant::now();
+    for _ in 0..30 {
+        sim.step_until(f64::MAX).unwrap();
+    }
+    let wall = clock.elapsed().as_secs_f64();
+    let ph = sim.phase_times().since(&before);
+    for (name, v) in ph.named() {
+        assert!(v.is_finite() && v >= 0.0, "{name}: {v}");
+    }
+    for (name, v) in [
+        ("neighbours", ph.neighbours),
+        ("eos", ph.eos),
+        ("packing", ph.packing),
+        ("pairs", ph.pairs),
+        ("rates", ph.rates),
+        ("check", ph.check),
+        ("open_boundaries", ph.open_boundaries),
+    ] {
+        assert!(v > 0.0, "{name} never timed");
+    }
+    assert!(
+        ph.total() <= wall,
+        "phases {} s over the calls' {wall} s",
+        ph.total()
+    );
+    assert_eq!(
+        sim.phase_times().since(&sim.phase_times()),
+        PhaseTimes::default()
+    );
+}

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 use weirsph::error::Result;
 use weirsph::scene::Scene;
-use weirsph::simulation::Simulation;
+use weirsph::simulation::{PhaseTimes, Simulation, PHASE_NAMES};
 use weirsph::sph::particles::Particles;
 
 /// Options of a benchmark run.
@@ -101,6 +101,10 @@ pub struct BenchRow {
     /// Timed steps that built new neighbour lists (the others kept an
     /// earlier step's).
     pub list_builds: u64,
+    /// Where the wall time of the run reported (the least) went, by phase
+    /// of the step (s; [`PhaseTimes`]): they add up to the time inside the
+    /// steps, a little under `wall_s`.
+    pub phases_s: PhaseTimes,
 }
 
 fn peak_rss_bytes() -> Option<f64> {
@@ -120,6 +124,7 @@ struct Timed {
     simulated: f64,
     pairs: f64,
     builds: u64,
+    phases: PhaseTimes,
 }
 
 /// Times `steps` steps of a case on `threads` threads, from `start` (a
@@ -141,6 +146,7 @@ fn time_once(
     let fluid = sim.particles().count(weirsph::sph::particles::Kind::Fluid);
     let pairs0 = sim.total_pairs();
     let reuses0 = sim.list_reuses();
+    let phases0 = sim.phase_times();
     let clock = Instant::now();
     let mut psteps = 0u64;
     for _ in 0..steps {
@@ -157,6 +163,7 @@ fn time_once(
         simulated: sim.time() - t0,
         pairs: (sim.total_pairs() - pairs0) as f64,
         builds: steps - (sim.list_reuses() - reuses0),
+        phases: sim.phase_times().since(&phases0),
     };
     Ok((timed, sim.particles().clone()))
 }
@@ -231,6 +238,10 @@ pub fn run(opts: &BenchOptions) -> Result<Vec<BenchRow>> {
             let r = &runs[k][0];
             let walls: Vec<f64> = runs[k].iter().map(|r| r.wall).collect();
             let wall = least(k);
+            let fastest = runs[k]
+                .iter()
+                .min_by(|a, b| a.wall.total_cmp(&b.wall))
+                .unwrap_or(r);
             let (speedup, same) = match one {
                 Some(o) => (Some(least(o) / wall), Some(identical[k] && identical[o])),
                 None => (None, None),
@@ -257,6 +268,7 @@ pub fn run(opts: &BenchOptions) -> Result<Vec<BenchRow>> {
                 identical_to_1_thread: same,
                 peak_rss_bytes_per_particle: peak_rss_bytes().map(|b| b / r.particles as f64),
                 list_builds: r.builds,
+                phases_s: fastest.phases,
             });
         }
     }
@@ -298,6 +310,7 @@ pub fn run(opts: &BenchOptions) -> Result<Vec<BenchRow>> {
             r.list_builds
         );
     }
+    phase_table(&mut t, &rows);
     print!("{t}");
     std::fs::write(opts.out.join("bench.md"), &t)?;
     let machine = serde_json::json!({
@@ -310,6 +323,51 @@ pub fn run(opts: &BenchOptions) -> Result<Vec<BenchRow>> {
         serde_json::to_string_pretty(&json).unwrap_or_default(),
     )?;
     Ok(rows)
+}
+
+/// The table of where each row's time went: each phase's seconds and its
+/// share of the steps' time, and, for a row of several threads, its
+/// speed-up over the 1-thread row of the same case, phase by phase.
+fn phase_table(t: &mut String, rows: &[BenchRow]) {
+    let _ = writeln!(
+        t,
+        "\nWhere the time went, by phase: seconds (share of the steps' time; speed-up over 1 thread)\n"
+    );
+    let _ = writeln!(
+        t,
+        "| case | threads | {} | in the steps |",
+        PHASE_NAMES.join(" | ")
+    );
+    let _ = writeln!(t, "|---|---|{}---|", "---|".repeat(PHASE_NAMES.len()));
+    for r in rows {
+        let one = rows.iter().find(|o| {
+            o.threads == 1 && o.scene == r.scene && o.h_over_dx == r.h_over_dx && r.threads != 1
+        });
+        let total = r.phases_s.total();
+        let base = one.map(|o| o.phases_s.named());
+        let cells: Vec<String> = r
+            .phases_s
+            .named()
+            .iter()
+            .enumerate()
+            .map(|(k, &(_, v))| {
+                let share = if total > 0.0 { 100.0 * v / total } else { 0.0 };
+                match base.map(|b| b[k].1) {
+                    Some(v1) if v > 0.0 => format!("{v:.3} ({share:.0} %; {:.2}×)", v1 / v),
+                    _ => format!("{v:.3} ({share:.0} %)"),
+                }
+            })
+            .collect();
+        let _ = writeln!(
+            t,
+            "| {} H/dx={} | {} | {} | {:.3} |",
+            r.scene,
+            r.h_over_dx,
+            r.threads,
+            cells.join(" | "),
+            total
+        );
+    }
 }
 
 #[cfg(test)]
@@ -341,12 +399,29 @@ mod tests {
             assert_eq!(r.identical_to_1_thread, Some(true));
             let psteps = r.particle_steps_per_s * r.wall_s;
             assert!((psteps - (r.particles as f64 * 3.0)).abs() < 1e-6 * psteps);
+            // The phases are those of the reported (least) run: inside its
+            // wall time, with the pair pass timed.
+            assert!(
+                r.phases_s.total() <= r.wall_s,
+                "{:?} over {}",
+                r.phases_s,
+                r.wall_s
+            );
+            assert!(r.phases_s.pairs > 0.0);
         }
         assert_eq!(rows[1].speedup, Some(rows[0].wall_s / rows[1].wall_s));
         let json: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(out.join("bench.json")).unwrap())
                 .unwrap();
         assert_eq!(json["rows"][1]["wall_s_runs"].as_array().unwrap().len(), 3);
+        for name in PHASE_NAMES {
+            assert!(
+                json["rows"][0]["phases_s"][name].as_f64().is_some(),
+                "{name}"
+            );
+        }
+        let md = std::fs::read_to_string(out.join("bench.md")).unwrap();
+        assert!(md.contains("Where the time went, by phase"));
         let _ = std::fs::remove_dir_all(&out);
     }
 }
