@@ -290,11 +290,7 @@ pub fn run(opts: &BenchOptions) -> Result<Vec<BenchRow>> {
             "| {} H/dx={}{} | {} | {} | {} | {:.2e} | {:.2} | {:.2} M | {:.1} M | {:.1} | {:.0} | {:.0} | {} | {} | {} |",
             r.scene,
             r.h_over_dx,
-            if r.from_s > 0.0 {
-                format!(" from t = {} s", r.from_s)
-            } else {
-                String::new()
-            },
+            from_label(r.from_s),
             r.threads,
             r.particles,
             r.steps,
@@ -323,6 +319,16 @@ pub fn run(opts: &BenchOptions) -> Result<Vec<BenchRow>> {
         serde_json::to_string_pretty(&json).unwrap_or_default(),
     )?;
     Ok(rows)
+}
+
+/// " from t = … s" after a case's name when its steps start later than the
+/// scene's start.
+fn from_label(from_s: f64) -> String {
+    if from_s > 0.0 {
+        format!(" from t = {from_s} s")
+    } else {
+        String::new()
+    }
 }
 
 /// The table of where each row's time went: each phase's seconds and its
@@ -360,9 +366,10 @@ fn phase_table(t: &mut String, rows: &[BenchRow]) {
             .collect();
         let _ = writeln!(
             t,
-            "| {} H/dx={} | {} | {} | {:.3} |",
+            "| {} H/dx={}{} | {} | {} | {:.3} |",
             r.scene,
             r.h_over_dx,
+            from_label(r.from_s),
             r.threads,
             cells.join(" | "),
             total
