@@ -1,5 +1,5 @@
 //! Where a step's wall time goes, by phase: a diagnostic the stepping keeps
-//! as it goes (about 15 clock reads a step, against a step of 0.5 ms or
+//! as it goes (20 clock reads a step, against a step of 0.5 ms or
 //! more), read with [`Simulation::phase_times`] and reported by `weirsph
 //! bench`. The laps partition [`Simulation::step_until`]'s work: the
 //! phases add up to the time spent inside the steps. The clock changes no

@@ -237,11 +237,12 @@ pub fn run(opts: &BenchOptions) -> Result<Vec<BenchRow>> {
         for (k, &th) in opts.threads.iter().enumerate() {
             let r = &runs[k][0];
             let walls: Vec<f64> = runs[k].iter().map(|r| r.wall).collect();
-            let wall = least(k);
+            // The least run: its wall time and phases are the row's.
             let fastest = runs[k]
                 .iter()
                 .min_by(|a, b| a.wall.total_cmp(&b.wall))
                 .unwrap_or(r);
+            let wall = fastest.wall;
             let (speedup, same) = match one {
                 Some(o) => (Some(least(o) / wall), Some(identical[k] && identical[o])),
                 None => (None, None),
