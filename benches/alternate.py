@@ -11,6 +11,14 @@ build.
     python3 benches/alternate.py --base-commit 2ef7ad9 --new target/release/weirsph \
         --cases weir-paper@80,tank@60 --steps 200 --rounds 6
 
+With `--whole`, each case is a whole run instead (`weirsph run SCENE
+--h-over-dx N`, to the scene's end or `--t-end`), and the ratio is that of
+the runs' wall times (`wall_s` of `summary.json`); `scene` without `@N`
+runs at the scene's own resolution:
+
+    python3 benches/alternate.py --base-commit 2ef7ad9 --whole \
+        --cases weir-paper@80,dambreak --threads 2 --rounds 2
+
 `--base-commit C` builds commit C in a git worktree beside this one
 (`target/alternate/C`, release profile) and removes the worktree after the
 build; `--base PATH` takes a binary that is already built. The new build
@@ -61,6 +69,44 @@ def bench(binary, args, out):
             for r in rows}
 
 
+def whole(binary, args, out):
+    """Whole runs, one per case and thread count; returns {(case, threads): (wall s, steps)}."""
+    got = {}
+    threads = args.threads.split(",") if args.threads else [None]
+    for case in args.cases.split(","):
+        scene, _, n = case.partition("@")
+        for t in threads:
+            cmd = [binary, "run", scene, "--quiet", "--out", out]
+            if n:
+                cmd += ["--h-over-dx", n]
+            if t:
+                cmd += ["--threads", t]
+            if args.t_end is not None:
+                cmd += ["--t-end", str(args.t_end)]
+            run = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+            if run.returncode != 0:
+                sys.exit(f"{binary} run failed:\n{run.stderr.strip()}")
+            with open(os.path.join(out, "summary.json")) as f:
+                summary = json.load(f)
+            got[(case, summary["threads"])] = (summary["wall_s"], summary["steps"])
+    return got
+
+
+def report_whole(args, runs):
+    """The per-case table of whole runs: least wall times and the median ratio."""
+    print(f"\n{args.rounds} rounds; ratio = base wall s / new wall s of the whole run")
+    print("| case | threads | new, least (s) | steps | base, least (s) | steps | ratio, median [range] |")
+    print("|---|---|---|---|---|---|---|")
+    for key in runs["base"][0]:
+        if key not in runs["new"][0]:
+            continue
+        b = [run[key] for run in runs["base"]]
+        n = [run[key] for run in runs["new"]]
+        ratios = [x[0] / y[0] for x, y in zip(b, n)]
+        print(f"| {key[0]} | {key[1]} | {min(n)[0]:.2f} | {n[0][1]} | {min(b)[0]:.2f} | {b[0][1]} | "
+              f"{statistics.median(ratios):.2f} [{min(ratios):.2f}–{max(ratios):.2f}] |")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     base = ap.add_mutually_exclusive_group(required=True)
@@ -74,7 +120,12 @@ def main():
     ap.add_argument("--threads", help="thread counts, e.g. 1,2 (bench's default if left out)")
     ap.add_argument("--from", dest="from_t", type=float,
                     help="bench --from T (builds before it lack the flag)")
+    ap.add_argument("--whole", action="store_true",
+                    help="whole runs (weirsph run) instead of bench's timed steps")
+    ap.add_argument("--t-end", type=float, help="with --whole: run --t-end S")
     args = ap.parse_args()
+    if args.t_end is not None and not args.whole:
+        sys.exit("--t-end needs --whole")
     if args.rounds < 1 or args.steps < 1:
         sys.exit("--rounds and --steps must be at least 1")
     base_bin = args.base or build_commit(args.base_commit)
@@ -88,13 +139,21 @@ def main():
         got = {}
         for who in order:
             binary = base_bin if who == "base" else args.new
-            got[who] = bench(binary, args, os.path.join(work, who))
+            measure = whole if args.whole else bench
+            got[who] = measure(binary, args, os.path.join(work, who))
             runs[who].append(got[who])
         for key in got["base"]:
             if key in got["new"]:
                 b, n = got["base"][key], got["new"][key]
-                print(f"round {r + 1} {key[0]} t{key[1]}: base {b:.0f} ns, new {n:.0f} ns, "
-                      f"ratio {b / n:.3f}", flush=True)
+                if args.whole:
+                    print(f"round {r + 1} {key[0]} t{key[1]}: base {b[0]:.2f} s ({b[1]} steps), "
+                          f"new {n[0]:.2f} s ({n[1]} steps), ratio {b[0] / n[0]:.3f}", flush=True)
+                else:
+                    print(f"round {r + 1} {key[0]} t{key[1]}: base {b:.0f} ns, new {n:.0f} ns, "
+                          f"ratio {b / n:.3f}", flush=True)
+    if args.whole:
+        report_whole(args, runs)
+        return
     print(f"\n{args.rounds} rounds; ratio = base ns / new ns per particle-step")
     print("| case | threads | new, least (ns) | base, least (ns) | ratio, median [range] |")
     print("|---|---|---|---|---|")
