@@ -49,7 +49,10 @@
 //! and after a restore without the build's record (never, since the record
 //! is saved with the state). Fluid turned outflow keeps its place among the
 //! fluid: the pair pass computes its pairs as before, and the rates pass
-//! gives it none.
+//! gives it none. The outflow buffer's particles past its far end, beyond
+//! the support of any fluid, are removed only when the lists are rebuilt
+//! for another reason ([`Simulation::remove_spent_outflow`]): removed at
+//! once, one left nearly every step, and the lists with it.
 
 use super::{cells, Simulation, SKIN_MARGIN};
 use crate::error::{Error, Result};
@@ -62,6 +65,16 @@ use rayon::prelude::*;
 /// step's bound on dt, times this).
 pub(super) const LIST_STEPS: f64 = 2.0;
 
+/// The factor on the motion term of a list's reach ([`Simulation::sort`]):
+/// √2. [`Simulation::lists_cover`] bounds how far two particles have come
+/// closer by the farthest corner of the box of the displacements around,
+/// which is up to √2 times the largest displacement when the water moves
+/// in several directions (beside a wall under the nappe's impact). Built
+/// for the motion alone, such lists failed the check one step after they
+/// were built: late in case D at H/Δx 80, those of about 50 fluid
+/// particles and 46 walls of 24 500 particles, at every step.
+pub(super) const LIST_CORNER: f64 = std::f64::consts::SQRT_2;
+
 /// A list's reach beyond the support and the acceleration margin, in Δx,
 /// besides the motion: where the water is nearly at rest (the tank) the
 /// motion alone would leave the lists no room for a second step.
@@ -70,7 +83,8 @@ pub(super) const LIST_STEPS: f64 = 2.0;
 /// lists built in brackets): with LIST_STEPS 1 and no extra reach 3.09 G
 /// (60 built); (1.5, 0.05 Δx) 2.96 G (45); (2, 0.03) 2.94 G (43); (2, 0.05)
 /// 2.76 G (27); (2, 0.08) 2.90 G (24); (2.5, 0.05) 2.90 G (25). Longer
-/// lists cost the pair loop more than the builds they save.
+/// lists cost the pair loop more than the builds they save. (Measured with
+/// the skin of then, 0.3 Δx, and no [`LIST_CORNER`].)
 pub(super) const LIST_EXTRA: f64 = 0.05;
 
 /// What the current lists were built from.

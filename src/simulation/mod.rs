@@ -49,10 +49,15 @@ fn chunk_len(n: usize) -> usize {
 }
 
 /// The neighbour lists' largest reach beyond the support, in Δx: it bounds
-/// the step to (SKIN − SKIN_MARGIN) Δx / (2 max|u|), i.e. 0.125 Δx / max|u|,
-/// above the CFL limit 1.35 Δx / (c0 + max|u|) for the case-D scenes
-/// (c0 = 10 u_ref ≥ 10 max|u|).
-const SKIN: f64 = 0.3;
+/// the step to (SKIN − SKIN_MARGIN) Δx / (2 max|u|), i.e. 0.2 Δx / max|u|,
+/// which is below the CFL limit 1.2 Δx / (c0 + max|u|) only where max|u| >
+/// c0 / 5 (6.4 m/s in case D at H/Δx 80, reached by a few splashing
+/// particles). With 0.3 the bound was 0.125 Δx / max|u|, below the CFL
+/// limit above 3.7 m/s: at 18 of the 121 output samples of a whole run of
+/// case D at 80, whose fastest particle reaches 7.8 m/s. It is also the
+/// room a list has for the steps it is kept (`docs/BENCHMARKS.md`, "An
+/// AVX-512 machine"), and the cells are support + skin wide.
+const SKIN: f64 = 0.45;
 
 /// The part of [`SKIN`] kept for the particles' accelerations within a step.
 const SKIN_MARGIN: f64 = 0.05;

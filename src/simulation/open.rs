@@ -41,9 +41,7 @@ impl Simulation {
         let mut keep = vec![true; self.p.len()];
         let mut removed = 0;
         if let Some(o) = &self.scene.outflow {
-            let (_, rem) =
-                ob::outflow_after_step(&mut self.p, o.x, o.columns as f64 * self.dx, &mut keep);
-            removed += rem;
+            ob::outflow_after_step(&mut self.p, o.x);
         }
         removed += ob::sinks_after_step(&self.p, &self.scene.sink, &mut keep);
         if let Some(inf) = &self.open.inflow {
@@ -58,6 +56,23 @@ impl Simulation {
         }
         self.stale = self.stale || removed > 0 || self.p.len() != self.rates.len();
         self.record_history();
+    }
+
+    /// Removes the outflow-buffer particles past the buffer's far end, and
+    /// returns whether any were. It runs only when the lists are rebuilt
+    /// (before the sort), so that the lists of the steps before are kept.
+    pub(super) fn remove_spent_outflow(&mut self) -> bool {
+        let Some(o) = &self.scene.outflow else {
+            return false;
+        };
+        let end = o.x + o.columns as f64 * self.dx;
+        let mut keep = vec![true; self.p.len()];
+        let removed = ob::spent_outflow(&self.p, end, &mut keep);
+        if removed > 0 {
+            self.p.retain(&keep);
+            self.open.removed += removed as u64;
+        }
+        removed > 0
     }
 
     /// The volumes (m²) that crossed, in this step, each discharge line and

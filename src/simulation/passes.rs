@@ -5,7 +5,7 @@
 //! failure check after it.
 
 use super::cells;
-use super::list_reuse::{LIST_EXTRA, LIST_STEPS};
+use super::list_reuse::{LIST_CORNER, LIST_EXTRA, LIST_STEPS};
 use super::phases::Laps;
 use super::{chunk_len, Simulation, StepInfo, SKIN_MARGIN};
 use crate::error::{Error, Instability, Result};
@@ -21,9 +21,9 @@ impl Simulation {
     /// Without `reach`, every list reaches support + skin, and the lists are
     /// not kept beyond the next step. With `reach`, an upper bound of the
     /// time the lists are built for ([`LIST_STEPS`] steps' dt), particle i's
-    /// list reaches support + 0.05 Δx + [`LIST_EXTRA`] Δx + reach · (|u_i| +
-    /// the largest speed in the 3 × 3 cells around i's), at most support +
-    /// skin: two particles close in by at most (|u_i| + |u_j|) dt within a
+    /// list reaches support + 0.05 Δx + [`LIST_EXTRA`] Δx + [`LIST_CORNER`] ·
+    /// reach · (|u_i| + the largest speed in the 3 × 3 cells around i's), at
+    /// most support + skin: two particles close in by at most (|u_i| + |u_j|) dt within a
     /// step, and the 0.05 Δx ([`SKIN_MARGIN`]) covers their accelerations, as
     /// it does for the fixed skin ([`super::SKIN`] Δx ≥ 2 max|u| dt + 0.05
     /// Δx). Slow water gets shorter lists, so fewer neighbours beyond the
@@ -68,7 +68,8 @@ impl Simulation {
             Some(dt) => {
                 let (ix, iz) = g.cell_coords(x[i], z[i]);
                 let fastest = cell_speed[g.cell_index(ix, iz)];
-                let r = (support + margin + extra + dt * (speed(i) + fastest)).min(full);
+                let motion = LIST_CORNER * dt * (speed(i) + fastest);
+                let r = (support + margin + extra + motion).min(full);
                 r * r
             }
         };
@@ -509,8 +510,10 @@ impl Simulation {
         if self.lists_cover(dt_cfl.min(dt_skin).min(remaining), umax) {
             self.list_reuses += 1;
         } else {
+            self.remove_spent_outflow();
             self.sort(Some(LIST_STEPS * dt_cfl.min(dt_skin)))?;
         }
+        let n = self.p.len();
         self.ensure_buffers(n);
         laps.lap(&mut self.phases.neighbours);
         // Stage 1: derived fields, packed copy, rates; the time step from them.

@@ -109,8 +109,8 @@ fn lists_at_full_reach(sim: &mut Simulation) {
 
 /// Two particles in cells two columns apart are never in each other's
 /// lists (they were farther apart than the cell side, which no list
-/// reaches). Moved towards each other by 0.2 Δx each, less than the room
-/// of lists built at their full reach (0.25 Δx), by displacements no other
+/// reaches). Moved towards each other by 0.3 Δx each, less than the room
+/// of lists built at their full reach (0.4 Δx), by displacements no other
 /// particle in their 3 × 3 cells shares, they come within the support: the
 /// check must see it from the 5 × 5 cells around.
 #[test]
@@ -121,8 +121,8 @@ fn lists_are_dropped_when_particles_from_two_cells_away_close_in() {
     let (dx, support) = (sim.dx, sim.prm.kernel.support());
     let cell = sim.grid.cell;
     // A fluid particle i at rest near the middle, moved to just short of
-    // its cell's right side; j moved to the same height 3.35 Δx to its
-    // right, past the next cell's right side.
+    // its cell's right side; j moved to the same height a cell side and
+    // 0.05 Δx to its right, past the next cell's right side.
     let n = sim.p.len();
     let mid = |k: usize| sim.p.kind[k] == Kind::Fluid && (sim.p.z[k] - 0.25).abs() < 0.5 * dx;
     let i = (0..n).filter(|&k| mid(k)).min_by(|&a, &b| {
@@ -132,13 +132,17 @@ fn lists_are_dropped_when_particles_from_two_cells_away_close_in() {
     let i = i.unwrap();
     let cell_left = |x: f64| sim.grid.origin[0] + ((x - sim.grid.origin[0]) / cell).floor() * cell;
     let xi = cell_left(sim.p.x[i]) + 0.995 * cell;
-    let (zi, xj) = (sim.p.z[i], xi + 3.35 * dx);
+    let (zi, xj) = (sim.p.z[i], xi + cell + 0.05 * dx);
+    // Each then moves towards the other by m, within its own room (skin
+    // less the margin), until the pair is within the support.
+    let m = 0.3 * dx;
+    assert!(m <= sim.skin - SKIN_MARGIN * dx);
     let j = (0..n)
         .find(|&k| k != i && mid(k) && (sim.p.x[k] - xj).abs() < 0.6 * dx)
         .unwrap();
     let (id_i, id_j) = (sim.p.id[i], sim.p.id[j]);
     (sim.p.x[i], sim.p.x[j], sim.p.z[j]) = (xi, xj, zi);
-    assert!(xj - xi > cell && xj - xi - 0.4 * dx < support);
+    assert!(xj - xi > cell && xj - xi - 2.0 * m < support);
     lists_at_full_reach(&mut sim);
     let find = |id| sim.p.id.iter().position(|&k| k == id).unwrap();
     let (i, j) = (find(id_i), find(id_j));
@@ -150,8 +154,8 @@ fn lists_are_dropped_when_particles_from_two_cells_away_close_in() {
     assert!(sim.lists_cover(1e-6, 0.0), "lists built for reuse");
     let (lo, hi) = (i.min(j), i.max(j));
     assert!(!sim.nbrs.of(lo).contains(&(hi as u32 | SYMMETRIC)));
-    sim.p.x[i] += 0.2 * dx;
-    sim.p.x[j] -= 0.2 * dx;
+    sim.p.x[i] += m;
+    sim.p.x[j] -= m;
     assert!((sim.p.x[j] - sim.p.x[i]) < support);
     assert!(
         !sim.lists_cover(1e-6, 0.0),
@@ -162,9 +166,9 @@ fn lists_are_dropped_when_particles_from_two_cells_away_close_in() {
 /// Whenever the check keeps the lists, they hold every pair within the
 /// support: lists built at their full reach in the tank (its lattice
 /// jittered by up to ±0.3 Δx), then the fluid displaced by random waves in
-/// x and z (amplitude up to 0.3 Δx, the skin; wavelength 1 to 6 cell
-/// sides), or along one axis by steps of a, 0, −a, 0 from cell column to
-/// column (row to row; a from 0.15 to 0.25 Δx). Each state the check keeps
+/// x and z (amplitude up to the skin; wavelength 1 to 6 cell sides), or
+/// along one axis by steps of a, 0, −a, 0 from cell column to column (row
+/// to row; a from 0.6 to 1 times the skin less the margin). Each state the check keeps
 /// is compared with brute force, 300 of them. Without the 3 × 3 bound the
 /// test fails at the 57th state; the pairs from two cells away, which
 /// these states do not bring within the support, are the test above's.
@@ -186,7 +190,7 @@ fn kept_lists_hold_every_pair_under_random_displacements() {
     lists_at_full_reach(&mut sim);
     let (x0, z0) = (sim.p.x.clone(), sim.p.z.clone());
     let (cell, support2) = (sim.grid.cell, sim.prm.kernel.support2);
-    let origin = sim.grid.origin;
+    let (origin, skin) = (sim.grid.origin, sim.skin);
     let kind = sim.p.kind.clone();
     let n = x0.len();
     type Shift = Box<dyn Fn(f64) -> f64>;
@@ -194,7 +198,7 @@ fn kept_lists_hold_every_pair_under_random_displacements() {
     while trials < 5000 && kept < 300 {
         trials += 1;
         let wave = |rnd: &mut dyn FnMut() -> f64| -> Shift {
-            let amp = 0.3 * dx * rnd();
+            let amp = skin * rnd();
             let k = std::f64::consts::TAU / (cell * (1.0 + 5.0 * rnd()));
             let phase = std::f64::consts::TAU * rnd();
             Box::new(move |s: f64| amp * (k * s + phase).sin())
@@ -202,7 +206,7 @@ fn kept_lists_hold_every_pair_under_random_displacements() {
         let (wx, wz): (Shift, Shift) = if rnd() < 0.4 {
             (wave(&mut rnd), wave(&mut rnd))
         } else {
-            let a = 0.25 * dx * (0.6 + 0.4 * rnd());
+            let a = (skin - SKIN_MARGIN * dx) * (0.6 + 0.4 * rnd());
             let (o, turn) = (if rnd() < 0.5 { 0 } else { 1 }, (4.0 * rnd()) as usize);
             let steps = move |s: f64| {
                 let k = (((s - origin[o]) / cell).max(0.0) as usize + turn) % 4;

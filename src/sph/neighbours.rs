@@ -360,8 +360,8 @@ mod tests {
     }
 }
 
-/// Maximum neighbours kept per particle (a uniform lattice has about 36
-/// within κΔx + the 0.3 Δx skin; more than this means particles have clustered, which
+/// Maximum neighbours kept per particle (a uniform lattice has about 37
+/// within κΔx + the 0.45 Δx skin; more than this means particles have clustered, which
 /// the solver reports as a failure). A multiple of [`LIST_PAD`].
 pub const MAX_NEIGHBOURS: usize = 96;
 

@@ -222,27 +222,30 @@ impl InflowState {
     }
 }
 
-/// Outflow buffer: fluid crossing `x` is frozen (becomes [`Kind::Outflow`]);
-/// buffer particles past `x + width` are marked for removal. Returns
-/// (entered, removed).
-pub fn outflow_after_step(
-    p: &mut Particles,
-    x: f64,
-    width: f64,
-    keep: &mut [bool],
-) -> (usize, usize) {
-    let (mut entered, mut removed) = (0, 0);
+/// Outflow buffer: fluid crossing `x` is frozen (becomes [`Kind::Outflow`],
+/// and moves on at its velocity). Returns how many entered.
+pub fn outflow_after_step(p: &mut Particles, x: f64) -> usize {
+    let mut entered = 0;
     for i in 0..p.len() {
         if p.kind[i] == Kind::Fluid && p.x[i] >= x {
             p.kind[i] = Kind::Outflow;
             entered += 1;
         }
-        if p.kind[i] == Kind::Outflow && p.x[i] >= x + width && keep[i] {
-            keep[i] = false;
+    }
+    entered
+}
+
+/// Outflow-buffer particles past the buffer's far end `end` are marked for
+/// removal; returns how many.
+pub fn spent_outflow(p: &Particles, end: f64, keep: &mut [bool]) -> usize {
+    let mut removed = 0;
+    for ((k, kind), x) in keep.iter_mut().zip(&p.kind).zip(&p.x) {
+        if *k && *kind == Kind::Outflow && *x >= end {
+            *k = false;
             removed += 1;
         }
     }
-    (entered, removed)
+    removed
 }
 
 /// Backflow through the inflow boundary: fluid upstream of `edge`
