@@ -55,8 +55,8 @@ fn chunk_len(n: usize) -> usize {
 /// particles). With 0.3 the bound was 0.125 Δx / max|u|, below the CFL
 /// limit above 3.7 m/s: at 18 of the 121 output samples of a whole run of
 /// case D at 80, whose fastest particle reaches 7.8 m/s. It is also the
-/// room a list has for the steps it is kept (`docs/BENCHMARKS.md`, "An
-/// AVX-512 machine"), and the cells are support + skin wide.
+/// room a list has for the steps it is kept (`docs/BENCHMARKS.md`, "A
+/// wider skin"), and the cells are support + skin wide.
 const SKIN: f64 = 0.45;
 
 /// The part of [`SKIN`] kept for the particles' accelerations within a step.

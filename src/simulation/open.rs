@@ -58,12 +58,13 @@ impl Simulation {
         self.record_history();
     }
 
-    /// Removes the outflow-buffer particles past the buffer's far end, and
-    /// returns whether any were. It runs only when the lists are rebuilt
-    /// (before the sort), so that the lists of the steps before are kept.
-    pub(super) fn remove_spent_outflow(&mut self) -> bool {
+    /// Removes the outflow-buffer particles past the buffer's far end. It
+    /// runs only when the lists are rebuilt (before the sort), so that the
+    /// lists of the steps before are kept: the buffer is at least κ Δx
+    /// wide, so those particles are beyond the support of the fluid.
+    pub(super) fn remove_spent_outflow(&mut self) {
         let Some(o) = &self.scene.outflow else {
-            return false;
+            return;
         };
         let end = o.x + o.columns as f64 * self.dx;
         let mut keep = vec![true; self.p.len()];
@@ -72,7 +73,6 @@ impl Simulation {
             self.p.retain(&keep);
             self.open.removed += removed as u64;
         }
-        removed > 0
     }
 
     /// The volumes (m²) that crossed, in this step, each discharge line and

@@ -23,7 +23,8 @@ impl Simulation {
     /// time the lists are built for ([`LIST_STEPS`] steps' dt), particle i's
     /// list reaches support + 0.05 Δx + [`LIST_EXTRA`] Δx + [`LIST_CORNER`] ·
     /// reach · (|u_i| + the largest speed in the 3 × 3 cells around i's), at
-    /// most support + skin: two particles close in by at most (|u_i| + |u_j|) dt within a
+    /// most support + skin: two particles close in by at most (|u_i| +
+    /// |u_j|) dt within a
     /// step, and the 0.05 Δx ([`SKIN_MARGIN`]) covers their accelerations, as
     /// it does for the fixed skin ([`super::SKIN`] Δx ≥ 2 max|u| dt + 0.05
     /// Δx). Slow water gets shorter lists, so fewer neighbours beyond the

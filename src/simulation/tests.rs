@@ -432,3 +432,37 @@ fn phase_times_add_up_to_the_steps() {
         PhaseTimes::default()
     );
 }
+
+/// Outflow-buffer particles past the buffer's far end are not removed
+/// between steps (that would shift the particles' indices, and drop the
+/// lists with them) but just before the next list build, with the ledger
+/// balanced.
+#[test]
+fn spent_outflow_particles_are_removed_at_the_next_list_build() {
+    let mut s = Scene::builtin("weir").unwrap();
+    s.set_h_over_dx(10.0).unwrap();
+    let mut sim = Simulation::new(s).unwrap();
+    sim.step_until(1.0).unwrap();
+    let o = sim
+        .scene
+        .outflow
+        .clone()
+        .expect("the weir scene has an outflow");
+    let end = o.x + o.columns as f64 * sim.dx;
+    let k = (0..sim.p.len())
+        .find(|&k| sim.p.kind[k] == Kind::Fluid)
+        .unwrap();
+    let id = sim.p.id[k];
+    (sim.p.x[k], sim.p.kind[k]) = (end + sim.dx, Kind::Outflow);
+    let before = sim.ledger();
+    sim.open_boundaries(1e-6);
+    assert!(sim.p.id.contains(&id), "removed between steps");
+    assert_eq!(sim.ledger().removed, before.removed);
+    // It has moved far beyond the skin since the lists were built, so the
+    // next step builds new ones.
+    sim.step_until(1.0).unwrap();
+    assert!(!sim.p.id.contains(&id), "still there after a list build");
+    let l = sim.ledger();
+    assert_eq!(l.removed, before.removed + 1);
+    assert_eq!(l.created - l.removed, l.stored);
+}
