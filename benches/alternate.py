@@ -92,18 +92,26 @@ def whole(binary, args, out):
     return got
 
 
-def report_whole(args, runs):
-    """The per-case table of whole runs: least wall times and the median ratio."""
-    print(f"\n{args.rounds} rounds; ratio = base wall s / new wall s of the whole run")
-    print("| case | threads | new, least (s) | steps | base, least (s) | steps | ratio, median [range] |")
-    print("|---|---|---|---|---|---|---|")
+def report(args, runs):
+    """The per-case table: each build's least time and the median ratio with its range."""
+    if args.whole:
+        what, unit = "wall s of the whole run", "s"
+        time, cells = (lambda v: v[0]), (lambda least, v: f"{least[0]:.2f} | {v[1]}")
+        header = "| case | threads | new, least (s) | steps | base, least (s) | steps |"
+    else:
+        what, unit = "ns per particle-step", "ns"
+        time, cells = (lambda v: v), (lambda least, v: f"{least:.0f}")
+        header = "| case | threads | new, least (ns) | base, least (ns) |"
+    print(f"\n{args.rounds} rounds; ratio = base {unit} / new {unit}, {what}")
+    print(header + " ratio, median [range] |")
+    print("|---" * (header.count("|") - 1) + "|---|")
     for key in runs["base"][0]:
         if key not in runs["new"][0]:
             continue
         b = [run[key] for run in runs["base"]]
         n = [run[key] for run in runs["new"]]
-        ratios = [x[0] / y[0] for x, y in zip(b, n)]
-        print(f"| {key[0]} | {key[1]} | {min(n)[0]:.2f} | {n[0][1]} | {min(b)[0]:.2f} | {b[0][1]} | "
+        ratios = [time(x) / time(y) for x, y in zip(b, n)]
+        print(f"| {key[0]} | {key[1]} | {cells(min(n), n[0])} | {cells(min(b), b[0])} | "
               f"{statistics.median(ratios):.2f} [{min(ratios):.2f}–{max(ratios):.2f}] |")
 
 
@@ -151,20 +159,7 @@ def main():
                 else:
                     print(f"round {r + 1} {key[0]} t{key[1]}: base {b:.0f} ns, new {n:.0f} ns, "
                           f"ratio {b / n:.3f}", flush=True)
-    if args.whole:
-        report_whole(args, runs)
-        return
-    print(f"\n{args.rounds} rounds; ratio = base ns / new ns per particle-step")
-    print("| case | threads | new, least (ns) | base, least (ns) | ratio, median [range] |")
-    print("|---|---|---|---|---|")
-    for key in runs["base"][0]:
-        if key not in runs["new"][0]:
-            continue
-        b = [run[key] for run in runs["base"]]
-        n = [run[key] for run in runs["new"]]
-        ratios = [x / y for x, y in zip(b, n)]
-        print(f"| {key[0]} | {key[1]} | {min(n):.0f} | {min(b):.0f} | "
-              f"{statistics.median(ratios):.2f} [{min(ratios):.2f}–{max(ratios):.2f}] |")
+    report(args, runs)
 
 
 if __name__ == "__main__":
