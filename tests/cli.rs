@@ -201,7 +201,8 @@ fn help_runs_nothing() {
 /// `summary.json` counts the steps that built new neighbour lists: water
 /// at rest (the tank) keeps its first lists, falling water (case D, its
 /// nappe landing within the first 0.6 s) rebuilds them in a good part of
-/// the steps (about 40 % at H/Δx 10), not all.
+/// the steps, not all, and renews only some of them in others
+/// (`list_partial_builds`).
 #[test]
 fn the_summary_counts_the_list_builds() {
     let builds = |args: &[&str], tag: &str| {
@@ -215,17 +216,17 @@ fn the_summary_counts_the_list_builds() {
         let _ = std::fs::remove_dir_all(&dir);
         let v: serde_json::Value = serde_json::from_str(&text).unwrap();
         let get = |k: &str| v[k].as_u64().unwrap_or_else(|| panic!("{k} in {text}"));
-        (get("list_builds"), get("steps"))
+        (get("list_builds"), get("steps"), get("list_partial_builds"))
     };
-    let (b, steps) = builds(&["tank", "--h-over-dx", "10", "--t-end", "0.2"], "tank");
+    let (b, steps, _) = builds(&["tank", "--h-over-dx", "10", "--t-end", "0.2"], "tank");
     assert!(
         b >= 1 && b * 10 <= steps,
         "tank: {b} builds in {steps} steps"
     );
-    let (b, steps) = builds(&["weir", "--h-over-dx", "10", "--t-end", "0.6"], "weir");
+    let (b, steps, partial) = builds(&["weir", "--h-over-dx", "10", "--t-end", "0.6"], "weir");
     assert!(
-        b * 4 > steps && b < steps,
-        "weir: {b} builds in {steps} steps"
+        b * 8 > steps && partial * 20 > steps && b + partial < steps,
+        "weir: {b} builds and {partial} partial ones in {steps} steps"
     );
 }
 

@@ -76,8 +76,12 @@ pub struct Summary {
     /// Worker threads.
     pub threads: usize,
     /// Steps that built new neighbour lists (the others kept an earlier
-    /// step's, as long as they provably held every pair within the support).
+    /// step's, as long as they provably held every pair within the support,
+    /// or renewed only some of them).
     pub list_builds: u64,
+    /// Steps that renewed only the lists that no longer held (a partial
+    /// rebuild), keeping the others and the sort.
+    pub list_partial_builds: u64,
     /// With `h_over_dx = "auto"`: the target and the H/Δx chosen for it (else null).
     pub auto_resolution: Option<weirsph::scene::auto_resolution::Choice>,
     /// Error message if the run stopped early (the summary is still written).
@@ -556,7 +560,8 @@ pub fn run(scene: Scene, opts: &RunOptions) -> Result<(Summary, Vec<Sample>)> {
         c0: sim.c0(),
         cfl: scene.scheme.cfl,
         threads: sim.threads(),
-        list_builds: sim.steps() - sim.list_reuses(),
+        list_builds: sim.steps() - sim.list_reuses() - sim.list_refreshes(),
+        list_partial_builds: sim.list_refreshes(),
         auto_resolution,
         error: error.as_ref().map(|e| e.to_string()),
         t_reached: sim.time(),

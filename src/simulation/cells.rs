@@ -120,27 +120,6 @@ pub(super) fn union_3x3<T, F>(
     across_columns(pool, tmp, v, spans, [nx, nz], empty, &union);
 }
 
-/// [`union_3x3`] of `v` into `out` (sized to the grid; its cells beyond
-/// the new spans hold anything), `v` left as it is.
-#[allow(clippy::too_many_arguments)]
-pub(super) fn union_3x3_into<T, F>(
-    pool: &rayon::ThreadPool,
-    v: &[T],
-    out: &mut Vec<T>,
-    spans: &mut Vec<Span>,
-    [nx, nz]: [usize; 2],
-    tmp: &mut Vec<T>,
-    empty: T,
-    union: F,
-) where
-    T: Copy + Send + Sync,
-    F: Fn(T, &T) -> T + Sync,
-{
-    sized(out, nx * nz, empty);
-    along_columns(pool, v, tmp, spans, [nx, nz], empty, &union);
-    across_columns(pool, tmp, out, spans, [nx, nz], empty, &union);
-}
-
 /// The rows each column's union across its neighbours covers: the hull of
 /// their spans, each grown by a row.
 fn spans_around(spans: &[Span], [nx, nz]: [usize; 2]) -> Vec<Span> {
@@ -254,8 +233,7 @@ mod tests {
     /// The unions equal the maximum over the 3 × 3 cells around, taken
     /// cell by cell, on grids of one job and of several (1 and 2 threads),
     /// down to a single row or column; then, on sparse grids (random spans,
-    /// some empty, garbage beyond them), twice in a row as the list check
-    /// takes them: inside the new spans the values are the brute-force
+    /// some empty, garbage beyond them), twice in a row: inside the new spans the values are the brute-force
     /// ones, and beyond them the brute-force values are empty.
     #[test]
     fn the_3x3_union_is_the_maximum_over_the_cells_around() {
@@ -304,13 +282,7 @@ mod tests {
                 let mut want = truth;
                 for round in 0..2 {
                     want = brute_3x3(&want, [nx, nz]);
-                    if round == 0 {
-                        union_3x3(&pool, &mut u, &mut spans, [nx, nz], &mut tmp, e, max);
-                    } else {
-                        let mut out = vec![3e9; nx * nz];
-                        union_3x3_into(&pool, &u, &mut out, &mut spans, [nx, nz], &mut tmp, e, max);
-                        u = out;
-                    }
+                    union_3x3(&pool, &mut u, &mut spans, [nx, nz], &mut tmp, e, max);
                     for c in 0..nx * nz {
                         let [lo, hi] = spans[c / nz];
                         if (lo..hi).contains(&(c % nz)) {

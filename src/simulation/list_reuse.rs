@@ -20,18 +20,30 @@
 //! bounded by the farthest corner, from a_i and e_i, of the boxes of the a
 //! and e of the 3 × 3 cells around i's build cell (both classes). A
 //! particle j beyond those cells is in no list of i's. Within the 5 × 5
-//! cells around, it lies in the cells two away on at least one side of
-//! i's, so at the build it was farther from i along that axis than the gap
-//! G from i to those cells (one cell side, support + skin, plus i's
-//! distance from its own cell's side). The pair stays beyond the support
-//! while, along each axis, the displacements of the 5 × 5 cells (their
-//! boxes) close no gap by more than G − support − margin. Every particle
-//! must also stay within the skin of where it was sorted, since the point
-//! sampler reads the build's cells; this also covers the particles beyond
-//! the 5 × 5 cells, two cell sides away. Water that moves together keeps
-//! its lists; a wall beside fast water does not. Results stay the same
-//! bits for any thread count: the check is exact and order-free (maxima),
-//! and the lists are rebuilt from the same inputs.
+//! cells around, it lies in the strip of cells two away on one side of
+//! i's (the two columns two to the left and right, then the rows two above
+//! and below in the three middle columns, [`strips`]), so at the build it
+//! was farther from i along that axis than the gap G from i to that strip
+//! (one cell side, support + skin, plus i's distance from its own cell's
+//! side). The pair stays beyond the support while, along that axis, the
+//! displacements of that strip's cells (their boxes) close the gap by no
+//! more than G − support − margin. Every particle must also stay within
+//! its own room of where it was sorted ([`own_room`], 2.175 Δx): that
+//! keeps the particles beyond the 5 × 5 cells, two cell sides away, beyond
+//! the support, and a point query reads the 5 × 5 cells around its point.
+//! Water that moves together keeps its lists; a wall beside fast water
+//! does not. Results stay the same bits for any thread count: the check
+//! is exact and order-free (maxima), and the lists are rebuilt from the
+//! same inputs.
+//!
+//! When the check fails only because some lists have no room left,
+//! [`Simulation::refresh_lists`] renews those lists alone (a partial
+//! rebuild), keeping the sort and every other list: the record is re-based
+//! on the positions of that step, each room and gap less what the check has
+//! bounded the closing to so far, so the same check holds from there on.
+//! Late in case D at H/Δx 80 a step's check fails for some 50–100 of
+//! 24 500 lists; the strips two away, the gap a re-sort alone renews, are
+//! then what most often forces a full build.
 //!
 //! Without the 5 × 5 bound (before 2026-12-18) the check let two particles
 //! from cells two apart close in by twice the skin's room, more than one
@@ -46,15 +58,16 @@
 //!
 //! The lists are rebuilt anyway when particles were added or removed, when
 //! inflow-buffer particles became fluid (the fluid come first in the sort),
-//! and after a restore without the build's record (never, since the record
-//! is saved with the state). Fluid turned outflow keeps its place among the
+//! and after a restore without the build's record (never, since the record,
+//! re-based and with the renewed lists after partial rebuilds, is saved
+//! with the state). Fluid turned outflow keeps its place among the
 //! fluid: the pair pass computes its pairs as before, and the rates pass
 //! gives it none. The outflow buffer's particles past its far end, beyond
 //! the support of any fluid, are removed only when the lists are rebuilt
 //! for another reason ([`Simulation::remove_spent_outflow`]): removed at
 //! once, one left nearly every step, and the lists with it.
 
-use super::{cells, Simulation, SKIN_MARGIN};
+use super::{cells, state, Simulation, SKIN_MARGIN};
 use crate::error::{Error, Result};
 use crate::sph::neighbours::CellGrid;
 use crate::sph::particles::Kind;
@@ -87,15 +100,46 @@ pub(super) const LIST_CORNER: f64 = std::f64::consts::SQRT_2;
 /// the skin of then, 0.3 Δx, and no [`LIST_CORNER`].)
 pub(super) const LIST_EXTRA: f64 = 0.05;
 
+/// A partial rebuild ([`Simulation::refresh_lists`]) renews at most one
+/// list in this many; beyond, all are built.
+const REFRESH_SHARE: usize = 16;
+
+/// The lists partial rebuilds append, in entries per particle, before all
+/// are built anew (and the appended ones dropped).
+const REFRESH_ENTRIES: usize = 4;
+
+/// How far a particle may move from where it was sorted before the lists
+/// are all built anew, given the cells' side: the most that keeps a
+/// particle beyond the 5 × 5 cells around another's (at least two sides
+/// away at the sort) beyond the support and the margin when both have
+/// moved, (2 side − support − margin) / 2; 2.175 Δx with cells of 3.7 Δx.
+/// A point query ([`crate::sph::point_sampling`]) visits the 5 × 5 cells
+/// around its point, which hold every particle within support + this of
+/// it.
+fn own_room(side: f64, support: f64, margin: f64) -> f64 {
+    side - 0.5 * (support + margin)
+}
+
+/// `r2` (a squared room, −1 for none) less `by`, squared again.
+#[inline(always)]
+fn shrunk(r2: f64, by: f64) -> f64 {
+    let r = if r2 < 0.0 { -1.0 } else { r2.sqrt() - by };
+    if r >= 0.0 {
+        r * r
+    } else {
+        -1.0
+    }
+}
+
 /// What the current lists were built from.
 #[derive(Clone, Debug, Default)]
 pub(super) struct BuiltLists {
     /// Whether the lists may be kept (built for stepping, nothing added,
     /// removed or turned fluid since).
     pub reusable: bool,
-    /// Positions at the build.
+    /// Positions at the build (where the particles were sorted).
     pub x: Vec<f64>,
-    /// Positions at the build.
+    /// Positions at the build (where the particles were sorted).
     pub z: Vec<f64>,
     /// Each list's squared radius R_i².
     pub r2: Vec<f64>,
@@ -112,10 +156,22 @@ pub(super) struct BuiltLists {
     /// the cells two away on that side (at least one cell side), less the
     /// support and the margin; infinite for an outflow particle (no list).
     pub ring: Vec<[f64; 4]>,
-    /// The least of `room2` over the particles, and of each side's `ring`:
-    /// [`Simulation::lists_cover`]'s quick test compares the largest
-    /// motion with them.
-    pub least: [f64; 5],
+    /// How far each particle may still move from `xr`, `zr`, squared (−1
+    /// where it may not): within [`own_room`] of where it was sorted.
+    pub own2: Vec<f64>,
+    /// The positions the displacements are measured from: those of the
+    /// build, or of the last partial rebuild
+    /// ([`Simulation::refresh_lists`]), which re-bases `room2`, `ring` and
+    /// `own2` on them.
+    pub xr: Vec<f64>,
+    /// See `xr`.
+    pub zr: Vec<f64>,
+    /// The least of `room2` over the particles, of each side's `ring`, and
+    /// of `own2`: [`Simulation::lists_cover`]'s quick test compares the
+    /// largest motion with them.
+    pub least: [f64; 6],
+    /// Partial rebuilds since the build.
+    pub refreshes: u64,
 }
 
 /// The largest displacement since the build, and the largest velocity,
@@ -127,14 +183,28 @@ impl BuiltLists {
     /// Fills `cell`, `room2`, `ring` and `least` from the record (the same
     /// bits in the run that built the lists and in one restored from its
     /// state).
-    fn derive(&mut self, pool: &rayon::ThreadPool, grid: &CellGrid, support: f64, margin: f64) {
+    fn derive(
+        &mut self,
+        pool: &rayon::ThreadPool,
+        grid: &CellGrid,
+        support: f64,
+        margin: f64,
+        own: f64,
+    ) {
         let n = self.x.len();
         self.cell.resize(n, 0);
         self.room2.resize(n, 0.0);
         self.ring.resize(n, [0.0; 4]);
+        self.own2.clear();
+        self.own2.resize(n, own * own);
+        for (dst, src) in [(&mut self.xr, &self.x), (&mut self.zr, &self.z)] {
+            dst.clear();
+            dst.extend_from_slice(src);
+        }
+        self.refreshes = 0;
         let (x, z, r2, kind) = (&self.x, &self.z, &self.r2, &self.kind);
         let side = grid.cell;
-        self.least = pool.install(|| {
+        let least = pool.install(|| {
             (
                 self.cell.par_iter_mut(),
                 self.room2.par_iter_mut(),
@@ -166,6 +236,88 @@ impl BuiltLists {
                     |a, b| std::array::from_fn(|k| a[k].min(b[k])),
                 )
         });
+        self.least = std::array::from_fn(|k| if k < 5 { least[k] } else { own * own });
+    }
+
+    /// [`BuiltLists::least`] from the record as it is.
+    fn find_least(&mut self, pool: &rayon::ThreadPool) {
+        let (room2, ring, own2) = (&self.room2, &self.ring, &self.own2);
+        self.least = pool.install(|| {
+            (0..room2.len())
+                .into_par_iter()
+                .with_min_len(1024)
+                .map(|i| {
+                    let r = &ring[i];
+                    [room2[i], r[0], r[1], r[2], r[3], own2[i]]
+                })
+                .reduce(
+                    || [f64::INFINITY; 6],
+                    |a, b| std::array::from_fn(|k| a[k].min(b[k])),
+                )
+        });
+    }
+}
+
+/// What [`Simulation::write_refreshed`] writes into a saved state.
+pub(super) struct Refreshed {
+    refreshes: u64,
+    xr: Vec<f64>,
+    zr: Vec<f64>,
+    room2: Vec<f64>,
+    own2: Vec<f64>,
+    ring: Vec<[f64; 4]>,
+    entries: Vec<u32>,
+    lists: Vec<[usize; 4]>,
+}
+
+impl Refreshed {
+    /// Reads it for `n` particles.
+    pub(super) fn read(r: &mut state::Reader, n: usize) -> Result<Refreshed> {
+        let refreshes = r.u64()?;
+        let (xr, zr, room2, own2) = (r.f64s()?, r.f64s()?, r.f64s()?, r.f64s()?);
+        let flat = r.f64s()?;
+        if [xr.len(), zr.len(), room2.len(), own2.len(), flat.len() / 4] != [n; 5]
+            || flat.len() % 4 != 0
+        {
+            return Err(Error::State(
+                "re-based list record of another length".into(),
+            ));
+        }
+        let ring = flat
+            .chunks_exact(4)
+            .map(|c| [c[0], c[1], c[2], c[3]])
+            .collect();
+        let bytes = r.bytes()?;
+        if bytes.len() % 4 != 0 {
+            return Err(Error::State("renewed lists of a broken length".into()));
+        }
+        let entries = bytes
+            .chunks_exact(4)
+            .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect();
+        let count = r.u64()? as usize;
+        if count > n {
+            return Err(Error::State("more renewed lists than particles".into()));
+        }
+        let mut lists = Vec::with_capacity(count);
+        for _ in 0..count {
+            let mut l = [0usize; 4];
+            for v in &mut l {
+                *v = usize::try_from(r.u64()?)
+                    .map_err(|_| Error::State("a renewed list out of range".into()))?;
+            }
+            lists.push(l);
+        }
+        Ok(Refreshed {
+            refreshes,
+            xr,
+            zr,
+            room2,
+            own2,
+            ring,
+            entries,
+            lists,
+        })
     }
 }
 
@@ -182,6 +334,70 @@ fn farthest2(p: [f64; 2], b: &[f64]) -> f64 {
     dx * dx + dz * dz
 }
 
+/// Per cell (column-major `nx × nz`, the rows of each column's span), the
+/// boxes of `v` over each side's strip of the cells two away: component k
+/// over the strip on the side k mod 4 names, 0 the cells two to the right
+/// (+x: column +2, rows −2 to 2), 1 to the left, 2 above (+z: row +2,
+/// columns −1 to 1), 3 below. These strips make up the 5 × 5 cells around
+/// less the 3 × 3; a particle in one lies beyond the 3 × 3 along that
+/// axis, and component k of a box ([`Boxes`]: the largest −x, x, −z, z)
+/// is its motion toward the cell from that side. Cells beyond the spans
+/// count as empty.
+fn strips<const N: usize>(
+    pool: &rayon::ThreadPool,
+    v: &[[f64; N]],
+    spans: &[cells::Span],
+    [nx, nz]: [usize; 2],
+    out: &mut Vec<[f64; N]>,
+    empty: [f64; N],
+) {
+    if out.len() != nx * nz {
+        out.clear();
+        out.resize(nx * nz, empty);
+    }
+    let at = |jx: usize, jz: usize| {
+        let [lo, hi] = spans[jx];
+        (lo..hi).contains(&jz).then(|| &v[jx * nz + jz])
+    };
+    pool.install(|| {
+        out.par_chunks_mut(nz)
+            .enumerate()
+            .with_min_len(4)
+            .for_each(|(ix, col)| {
+                let [lo, hi] = spans[ix];
+                for (iz, o) in col.iter_mut().enumerate().take(hi).skip(lo) {
+                    let mut m = empty;
+                    let rows = iz.saturating_sub(2)..(iz + 3).min(nz);
+                    let cols = ix.saturating_sub(1)..(ix + 2).min(nx);
+                    let mut take = |side: usize, b: Option<&[f64; N]>| {
+                        if let Some(b) = b {
+                            for k in (side..N).step_by(4) {
+                                m[k] = m[k].max(b[k]);
+                            }
+                        }
+                    };
+                    for jz in rows {
+                        if ix + 2 < nx {
+                            take(0, at(ix + 2, jz));
+                        }
+                        if ix >= 2 {
+                            take(1, at(ix - 2, jz));
+                        }
+                    }
+                    for jx in cols {
+                        if iz + 2 < nz {
+                            take(2, at(jx, iz + 2));
+                        }
+                        if iz >= 2 {
+                            take(3, at(jx, iz - 2));
+                        }
+                    }
+                    *o = m;
+                }
+            })
+    });
+}
+
 impl Simulation {
     /// The largest motion since the build ([`Motion`]; zeros unless the
     /// lists may be kept), in one parallel pass.
@@ -195,7 +411,7 @@ impl Simulation {
             (0..p.len())
                 .into_par_iter()
                 .with_min_len(1024)
-                .map(|i| [p.x[i] - b.x[i], p.z[i] - b.z[i], p.u[i], p.w[i]].map(magnitude))
+                .map(|i| [p.x[i] - b.xr[i], p.z[i] - b.zr[i], p.u[i], p.w[i]].map(magnitude))
                 .reduce(|| [0.0; 4], |a, b| std::array::from_fn(|k| a[k].max(b[k])))
         })
     }
@@ -235,16 +451,12 @@ impl Simulation {
         if !self.lists_kept(t) {
             return false;
         }
-        let own_room = self.skin - SKIN_MARGIN * self.dx;
         let [ax, az, ux, uz] = motion;
         let slack = 1.0 + 1e-9;
         let (dx, dz) = ((ax + t * ux) * slack, (az + t * uz) * slack);
         let d2 = dx * dx + dz * dz;
-        let [room2, gx0, gx1, gz0, gz1] = self.built.least;
-        4.0 * d2 <= room2
-            && 2.0 * dx <= gx0.min(gx1)
-            && 2.0 * dz <= gz0.min(gz1)
-            && d2 <= own_room * own_room
+        let [room2, gx0, gx1, gz0, gz1, own2] = self.built.least;
+        4.0 * d2 <= room2 && 2.0 * dx <= gx0.min(gx1) && 2.0 * dz <= gz0.min(gz1) && d2 <= own2
     }
 
     /// The exact test of [`Self::lists_cover`], particle by particle.
@@ -258,7 +470,7 @@ impl Simulation {
         // Each particle's displacement since the build, now (a) and at the
         // step's end at its present velocity (e).
         let disp = |i: usize| {
-            let a = [p.x[i] - b.x[i], p.z[i] - b.z[i]];
+            let a = [p.x[i] - b.xr[i], p.z[i] - b.zr[i]];
             [a, [a[0] + t * p.u[i], a[1] + t * p.w[i]]]
         };
         // Per build cell (both classes) the boxes of a and e; then over the
@@ -275,25 +487,21 @@ impl Simulation {
         let mut tmp = std::mem::take(&mut self.reuse_tmp);
         let union = |a: Boxes, b: &Boxes| std::array::from_fn(|k| a[k].max(b[k]));
         let dims = [g.nx, g.nz];
-        // Only the cells within the spans are written, and only those of
-        // the build's particles are read below.
         let pool = &self.pool;
-        cells::union_3x3(pool, &mut boxes, &mut spans, dims, &mut tmp, empty, union);
-        // The same over the 5 × 5 cells around (the 3 × 3 unions' 3 × 3).
+        // Each side's strip of the cells two away, from the cells' own
+        // boxes; then those over the 3 × 3 cells around. Only the cells
+        // within the spans are written, and only those of the build's
+        // particles are read below.
         let mut ring = std::mem::take(&mut self.reuse_ring);
-        cells::union_3x3_into(
-            pool, &boxes, &mut ring, &mut spans, dims, &mut tmp, empty, union,
-        );
+        strips(pool, &boxes, &spans, dims, &mut ring, empty);
+        cells::union_3x3(pool, &mut boxes, &mut spans, dims, &mut tmp, empty, union);
         self.reuse_tmp = tmp;
-        let margin = SKIN_MARGIN * self.dx;
-        let own_room = self.skin - margin;
-        let own2 = own_room * own_room;
         let (boxes_ref, ring_ref) = (&boxes, &ring);
         let ok = self.pool.install(|| {
             (0..n).into_par_iter().all(|i| {
                 let [a, e] = disp(i);
-                // Every particle stays within the skin of where it was sorted
-                // (the point sampler reads the build's cells).
+                // Every particle stays within its own room of where it was
+                // sorted (see [`own_room`]).
                 let own = (a[0] * a[0] + a[1] * a[1]).max(e[0] * e[0] + e[1] * e[1]);
                 let closer = |bx: &Boxes| farthest2(a, &bx[..4]).max(farthest2(e, &bx[4..]));
                 let c = b.cell[i] as usize;
@@ -301,21 +509,172 @@ impl Simulation {
                 // have come closer (the pairs the list may hold).
                 let listed = closer(&boxes_ref[c]) <= b.room2[i];
                 // A particle of the 5 × 5 cells beyond them lies in the
-                // cells two away on at least one side, and the gap on that
-                // side alone keeps it beyond the support: how far any of
-                // them can have closed it along that axis.
+                // strip of cells two away on one side ([`strips`]), and
+                // the gap on that side alone keeps it beyond the support:
+                // how far any of them can have closed it along that axis.
                 let (r, bx) = (&b.ring[i], &ring_ref[c]);
                 let beyond = r[0] == f64::INFINITY
                     || (bx[1] - a[0]).max(bx[5] - e[0]) <= r[0]
                         && (a[0] + bx[0]).max(e[0] + bx[4]) <= r[1]
                         && (bx[3] - a[1]).max(bx[7] - e[1]) <= r[2]
                         && (a[1] + bx[2]).max(e[1] + bx[6]) <= r[3];
-                own <= own2 && listed && beyond
+                own <= b.own2[i] && listed && beyond
             })
         });
         self.reuse_ring = ring;
         self.reuse_boxes = boxes;
         ok
+    }
+
+    /// Renews only the lists that no longer cover a step of at most `t`,
+    /// after [`Self::lists_cover`] found that some do not (its boxes are
+    /// read here): a partial rebuild. Returns whether the lists now cover
+    /// the step; if not (a particle left its skin, a pair from cells two
+    /// apart may close in, too many lists fail, or the appended lists
+    /// grow too long), the caller sorts and builds them all.
+    ///
+    /// Every particle's record is first re-based on the positions of now:
+    /// its room and gaps lose what the displacements since the build can
+    /// have closed (the bounds of the check, from the displacements now),
+    /// and its own room what it has moved. The check of the coming step
+    /// against the re-based record (displacements t u from now) then names
+    /// the lists to renew: each is built anew from the 3 × 3 cells around
+    /// the cell its particle was sorted into, with the reach a build would
+    /// give it (`reach`, the time the lists are built for), and appended
+    /// ([`NeighbourList::rebuild_some`]). The particles keep their order
+    /// and cells, and a pair beyond those 3 × 3 cells stays covered by the
+    /// gaps, as before.
+    ///
+    /// [`NeighbourList::rebuild_some`]: crate::sph::neighbours::NeighbourList::rebuild_some
+    pub(super) fn refresh_lists(&mut self, t: f64, reach: f64) -> bool {
+        if !(self.lists_kept(t) && reach.is_finite()) {
+            return false;
+        }
+        let mut boxes = std::mem::take(&mut self.refresh_boxes);
+        let renewed = self.renew_lists(t, reach, &mut boxes);
+        self.refresh_boxes = boxes;
+        renewed
+    }
+
+    /// [`Self::refresh_lists`] with its scratch.
+    fn renew_lists(&mut self, t: f64, reach: f64, scratch: &mut [Vec<[f64; 4]>; 3]) -> bool {
+        let n = self.p.len();
+        let g = &self.grid;
+        let pool = &self.pool;
+        let p = &self.p;
+        // Per build cell, the box of the displacements t u of the coming
+        // step, over the 3 × 3 cells around and each side's strip.
+        let empty = [f64::NEG_INFINITY; 4];
+        let [tu3, tu5, tmp] = scratch;
+        let mut spans = Vec::new();
+        cells::reduce(pool, g, tu3, &mut spans, empty, |m: [f64; 4], j| {
+            let e = [t * p.u[j], t * p.w[j]];
+            [
+                m[0].max(-e[0]),
+                m[1].max(e[0]),
+                m[2].max(-e[1]),
+                m[3].max(e[1]),
+            ]
+        });
+        let union = |a: [f64; 4], b: &[f64; 4]| std::array::from_fn(|k| a[k].max(b[k]));
+        let dims = [g.nx, g.nz];
+        strips(pool, tu3, &spans, dims, tu5, empty);
+        cells::union_3x3(pool, tu3, &mut spans, dims, tmp, empty, union);
+        // Re-base, and check the coming step from here: 0 holds, 1 the
+        // list must be renewed, 2 the lists must all be built.
+        let (boxes, ring5) = (&self.reuse_boxes, &self.reuse_ring);
+        let b = &mut self.built;
+        let cell = &b.cell;
+        let status: Vec<u8> = pool.install(|| {
+            (
+                b.xr.par_iter_mut(),
+                b.zr.par_iter_mut(),
+                b.room2.par_iter_mut(),
+                b.ring.par_iter_mut(),
+                b.own2.par_iter_mut(),
+            )
+                .into_par_iter()
+                .enumerate()
+                .map(|(i, (xr, zr, room2, ring, own2))| {
+                    let a = [p.x[i] - *xr, p.z[i] - *zr];
+                    (*xr, *zr) = (p.x[i], p.z[i]);
+                    let c = cell[i] as usize;
+                    *room2 = shrunk(*room2, farthest2(a, &boxes[c][..4]).sqrt());
+                    *own2 = shrunk(*own2, (a[0] * a[0] + a[1] * a[1]).sqrt());
+                    let bx = &ring5[c];
+                    if ring[0] != f64::INFINITY {
+                        ring[0] -= bx[1] - a[0];
+                        ring[1] -= a[0] + bx[0];
+                        ring[2] -= bx[3] - a[1];
+                        ring[3] -= a[1] + bx[2];
+                    }
+                    let e = [t * p.u[i], t * p.w[i]];
+                    let own = e[0] * e[0] + e[1] * e[1] <= *own2;
+                    let t5 = &tu5[c];
+                    let beyond = ring[0] == f64::INFINITY
+                        || t5[1] - e[0] <= ring[0]
+                            && e[0] + t5[0] <= ring[1]
+                            && t5[3] - e[1] <= ring[2]
+                            && e[1] + t5[2] <= ring[3];
+                    if !(own && beyond) {
+                        2
+                    } else if farthest2(e, &tu3[c]) <= *room2 {
+                        0
+                    } else {
+                        1
+                    }
+                })
+                .collect()
+        });
+        if status.contains(&2) {
+            return false;
+        }
+        let ids: Vec<usize> = (0..n).filter(|&i| status[i] == 1).collect();
+        let fluid = self.grid.fluid_count();
+        if ids.len() > fluid / REFRESH_SHARE {
+            return false;
+        }
+        // The reach a build would give each (the speeds of the particle
+        // and of the fastest in the 3 × 3 cells around its own).
+        let support = self.prm.kernel.support();
+        let margin = SKIN_MARGIN * self.dx;
+        let full = support + self.skin;
+        let extra = LIST_EXTRA * self.dx;
+        let speed = |i: usize| (p.u[i] * p.u[i] + p.w[i] * p.w[i]).sqrt();
+        let radius2: Vec<f64> = ids
+            .iter()
+            .map(|&i| {
+                let c = cell[i] as usize;
+                let (ix, iz) = (c / g.nz, c % g.nz);
+                let mut fastest: f64 = 0.0;
+                for jx in ix.saturating_sub(1)..(ix + 2).min(g.nx) {
+                    for jz in iz.saturating_sub(1)..(iz + 2).min(g.nz) {
+                        for r in g.cell_ranges(jx, jz) {
+                            fastest = r.fold(fastest, |m, j| m.max(speed(j)));
+                        }
+                    }
+                }
+                let motion = LIST_CORNER * reach * (speed(i) + fastest);
+                let r = (support + margin + extra + motion).min(full);
+                r * r
+            })
+            .collect();
+        let over = self
+            .nbrs
+            .rebuild_some(g, [&p.x, &p.z], [&b.x, &b.z], &b.kind, &ids, &radius2);
+        if over.is_some() || self.nbrs.appended() > REFRESH_ENTRIES * fluid {
+            return false;
+        }
+        for (&i, &r2) in ids.iter().zip(&radius2) {
+            b.room2[i] = shrunk(r2, support + margin);
+            let e = [t * p.u[i], t * p.w[i]];
+            if farthest2(e, &tu3[cell[i] as usize]) > b.room2[i] {
+                return false;
+            }
+        }
+        b.refreshes += 1;
+        b.find_least(pool);
+        true
     }
 
     /// Rebuilds the lists a saved state's [`BuiltLists`] record describes
@@ -351,9 +710,113 @@ impl Simulation {
         Ok(())
     }
 
+    /// Writes what partial rebuilds changed since the build (the record
+    /// re-based, the lists appended), for [`Refreshed::read`].
+    pub(super) fn write_refreshed(&self, w: &mut state::Writer) {
+        let b = &self.built;
+        w.u64(b.refreshes);
+        for v in [&b.xr, &b.zr, &b.room2, &b.own2] {
+            w.f64s(v);
+        }
+        w.f64s(b.ring.as_flattened());
+        let (entries, lists) = self.nbrs.appended_lists();
+        w.bytes(
+            &entries
+                .iter()
+                .flat_map(|e| e.to_le_bytes())
+                .collect::<Vec<u8>>(),
+        );
+        w.u64(lists.len() as u64);
+        for l in lists {
+            l.iter().for_each(|&v| w.u64(v as u64));
+        }
+    }
+
+    /// Puts back what [`Self::write_refreshed`] wrote, after
+    /// [`Self::rebuild_lists`] rebuilt the lists of the build.
+    pub(super) fn restore_refreshed(&mut self, f: Refreshed) -> Result<()> {
+        self.nbrs
+            .restore_appended(&f.entries, &f.lists)
+            .map_err(|e| Error::State(format!("saved lists: {e}")))?;
+        let b = &mut self.built;
+        (b.refreshes, b.xr, b.zr, b.room2, b.own2, b.ring) =
+            (f.refreshes, f.xr, f.zr, f.room2, f.own2, f.ring);
+        b.find_least(&self.pool);
+        Ok(())
+    }
+
     /// [`BuiltLists::derive`] for the current record.
     pub(super) fn derive_built(&mut self) {
         let (support, margin) = (self.prm.kernel.support(), SKIN_MARGIN * self.dx);
-        self.built.derive(&self.pool, &self.grid, support, margin);
+        let own = own_room(self.grid.cell, support, margin);
+        self.built
+            .derive(&self.pool, &self.grid, support, margin, own);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Each side's strip ([`strips`]) is the maximum of its components over
+    /// that strip's cells, found by brute force over the cells within the
+    /// spans: on grids of one job and several, 1 and 2 threads, with random
+    /// spans (a quarter of the columns dry) and garbage beyond them, which
+    /// it must not read.
+    #[test]
+    fn each_side_s_strip_is_the_maximum_over_its_cells() {
+        let mut rnd = crate::test_util::lcg(23);
+        for (nx, nz) in [(1, 1), (5, 4), (9, 30), (40, 7)] {
+            let spans: Vec<cells::Span> = (0..nx)
+                .map(|_| {
+                    let (a, b) = ((rnd() * nz as f64) as usize, (rnd() * nz as f64) as usize);
+                    if rnd() < 0.25 {
+                        [0, 0]
+                    } else {
+                        [a.min(b), a.max(b) + 1]
+                    }
+                })
+                .collect();
+            let inside = |jx: usize, jz: usize| (spans[jx][0]..spans[jx][1]).contains(&jz);
+            let v: Vec<[f64; 8]> = (0..nx * nz)
+                .map(|c| {
+                    if inside(c / nz, c % nz) {
+                        std::array::from_fn(|_| rnd())
+                    } else {
+                        [1e9; 8]
+                    }
+                })
+                .collect();
+            let empty = [f64::NEG_INFINITY; 8];
+            for threads in [1, 2] {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap();
+                let mut out = vec![[2e9; 8]; nx * nz];
+                strips(&pool, &v, &spans, [nx, nz], &mut out, empty);
+                for ix in 0..nx {
+                    for iz in spans[ix][0]..spans[ix][1] {
+                        let mut want = empty;
+                        for jx in 0..nx {
+                            for jz in (0..nz).filter(|&jz| inside(jx, jz)) {
+                                let (dx, dz) = (jx as i64 - ix as i64, jz as i64 - iz as i64);
+                                let side = match (dx, dz) {
+                                    (2, -2..=2) => 0,
+                                    (-2, -2..=2) => 1,
+                                    (-1..=1, 2) => 2,
+                                    (-1..=1, -2) => 3,
+                                    _ => continue,
+                                };
+                                for k in (side..8).step_by(4) {
+                                    want[k] = want[k].max(v[jx * nz + jz][k]);
+                                }
+                            }
+                        }
+                        assert_eq!(out[ix * nz + iz], want, "{nx} x {nz}, cell ({ix}, {iz})");
+                    }
+                }
+            }
+        }
     }
 }

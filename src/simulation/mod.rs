@@ -49,15 +49,16 @@ fn chunk_len(n: usize) -> usize {
 }
 
 /// The neighbour lists' largest reach beyond the support, in Δx: it bounds
-/// the step to (SKIN − SKIN_MARGIN) Δx / (2 max|u|), i.e. 0.2 Δx / max|u|,
-/// which is below the CFL limit 1.2 Δx / (c0 + max|u|) only where max|u| >
-/// c0 / 5 (6.4 m/s in case D at H/Δx 80, reached by a few splashing
-/// particles). With 0.3 the bound was 0.125 Δx / max|u|, below the CFL
-/// limit above 3.7 m/s: at 18 of the 121 output samples of a whole run of
-/// case D at 80, whose fastest particle reaches 7.8 m/s. It is also the
-/// room a list has for the steps it is kept (`docs/BENCHMARKS.md`, "A
-/// wider skin"), and the cells are support + skin wide.
-const SKIN: f64 = 0.45;
+/// the step to (SKIN − SKIN_MARGIN) Δx / (2 max|u|), i.e. 0.325 Δx /
+/// max|u|, which is below the CFL limit 1.2 Δx / (c0 + max|u|) only where
+/// max|u| > 0.37 c0 (12 m/s in case D at H/Δx 80, never reached). The
+/// cells are support + skin wide, and the gap from a particle to the cells
+/// two away, which the list check bounds, is at least the skin less the
+/// margin: with partial rebuilds ([`Simulation::refresh_lists`]) that gap
+/// is what most often sends the lists to a full build, so the skin is
+/// wider than the 0.45 of before (`docs/BENCHMARKS.md`, "Partial
+/// rebuilds").
+const SKIN: f64 = 0.7;
 
 /// The part of [`SKIN`] kept for the particles' accelerations within a step.
 const SKIN_MARGIN: f64 = 0.05;
@@ -177,6 +178,9 @@ pub struct Simulation {
     built: list_reuse::BuiltLists,
     /// Steps that kept the lists of an earlier one.
     list_reuses: u64,
+    /// Steps that renewed some of the lists only
+    /// ([`Simulation::refresh_lists`]).
+    list_refreshes: u64,
     /// Where the steps' wall time went ([`phases`]).
     phases: PhaseTimes,
     /// Scratch of [`Self::lists_cover`]: per cell, the boxes of the
@@ -185,6 +189,10 @@ pub struct Simulation {
     reuse_boxes: Vec<[f64; 8]>,
     reuse_ring: Vec<[f64; 8]>,
     reuse_tmp: Vec<[f64; 8]>,
+    /// Scratch of [`Simulation::refresh_lists`]: per cell, the boxes of the
+    /// coming step's displacements over the 3 × 3 cells around and over
+    /// each side's strip, and the union pass's.
+    refresh_boxes: [Vec<[f64; 4]>; 3],
 }
 
 /// Open-boundary state, counters and gauges.
@@ -264,6 +272,12 @@ impl Simulation {
     /// step instead of building new ones.
     pub fn list_reuses(&self) -> u64 {
         self.list_reuses
+    }
+
+    /// Steps that renewed only the lists that no longer covered them,
+    /// keeping the others and the particles' order.
+    pub fn list_refreshes(&self) -> u64 {
+        self.list_refreshes
     }
 
     /// Wall time spent in each phase of the steps so far (s): a diagnostic

@@ -508,11 +508,17 @@ impl Simulation {
         // The lists of an earlier step are kept while they hold every pair
         // within the support through this one; new ones are built for
         // [`LIST_STEPS`] steps.
-        if self.lists_cover(dt_cfl.min(dt_skin).min(remaining), umax) {
+        let (t_step, reach) = (
+            dt_cfl.min(dt_skin).min(remaining),
+            LIST_STEPS * dt_cfl.min(dt_skin),
+        );
+        if self.lists_cover(t_step, umax) {
             self.list_reuses += 1;
+        } else if self.refresh_lists(t_step, reach) {
+            self.list_refreshes += 1;
         } else {
             self.remove_spent_outflow();
-            self.sort(Some(LIST_STEPS * dt_cfl.min(dt_skin)))?;
+            self.sort(Some(reach))?;
         }
         let n = self.p.len();
         self.ensure_buffers(n);

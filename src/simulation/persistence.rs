@@ -43,14 +43,24 @@ impl Simulation {
         }
         // What the lists were built from, if the next step may keep them:
         // a restored run rebuilds the same lists and decides as this one.
+        // After partial rebuilds (flag 2), also the re-based record and
+        // the renewed lists.
         let b = &self.built;
         let reusable = b.reusable && !self.stale;
-        w.u64(reusable as u64);
+        let flag = match (reusable, b.refreshes > 0) {
+            (false, _) => 0,
+            (true, false) => 1,
+            (true, true) => 2,
+        };
+        w.u64(flag);
         if reusable {
             for v in [&b.x, &b.z, &b.r2] {
                 w.f64s(v);
             }
             state::write_kinds(&mut w, &b.kind);
+        }
+        if flag == 2 {
+            self.write_refreshed(&mut w);
         }
         w.0
     }
@@ -115,11 +125,11 @@ impl Simulation {
         for _ in 0..nh {
             o.history.push_back(r.f64s()?);
         }
-        let reusable = match r.u64()? {
-            0 => false,
-            1 => true,
-            v => return Err(Error::State(format!("bad list flag {v} in state"))),
-        };
+        let flag = r.u64()?;
+        if flag > 2 {
+            return Err(Error::State(format!("bad list flag {flag} in state")));
+        }
+        let reusable = flag > 0;
         let mut built = list_reuse::BuiltLists::default();
         if reusable {
             built.x = r.f64s()?;
@@ -140,6 +150,11 @@ impl Simulation {
             }
             built.reusable = true;
         }
+        let refreshed = if flag == 2 {
+            Some(list_reuse::Refreshed::read(r, p.len())?)
+        } else {
+            None
+        };
         if !r.done() {
             return Err(Error::State("trailing bytes after the state".into()));
         }
@@ -155,6 +170,9 @@ impl Simulation {
         self.stale = false;
         if reusable {
             self.rebuild_lists(built)?;
+            if let Some(f) = refreshed {
+                self.restore_refreshed(f)?;
+            }
         } else {
             self.sort(None)?;
         }

@@ -228,10 +228,12 @@ impl Simulation {
             stale: false,
             built: Default::default(),
             list_reuses: 0,
+            list_refreshes: 0,
             phases: PhaseTimes::default(),
             reuse_boxes: Vec::new(),
             reuse_ring: Vec::new(),
             reuse_tmp: Vec::new(),
+            refresh_boxes: Default::default(),
         };
         sim.record_history();
         sim.sort(None)?;

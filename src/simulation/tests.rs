@@ -89,12 +89,16 @@ fn per_neighbourhood_lists_cover_the_support_through_the_step() {
         checked += 1;
     }
     assert!(checked > 100, "{checked} steps checked");
-    // Most of those steps kept an earlier step's lists.
+    // Most of those steps kept an earlier step's lists, and some of
+    // them renewed a few lists only.
     let kept = sim.list_reuses() as f64 / sim.steps() as f64;
+    let renewed = sim.list_refreshes() as f64 / sim.steps() as f64;
     assert!(
-        kept > 0.3,
-        "{:.0} % of the steps kept their lists",
-        100.0 * kept
+        kept > 0.3 && renewed > 0.05,
+        "{:.0} % of the steps kept their lists, {:.0} % renewed some ({} steps)",
+        100.0 * kept,
+        100.0 * renewed,
+        sim.steps()
     );
 }
 
@@ -109,8 +113,8 @@ fn lists_at_full_reach(sim: &mut Simulation) {
 
 /// Two particles in cells two columns apart are never in each other's
 /// lists (they were farther apart than the cell side, which no list
-/// reaches). Moved towards each other by 0.3 Δx each, less than the room
-/// of lists built at their full reach (0.4 Δx), by displacements no other
+/// reaches). Moved towards each other by 0.45 Δx each, less than the room
+/// of lists built at their full reach (0.65 Δx), by displacements no other
 /// particle in their 3 × 3 cells shares, they come within the support: the
 /// check must see it from the 5 × 5 cells around.
 #[test]
@@ -135,7 +139,7 @@ fn lists_are_dropped_when_particles_from_two_cells_away_close_in() {
     let (zi, xj) = (sim.p.z[i], xi + cell + 0.05 * dx);
     // Each then moves towards the other by m, within its own room (skin
     // less the margin), until the pair is within the support.
-    let m = 0.3 * dx;
+    let m = 0.45 * dx;
     assert!(m <= sim.skin - SKIN_MARGIN * dx);
     let j = (0..n)
         .find(|&k| k != i && mid(k) && (sim.p.x[k] - xj).abs() < 0.6 * dx)
@@ -261,19 +265,57 @@ fn kept_lists_hold_every_pair_under_random_displacements() {
 
 /// A state saved while the lists may be kept restores to the same lists and
 /// the same decisions: case D (outflow buffer, fluid turning outflow
-/// between sorts), saved at five successive steps, each restored copy run
-/// on alongside.
+/// between sorts), saved at steps between full list builds, three of
+/// them after partial rebuilds (the re-based record and the renewed lists
+/// saved too), each restored copy run on alongside.
 #[test]
 fn state_saved_between_list_builds_continues_bit_exactly() {
     let mut a = Simulation::new(coarse_weir()).unwrap();
     a.advance_to(0.3).unwrap();
     let mut copies = Vec::new();
-    let mut saved_while_kept = 0;
-    for _ in 0..5 {
+    let (mut plain, mut renewed) = (0, 0);
+    for _ in 0..300 {
         a.step_until(1.0).unwrap();
-        saved_while_kept += (a.built.reusable && !a.stale) as u32;
-        copies.push(Simulation::from_state(&a.save_state()).unwrap());
+        if !a.built.reusable || a.stale {
+            continue;
+        }
+        let after_partial = a.built.refreshes > 0;
+        if after_partial && renewed < 3 || !after_partial && plain < 2 {
+            let b = Simulation::from_state(&a.save_state()).unwrap();
+            // The same lists, and the same record to check them against.
+            let lists = |s: &Simulation| {
+                (0..s.p.len())
+                    .map(|i| s.nbrs.padded(i).0.to_vec())
+                    .collect::<Vec<_>>()
+            };
+            assert!(lists(&b) == lists(&a), "restored lists differ");
+            let record = |s: &Simulation| {
+                let r = &s.built;
+                (
+                    r.xr.clone(),
+                    r.zr.clone(),
+                    r.room2.clone(),
+                    r.own2.clone(),
+                    r.ring.clone(),
+                    r.least,
+                )
+            };
+            assert!(record(&b) == record(&a), "restored list record differs");
+            copies.push(b);
+            (plain, renewed) = (
+                plain + !after_partial as u32,
+                renewed + after_partial as u32,
+            );
+        }
+        if plain == 2 && renewed == 3 {
+            break;
+        }
     }
+    assert_eq!(
+        (plain, renewed),
+        (2, 3),
+        "saves between builds, after partial ones"
+    );
     let t = a.time() + 0.02;
     a.advance_to(t).unwrap();
     for mut b in copies {
@@ -281,10 +323,6 @@ fn state_saved_between_list_builds_continues_bit_exactly() {
         assert_eq!(b.particles(), a.particles());
         assert_eq!(b.steps(), a.steps());
     }
-    assert!(
-        saved_while_kept >= 2,
-        "{saved_while_kept} of 5 saves between builds"
-    );
 }
 
 #[test]
@@ -465,4 +503,42 @@ fn spent_outflow_particles_are_removed_at_the_next_list_build() {
     let l = sim.ledger();
     assert_eq!(l.removed, before.removed + 1);
     assert_eq!(l.created - l.removed, l.stored);
+}
+
+/// A point query sees every fluid particle within the support of its
+/// point while the particles are up to their own room (2.175 Δx) from
+/// where they were sorted, which is how far they may move before the lists
+/// are all built anew: the tank's fluid shifted by 1.6 Δx in x and 1.3 Δx
+/// in z (2.06 Δx) after the sort, the colour function at points across the
+/// water against a brute-force sum over every fluid particle. Reading the
+/// 3 × 3 cells around the point, as before, misses some: the test fails.
+#[test]
+fn point_queries_see_particles_moved_far_from_where_they_were_sorted() {
+    let mut s = Scene::builtin("tank").unwrap();
+    s.set_h_over_dx(20.0).unwrap();
+    let mut sim = Simulation::new(s).unwrap();
+    let dx = sim.dx;
+    for i in 0..sim.p.len() {
+        if sim.p.kind[i] == Kind::Fluid {
+            sim.p.x[i] += 1.6 * dx;
+            sim.p.z[i] += 1.3 * dx;
+        }
+    }
+    assert!(!sim.stale);
+    let pts: Vec<(f64, f64)> = (0..40).map(|k| (0.05 + 0.0225 * k as f64, 0.3)).collect();
+    let got = sim.colour_at(&pts);
+    let (k, p) = (&sim.prm.kernel, &sim.p);
+    for (&(x, z), g) in pts.iter().zip(&got) {
+        let want: f64 = (0..p.len())
+            .filter(|&j| p.kind[j] == Kind::Fluid)
+            .map(|j| {
+                let r2 = (x - p.x[j]).powi(2) + (z - p.z[j]).powi(2);
+                k.w(r2) * sim.eos.derived(p.rho[j], p.mass[j]).1
+            })
+            .sum();
+        assert!(
+            (g - want).abs() <= 1e-12 * want.max(1.0),
+            "colour at ({x:.3}, {z:.3}): {g} against {want}"
+        );
+    }
 }

@@ -155,23 +155,32 @@ impl CellGrid {
         ]
     }
 
-    /// The (up to three) contiguous index ranges of one class's 3 × 3 cell
-    /// block around point (x, z) (0: fluid; 1: the rest), column by column.
+    /// The (up to `N`) contiguous index ranges of one class's `N` × `N`
+    /// cell block around point (x, z) (0: fluid; 1: the rest), column by
+    /// column (`N` odd).
     #[inline(always)]
-    fn class_ranges(&self, class: usize, x: f64, z: f64) -> [(usize, usize); 3] {
+    fn class_ranges<const N: usize>(&self, class: usize, x: f64, z: f64) -> [(usize, usize); N] {
         let (ix, iz) = self.cell_coords(x, z);
-        let z_lo = iz.saturating_sub(1);
-        let z_hi = (iz + 1).min(self.nz - 1);
+        let reach = N / 2;
+        let z_lo = iz.saturating_sub(reach);
+        let z_hi = (iz + reach).min(self.nz - 1);
         let first = class * self.nx * self.nz;
-        let mut out = [(0, 0); 3];
-        for (k, dx) in [-1i64, 0, 1].iter().enumerate() {
-            let col = ix as i64 + dx;
-            if col >= 0 && (col as usize) < self.nx {
-                let base = first + col as usize * self.nz;
-                out[k] = (self.start[base + z_lo], self.start[base + z_hi + 1]);
+        let mut out = [(0, 0); N];
+        for (k, o) in out.iter_mut().enumerate() {
+            let col = (ix + k).wrapping_sub(reach);
+            if col < self.nx {
+                let base = first + col * self.nz;
+                *o = (self.start[base + z_lo], self.start[base + z_hi + 1]);
             }
         }
         out
+    }
+
+    /// The index ranges of the fluid particles in the 5 × 5 cells around
+    /// point (x, z), valid after [`CellGrid::sort`].
+    #[inline(always)]
+    pub fn wide_block_ranges(&self, x: f64, z: f64) -> [(usize, usize); 5] {
+        self.class_ranges(0, x, z)
     }
 
     /// The index ranges of the fluid particles in the 3 × 3 cells around
@@ -360,8 +369,8 @@ mod tests {
     }
 }
 
-/// Maximum neighbours kept per particle (a uniform lattice has about 37
-/// within κΔx + the 0.45 Δx skin; more than this means particles have clustered, which
+/// Maximum neighbours kept per particle (a uniform lattice has about 43
+/// within κΔx + the 0.7 Δx skin; more than this means particles have clustered, which
 /// the solver reports as a failure). A multiple of [`LIST_PAD`].
 pub const MAX_NEIGHBOURS: usize = 96;
 
@@ -448,27 +457,21 @@ fn build_chunk(
         .enumerate()
     {
         let i = first + k;
-        let (xi, zi, r2max) = (x[i], z[i], radius2(i));
-        let scan = |list: &mut [u32; LIST_BUF], m, ranges, flag| {
-            scan_ranges(list, m, ranges, flag, [x, z], [xi, zi], r2max)
-        };
-        let (mut m, ms) = match kind[i] {
-            Kind::Fluid => {
-                // The fluid ahead of i: the rest of its column's block, the
-                // column to the right; then the others.
-                let [_, mut same, above] = grid.block_ranges(xi, zi);
-                same.0 = i + 1;
-                let m = scan(&mut list, 0, [same, above, (0, 0)], SYMMETRIC);
-                (scan(&mut list, m, grid.other_ranges(xi, zi), 0), m)
-            }
-            Kind::Outflow => (0, 0),
-            _ => (scan(&mut list, 0, grid.block_ranges(xi, zi), 0), 0),
-        };
+        let (xi, zi) = (x[i], z[i]);
+        let (m, ms) = list_of(
+            grid,
+            [x, z],
+            kind[i],
+            i,
+            [[xi, zi]; 2],
+            radius2(i),
+            &mut list,
+        );
         *sh = ms.min(MAX_NEIGHBOURS - 1) as u32;
         if m >= MAX_NEIGHBOURS {
             over = over.or(Some(i));
-            m = MAX_NEIGHBOURS - 1;
         }
+        let m = m.min(MAX_NEIGHBOURS - 1);
         *count = m as u32;
         *start = base + at;
         let padded = m.div_ceil(LIST_PAD) * LIST_PAD;
@@ -477,6 +480,39 @@ fn build_chunk(
         at += padded;
     }
     over
+}
+
+/// Particle i's list into `list`: the candidates of the 3 × 3 cells around
+/// `cell_at` (the point whose cell i was sorted into) within `r2max` of
+/// `at`, by `kind` (i's kind at the sort). Returns the entries found (more
+/// than `MAX_NEIGHBOURS − 1` on an overflow) and how many of them, at the
+/// start, are [`SYMMETRIC`].
+#[inline(always)]
+fn list_of(
+    grid: &CellGrid,
+    [x, z]: [&[f64]; 2],
+    kind: Kind,
+    i: usize,
+    [cell_at, at]: [[f64; 2]; 2],
+    r2max: f64,
+    list: &mut [u32; LIST_BUF],
+) -> (usize, usize) {
+    let scan = |list: &mut [u32; LIST_BUF], m, ranges, flag| {
+        scan_ranges(list, m, ranges, flag, [x, z], at, r2max)
+    };
+    let [cx, cz] = cell_at;
+    match kind {
+        Kind::Fluid => {
+            // The fluid ahead of i: the rest of its column's block, the
+            // column to the right; then the others.
+            let [_, mut same, above] = grid.block_ranges(cx, cz);
+            same.0 = i + 1;
+            let m = scan(list, 0, [same, above, (0, 0)], SYMMETRIC);
+            (scan(list, m, grid.other_ranges(cx, cz), 0), m)
+        }
+        Kind::Outflow => (0, 0),
+        _ => (scan(list, 0, grid.block_ranges(cx, cz), 0), 0),
+    }
 }
 
 /// The candidates [`scan_ranges`] tests at a time.
@@ -591,6 +627,7 @@ impl NeighbourList {
         use rayon::prelude::*;
         const CH: usize = BUILD_CHUNK;
         let n = x.len();
+        // (This also drops the lists `rebuild_some` appended.)
         self.idx.resize(n.div_ceil(CH) * CH * MAX_NEIGHBOURS, 0);
         self.start.resize(n, 0);
         self.count.resize(n, 0);
@@ -615,6 +652,97 @@ impl NeighbourList {
                 .reduce(|| None, |a, b| a.or(b))
         });
         overflow
+    }
+
+    /// Builds new lists for the particles `ids` (in increasing order) and
+    /// appends them after the others in `idx`: particle i's list from the
+    /// 3 × 3 cells around the cell it was sorted into (at `sorted`), of the
+    /// kind it had there (`kind`), holding the j with |x_ij|² < `radius2[k]`
+    /// at the positions `now`. The lists of every other particle stay as
+    /// they are. Returns the first particle whose list overflowed, if any
+    /// (its list is truncated).
+    pub fn rebuild_some(
+        &mut self,
+        grid: &CellGrid,
+        now: [&[f64]; 2],
+        sorted: [&[f64]; 2],
+        kind: &[Kind],
+        ids: &[usize],
+        radius2: &[f64],
+    ) -> Option<usize> {
+        let mut list = [0u32; LIST_BUF];
+        let mut over = None;
+        for (&i, &r2) in ids.iter().zip(radius2) {
+            let points = [[sorted[0][i], sorted[1][i]], [now[0][i], now[1][i]]];
+            let (m, ms) = list_of(grid, now, kind[i], i, points, r2, &mut list);
+            if m >= MAX_NEIGHBOURS {
+                over = over.or(Some(i));
+            }
+            let m = m.min(MAX_NEIGHBOURS - 1);
+            let padded = m.div_ceil(LIST_PAD) * LIST_PAD;
+            list[m..padded].iter_mut().for_each(|e| *e = i as u32);
+            self.start[i] = self.idx.len();
+            self.count[i] = m as u32;
+            self.shared[i] = ms.min(MAX_NEIGHBOURS - 1) as u32;
+            self.idx.extend_from_slice(&list[..padded]);
+        }
+        over
+    }
+
+    /// Where the lists [`NeighbourList::rebuild_some`] appends begin in
+    /// `idx`: after the regions of the last [`NeighbourList::build`].
+    fn built_len(&self) -> usize {
+        self.start.len().div_ceil(BUILD_CHUNK) * BUILD_CHUNK * MAX_NEIGHBOURS
+    }
+
+    /// The entries beyond the lists of the last [`NeighbourList::build`]:
+    /// those [`NeighbourList::rebuild_some`] appended since.
+    pub fn appended(&self) -> usize {
+        self.idx.len() - self.built_len()
+    }
+
+    /// The appended entries, and for each particle whose list lies among
+    /// them, `[i, its start among them, count, shared]` (for a saved
+    /// state: [`NeighbourList::restore_appended`] puts them back).
+    pub fn appended_lists(&self) -> (&[u32], Vec<[usize; 4]>) {
+        let base = self.built_len();
+        let lists = (0..self.start.len())
+            .filter(|&i| self.start[i] >= base)
+            .map(|i| {
+                let (c, sh) = self.sizes(i);
+                [i, self.start[i] - base, c, sh]
+            })
+            .collect();
+        (&self.idx[base..], lists)
+    }
+
+    /// Puts back what [`NeighbourList::appended_lists`] gave, after a
+    /// [`NeighbourList::build`] of the same particles. Fails (and changes
+    /// nothing) if an entry or a list lies out of bounds.
+    pub fn restore_appended(
+        &mut self,
+        entries: &[u32],
+        lists: &[[usize; 4]],
+    ) -> Result<(), String> {
+        let n = self.start.len();
+        if entries.iter().any(|&e| entry_index(e) >= n) {
+            return Err("a neighbour entry beyond the particles".into());
+        }
+        for &[i, at, c, sh] in lists {
+            let padded = c.div_ceil(LIST_PAD) * LIST_PAD;
+            if i >= n || c >= MAX_NEIGHBOURS || sh > c || at + padded > entries.len() {
+                return Err(format!("a renewed list out of bounds (particle {i})"));
+            }
+        }
+        let base = self.built_len();
+        self.idx.truncate(base);
+        self.idx.extend_from_slice(entries);
+        for &[i, at, c, sh] in lists {
+            self.start[i] = base + at;
+            self.count[i] = c as u32;
+            self.shared[i] = sh as u32;
+        }
+        Ok(())
     }
 
     /// The list entries of particle i (see [`SYMMETRIC`]).

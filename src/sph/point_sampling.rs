@@ -1,7 +1,7 @@
 //! SPH interpolation of the fluid at points (the pressure probes, the
 //! nappe's colour function), read-only over a particle state.
 //!
-//! A query visits the fluid particles of the 3 × 3 cells around the point,
+//! A query visits the fluid particles of the 5 × 5 cells around the point,
 //! in cell order, and derives each one's pressure and volume from its
 //! density by the EOS on the way. When the particles are stored in the
 //! grid's cell order (after the step's sort) the grid's ranges index them
@@ -59,15 +59,18 @@ impl<'a> FluidSampler<'a> {
         }
     }
 
-    /// Calls `f(j, r²)` for each fluid particle j in the 3 × 3 cells around
-    /// (x, z), in cell order; nothing outside the grid's box.
+    /// Calls `f(j, r²)` for each fluid particle j in the 5 × 5 cells around
+    /// (x, z), in cell order; nothing outside the grid's box. (Between two
+    /// sorts a particle may move up to about 2 Δx from the cell it was
+    /// sorted into, more than the cell's side less the support: see
+    /// `simulation/list_reuse.rs`.)
     #[inline]
     fn for_fluid_near(&self, x: f64, z: f64, mut f: impl FnMut(usize, f64)) {
         if !self.grid.contains(x, z) {
             return;
         }
         let p = self.p;
-        for (a, b) in self.grid.block_ranges(x, z) {
+        for (a, b) in self.grid.wide_block_ranges(x, z) {
             for slot in a..b {
                 let j = self.order.as_ref().map_or(slot, |o| o[slot]);
                 if p.kind[j] == Kind::Fluid {

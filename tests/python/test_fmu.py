@@ -578,9 +578,10 @@ def test_gate_controller_settles_at_its_set_point(md, unzipdir):
     # bits (the reservoir sloshes by about 1 cm at H/Δx 10): six runs with
     # the set point moved by 0, ±1e-7 and ±2e-7 m and +3e-7 m read means
     # −3.0 to +1.2 mm off the target and largest deviations of 1.17–1.61 cm
-    # (2026-12-17), so 5 mm and 2 cm.
+    # (2026-12-17); the same six with the partial list rebuilds of
+    # 2026-12-23 read −3.3 to +3.3 mm and 0.97–2.04 cm. So 5 mm and 2.5 cm.
     assert abs(heads.mean() - target) < 0.005, (target, heads.mean())
-    assert np.abs(heads - target).max() < 0.02
+    assert np.abs(heads - target).max() < 0.025
     assert np.mean([q for _, q in late]) > 0.203  # a higher head needs more inflow
 
 

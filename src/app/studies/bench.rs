@@ -99,8 +99,10 @@ pub struct BenchRow {
     /// Peak resident memory of the process so far, per particle (bytes).
     pub peak_rss_bytes_per_particle: Option<f64>,
     /// Timed steps that built new neighbour lists (the others kept an
-    /// earlier step's).
+    /// earlier step's, or renewed only some of them).
     pub list_builds: u64,
+    /// Timed steps that renewed only the lists that no longer held.
+    pub list_partial_builds: u64,
     /// Where the wall time of the run reported (the least) went, by phase
     /// of the step (s; [`PhaseTimes`]): they add up to the time inside the
     /// steps, a little under `wall_s`.
@@ -124,6 +126,7 @@ struct Timed {
     simulated: f64,
     pairs: f64,
     builds: u64,
+    partial: u64,
     phases: PhaseTimes,
 }
 
@@ -145,7 +148,7 @@ fn time_once(
     let particles = sim.particles().len();
     let fluid = sim.particles().count(weirsph::sph::particles::Kind::Fluid);
     let pairs0 = sim.total_pairs();
-    let reuses0 = sim.list_reuses();
+    let (reuses0, partial0) = (sim.list_reuses(), sim.list_refreshes());
     let phases0 = sim.phase_times();
     let clock = Instant::now();
     let mut psteps = 0u64;
@@ -162,7 +165,8 @@ fn time_once(
         psteps,
         simulated: sim.time() - t0,
         pairs: (sim.total_pairs() - pairs0) as f64,
-        builds: steps - (sim.list_reuses() - reuses0),
+        builds: steps - (sim.list_reuses() - reuses0) - (sim.list_refreshes() - partial0),
+        partial: sim.list_refreshes() - partial0,
         phases: sim.phase_times().since(&phases0),
     };
     Ok((timed, sim.particles().clone()))
@@ -269,6 +273,7 @@ pub fn run(opts: &BenchOptions) -> Result<Vec<BenchRow>> {
                 identical_to_1_thread: same,
                 peak_rss_bytes_per_particle: peak_rss_bytes().map(|b| b / r.particles as f64),
                 list_builds: r.builds,
+                list_partial_builds: r.partial,
                 phases_s: fastest.phases,
             });
         }
@@ -280,15 +285,15 @@ pub fn run(opts: &BenchOptions) -> Result<Vec<BenchRow>> {
             "Each row: the least of {repeat} runs, the thread counts alternated (every run's wall time and the median in bench.json).\n"
         );
     }
-    let _ = writeln!(t, "| case | threads | particles | steps | dt (s) | wall (s) | particle-steps/s | pairs/s | wall s / sim s | full run (s, projected) | ns / particle-step | speed-up | identical | list builds |");
+    let _ = writeln!(t, "| case | threads | particles | steps | dt (s) | wall (s) | particle-steps/s | pairs/s | wall s / sim s | full run (s, projected) | ns / particle-step | speed-up | identical | list builds | partial builds |");
     let _ = writeln!(
         t,
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     );
     for r in &rows {
         let _ = writeln!(
             t,
-            "| {} H/dx={}{} | {} | {} | {} | {:.2e} | {:.2} | {:.2} M | {:.1} M | {:.1} | {:.0} | {:.0} | {} | {} | {} |",
+            "| {} H/dx={}{} | {} | {} | {} | {:.2e} | {:.2} | {:.2} M | {:.1} M | {:.1} | {:.0} | {:.0} | {} | {} | {} | {} |",
             r.scene,
             r.h_over_dx,
             from_label(r.from_s),
@@ -304,7 +309,8 @@ pub fn run(opts: &BenchOptions) -> Result<Vec<BenchRow>> {
             r.ns_per_particle_step,
             r.speedup.map(|s| format!("{s:.2}")).unwrap_or("-".into()),
             r.identical_to_1_thread.map(|b| if b { "yes" } else { "NO" }).unwrap_or("-"),
-            r.list_builds
+            r.list_builds,
+            r.list_partial_builds
         );
     }
     phase_table(&mut t, &rows);
