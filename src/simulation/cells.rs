@@ -19,7 +19,7 @@ use rayon::prelude::*;
 const MIN_CELLS_PER_JOB: usize = 1024;
 
 /// Whole columns of `nz` cells per job, at least [`MIN_CELLS_PER_JOB`] cells.
-fn columns_per_job(nz: usize) -> usize {
+pub(super) fn columns_per_job(nz: usize) -> usize {
     MIN_CELLS_PER_JOB.div_ceil(nz.max(1))
 }
 
@@ -208,6 +208,22 @@ fn sized<T: Copy>(v: &mut Vec<T>, len: usize, fill: T) {
     }
 }
 
+/// For tests: a random span for each of `nx` columns of `nz` rows, a
+/// quarter of them empty (a dry column).
+#[cfg(test)]
+pub(super) fn random_spans(rnd: &mut impl FnMut() -> f64, nx: usize, nz: usize) -> Vec<Span> {
+    (0..nx)
+        .map(|_| {
+            let (a, b) = ((rnd() * nz as f64) as usize, (rnd() * nz as f64) as usize);
+            if rnd() < 0.25 {
+                [0, 0]
+            } else {
+                [a.min(b), a.max(b) + 1]
+            }
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -254,16 +270,7 @@ mod tests {
                 assert_eq!(u, brute, "{nx} x {nz}, {threads} threads");
                 assert!(spans.iter().all(|&s| s == [0, nz]));
                 // Sparse: each column wet over a random span, or dry.
-                let mut spans: Vec<Span> = (0..nx)
-                    .map(|_| {
-                        let (a, b) = ((rnd() * nz as f64) as usize, (rnd() * nz as f64) as usize);
-                        if rnd() < 0.25 {
-                            [0, 0]
-                        } else {
-                            [a.min(b), a.max(b) + 1]
-                        }
-                    })
-                    .collect();
+                let mut spans = random_spans(&mut rnd, nx, nz);
                 let truth: Vec<f64> = (0..nx * nz)
                     .map(|c| {
                         let [lo, hi] = spans[c / nz];

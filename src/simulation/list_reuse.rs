@@ -120,6 +120,18 @@ fn own_room(side: f64, support: f64, margin: f64) -> f64 {
     side - 0.5 * (support + margin)
 }
 
+/// A list's squared radius R_i²: the support, the margin, [`LIST_EXTRA`],
+/// and [`LIST_CORNER`] times `dt` of motion at `speeds` (the particle's
+/// speed and the largest in the 3 × 3 cells around), at most `full`
+/// (support + skin). [`Simulation::sort`] gives every list this reach, and
+/// [`Simulation::refresh_lists`] every list it renews.
+#[inline(always)]
+pub(super) fn list_radius2([support, full]: [f64; 2], dx: f64, dt: f64, speeds: f64) -> f64 {
+    let motion = LIST_CORNER * dt * speeds;
+    let r = (support + SKIN_MARGIN * dx + LIST_EXTRA * dx + motion).min(full);
+    r * r
+}
+
 /// `r2` (a squared room, −1 for none) less `by`, squared again.
 #[inline(always)]
 fn shrunk(r2: f64, by: f64) -> f64 {
@@ -362,7 +374,7 @@ fn strips<const N: usize>(
     pool.install(|| {
         out.par_chunks_mut(nz)
             .enumerate()
-            .with_min_len(4)
+            .with_min_len(cells::columns_per_job(nz))
             .for_each(|(ix, col)| {
                 let [lo, hi] = spans[ix];
                 for (iz, o) in col.iter_mut().enumerate().take(hi).skip(lo) {
@@ -639,7 +651,6 @@ impl Simulation {
         let support = self.prm.kernel.support();
         let margin = SKIN_MARGIN * self.dx;
         let full = support + self.skin;
-        let extra = LIST_EXTRA * self.dx;
         let speed = |i: usize| (p.u[i] * p.u[i] + p.w[i] * p.w[i]).sqrt();
         let radius2: Vec<f64> = ids
             .iter()
@@ -654,9 +665,7 @@ impl Simulation {
                         }
                     }
                 }
-                let motion = LIST_CORNER * reach * (speed(i) + fastest);
-                let r = (support + margin + extra + motion).min(full);
-                r * r
+                list_radius2([support, full], self.dx, reach, speed(i) + fastest)
             })
             .collect();
         let over = self
@@ -767,16 +776,7 @@ mod tests {
     fn each_side_s_strip_is_the_maximum_over_its_cells() {
         let mut rnd = crate::test_util::lcg(23);
         for (nx, nz) in [(1, 1), (5, 4), (9, 30), (40, 7)] {
-            let spans: Vec<cells::Span> = (0..nx)
-                .map(|_| {
-                    let (a, b) = ((rnd() * nz as f64) as usize, (rnd() * nz as f64) as usize);
-                    if rnd() < 0.25 {
-                        [0, 0]
-                    } else {
-                        [a.min(b), a.max(b) + 1]
-                    }
-                })
-                .collect();
+            let spans = cells::random_spans(&mut rnd, nx, nz);
             let inside = |jx: usize, jz: usize| (spans[jx][0]..spans[jx][1]).contains(&jz);
             let v: Vec<[f64; 8]> = (0..nx * nz)
                 .map(|c| {

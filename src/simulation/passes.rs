@@ -5,7 +5,7 @@
 //! failure check after it.
 
 use super::cells;
-use super::list_reuse::{LIST_CORNER, LIST_EXTRA, LIST_STEPS};
+use super::list_reuse::{list_radius2, LIST_STEPS};
 use super::phases::Laps;
 use super::{chunk_len, Simulation, StepInfo, SKIN_MARGIN};
 use crate::error::{Error, Instability, Result};
@@ -42,8 +42,7 @@ impl Simulation {
         self.order = order;
         let support = self.prm.kernel.support();
         let full = support + self.skin;
-        let margin = SKIN_MARGIN * self.dx;
-        let extra = LIST_EXTRA * self.dx;
+        let dx = self.dx;
         let g = &self.grid;
         let (x, z, u, w) = (&self.p.x, &self.p.z, &self.p.u, &self.p.w);
         let speed = |i: usize| (u[i] * u[i] + w[i] * w[i]).sqrt();
@@ -69,9 +68,7 @@ impl Simulation {
             Some(dt) => {
                 let (ix, iz) = g.cell_coords(x[i], z[i]);
                 let fastest = cell_speed[g.cell_index(ix, iz)];
-                let motion = LIST_CORNER * dt * (speed(i) + fastest);
-                let r = (support + margin + extra + motion).min(full);
-                r * r
+                list_radius2([support, full], dx, dt, speed(i) + fastest)
             }
         };
         // The radii, kept with the positions and kinds for
