@@ -132,6 +132,14 @@ pub(super) fn list_radius2([support, full]: [f64; 2], dx: f64, dt: f64, speeds: 
     r * r
 }
 
+/// How far the strips of the cells two away ([`strips`], `b` their box of
+/// displacements, the largest −x, x, −z, z) can have closed each side's gap
+/// (−x, +x, −z, +z: [`BuiltLists::ring`]) to a particle displaced by `p`.
+#[inline(always)]
+fn closing(p: [f64; 2], b: &[f64]) -> [f64; 4] {
+    [b[1] - p[0], p[0] + b[0], b[3] - p[1], p[1] + b[2]]
+}
+
 /// `r2` (a squared room, −1 for none) less `by`, squared again.
 #[inline(always)]
 fn shrunk(r2: f64, by: f64) -> f64 {
@@ -192,9 +200,10 @@ pub(super) struct BuiltLists {
 pub(super) type Motion = [f64; 4];
 
 impl BuiltLists {
-    /// Fills `cell`, `room2`, `ring` and `least` from the record (the same
-    /// bits in the run that built the lists and in one restored from its
-    /// state).
+    /// Fills `cell`, `room2`, `ring`, `own2` and `least` from the record,
+    /// and starts `xr`, `zr` at the build's positions with no partial
+    /// rebuild yet (the same bits in the run that built the lists and in
+    /// one restored from its state).
     fn derive(
         &mut self,
         pool: &rayon::ThreadPool,
@@ -525,11 +534,8 @@ impl Simulation {
                 // the gap on that side alone keeps it beyond the support:
                 // how far any of them can have closed it along that axis.
                 let (r, bx) = (&b.ring[i], &ring_ref[c]);
-                let beyond = r[0] == f64::INFINITY
-                    || (bx[1] - a[0]).max(bx[5] - e[0]) <= r[0]
-                        && (a[0] + bx[0]).max(e[0] + bx[4]) <= r[1]
-                        && (bx[3] - a[1]).max(bx[7] - e[1]) <= r[2]
-                        && (a[1] + bx[2]).max(e[1] + bx[6]) <= r[3];
+                let (now, end) = (closing(a, &bx[..4]), closing(e, &bx[4..]));
+                let beyond = r[0] == f64::INFINITY || (0..4).all(|k| now[k].max(end[k]) <= r[k]);
                 own <= b.own2[i] && listed && beyond
             })
         });
@@ -613,21 +619,14 @@ impl Simulation {
                     let c = cell[i] as usize;
                     *room2 = shrunk(*room2, farthest2(a, &boxes[c][..4]).sqrt());
                     *own2 = shrunk(*own2, (a[0] * a[0] + a[1] * a[1]).sqrt());
-                    let bx = &ring5[c];
                     if ring[0] != f64::INFINITY {
-                        ring[0] -= bx[1] - a[0];
-                        ring[1] -= a[0] + bx[0];
-                        ring[2] -= bx[3] - a[1];
-                        ring[3] -= a[1] + bx[2];
+                        let closed = closing(a, &ring5[c][..4]);
+                        (0..4).for_each(|k| ring[k] -= closed[k]);
                     }
                     let e = [t * p.u[i], t * p.w[i]];
                     let own = e[0] * e[0] + e[1] * e[1] <= *own2;
-                    let t5 = &tu5[c];
-                    let beyond = ring[0] == f64::INFINITY
-                        || t5[1] - e[0] <= ring[0]
-                            && e[0] + t5[0] <= ring[1]
-                            && t5[3] - e[1] <= ring[2]
-                            && e[1] + t5[2] <= ring[3];
+                    let coming = closing(e, &tu5[c]);
+                    let beyond = ring[0] == f64::INFINITY || (0..4).all(|k| coming[k] <= ring[k]);
                     if !(own && beyond) {
                         2
                     } else if farthest2(e, &tu3[c]) <= *room2 {

@@ -184,8 +184,8 @@ pub struct Simulation {
     /// Where the steps' wall time went ([`phases`]).
     phases: PhaseTimes,
     /// Scratch of [`Self::lists_cover`]: per cell, the boxes of the
-    /// displacements over the 3 × 3 and the 5 × 5 cells around, and the
-    /// union pass's.
+    /// displacements over the 3 × 3 cells around and over each side's
+    /// strip of the cells two away, and the union pass's.
     reuse_boxes: Vec<[f64; 8]>,
     reuse_ring: Vec<[f64; 8]>,
     reuse_tmp: Vec<[f64; 8]>,
