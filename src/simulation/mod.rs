@@ -56,8 +56,8 @@ fn chunk_len(n: usize) -> usize {
 /// two away, which the list check bounds, is at least the skin less the
 /// margin: with partial rebuilds ([`Simulation::refresh_lists`]) that gap
 /// is what most often sends the lists to a full build, so the skin is
-/// wider than the 0.45 of before (`docs/BENCHMARKS.md`, "Partial
-/// rebuilds").
+/// wider than the 0.45 of before; 0.55 and 0.6 measured slower or within
+/// the noise (`docs/BENCHMARKS.md`, the table of changes).
 const SKIN: f64 = 0.7;
 
 /// The part of [`SKIN`] kept for the particles' accelerations within a step.
