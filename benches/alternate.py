@@ -23,17 +23,47 @@ runs at the scene's own resolution:
 (`target/alternate/C`, release profile) and removes the worktree after the
 build; `--base PATH` takes a binary that is already built. The new build
 defaults to `target/release/weirsph`. Python 3 only, no packages.
+
+A round that another weirsph process (or another alternation) ran beside
+is flagged: it shares the cores, so its ratio is not clean. On Linux the
+script looks for them in /proc before each round. Stopped (Ctrl-C or
+SIGTERM), it ends the run it started rather than leave it running.
 """
 
 import argparse
 import json
 import os
+import signal
 import statistics
 import subprocess
 import sys
 import tempfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def others_running(binaries):
+    """The weirsph runs (a program named `weirsph` or one of `binaries`)
+    and alternations this script did not start, as (pid, command) pairs,
+    from /proc (none found elsewhere)."""
+    names = {"weirsph"} | {os.path.basename(b) for b in binaries}
+    me, found = os.getpid(), []
+    if not os.path.isdir("/proc"):
+        return found
+    for d in os.listdir("/proc"):
+        if not d.isdigit() or int(d) == me:
+            continue
+        try:
+            with open(f"/proc/{d}/cmdline", "rb") as f:
+                cmd = [c.decode(errors="replace") for c in f.read().split(b"\0") if c]
+            with open(f"/proc/{d}/stat") as f:
+                parent = int(f.read().rsplit(")", 1)[1].split()[1])
+        except (OSError, ValueError, IndexError):
+            continue
+        first = [os.path.basename(c) for c in cmd[:2]]
+        if parent != me and (first[:1] and first[0] in names or "alternate.py" in first):
+            found.append((int(d), " ".join(cmd)[:100]))
+    return found
 
 
 def build_commit(commit):
@@ -142,8 +172,17 @@ def main():
             sys.exit(f"not an executable: {b}")
     work = tempfile.mkdtemp(prefix="weirsph-alternate-")
     runs = {"base": [], "new": []}
+    # Stopped by SIGTERM, end the run in progress too (subprocess.run
+    # kills its child when an exception leaves it).
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
+    shared = []
     for r in range(args.rounds):
         order = ["base", "new"] if r % 2 == 0 else ["new", "base"]
+        beside = others_running([base_bin, args.new])
+        if beside:
+            shared.append(r + 1)
+            print(f"round {r + 1} runs beside other weirsph processes, its ratio is not clean: "
+                  + "; ".join(f"pid {pid} {cmd}" for pid, cmd in beside), file=sys.stderr, flush=True)
         got = {}
         for who in order:
             binary = base_bin if who == "base" else args.new
@@ -160,6 +199,8 @@ def main():
                     print(f"round {r + 1} {key[0]} t{key[1]}: base {b:.0f} ns, new {n:.0f} ns, "
                           f"ratio {b / n:.3f}", flush=True)
     report(args, runs)
+    if shared:
+        print(f"rounds {', '.join(map(str, shared))} ran beside other weirsph processes")
 
 
 if __name__ == "__main__":
