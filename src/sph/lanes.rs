@@ -77,6 +77,176 @@ pub fn scatter<const N: usize>(buf: &mut [PairSums], slot: &[usize; N], give: &[
     }
 }
 
+/// How a chunk's records move into the lanes and its shares back out:
+/// [`Sse`] (every x86-64 CPU, and the element form elsewhere) or, where
+/// the CPU has AVX, [`Avx`]. Both move the same values and make the same
+/// additions, so they give the same bits (tested below).
+pub trait Moves: Copy {
+    /// [`gather`].
+    fn gather<const N: usize>(self, packed: &[Packed], idx: &[usize; N]) -> Lanes<N>;
+    /// [`scatter`].
+    fn scatter<const N: usize>(self, buf: &mut [PairSums], slot: &[usize; N], give: &[[f32; N]; 4]);
+}
+
+/// [`gather`] and [`scatter`] as they are: SSE 4 × 4 transposes.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Sse;
+
+impl Moves for Sse {
+    #[inline(always)]
+    fn gather<const N: usize>(self, packed: &[Packed], idx: &[usize; N]) -> Lanes<N> {
+        gather(packed, idx)
+    }
+
+    #[inline(always)]
+    fn scatter<const N: usize>(
+        self,
+        buf: &mut [PairSums],
+        slot: &[usize; N],
+        give: &[[f32; N]; 4],
+    ) {
+        scatter(buf, slot, give)
+    }
+}
+
+/// The 8-lane gather and scatter as AVX transposes of 8 × 4 blocks (two
+/// records' halves per 32-byte register, so the lanes come out whole, not
+/// in 4-lane halves to be joined), through `pulp`'s safe wrappers of the
+/// AVX instructions: a value of this type exists only where the CPU has
+/// AVX ([`Avx::detect`]). Half chunks of 4 go the [`Sse`] way.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy, Debug)]
+pub struct Avx(pulp::core_arch::x86::Avx);
+
+#[cfg(target_arch = "x86_64")]
+impl Avx {
+    /// The token, if this CPU has AVX.
+    #[inline(always)]
+    pub fn detect() -> Option<Avx> {
+        pulp::core_arch::x86::Avx::try_new().map(Avx)
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Moves for Avx {
+    #[inline(always)]
+    fn gather<const N: usize>(self, packed: &[Packed], idx: &[usize; N]) -> Lanes<N> {
+        if N != LANES {
+            return gather(packed, idx);
+        }
+        let q = gather_avx(self.0, packed, idx[..].try_into().unwrap());
+        let mut out = Lanes::<N>::default();
+        out.x.copy_from_slice(&q.x);
+        out.z.copy_from_slice(&q.z);
+        out.u.copy_from_slice(&q.u);
+        out.w.copy_from_slice(&q.w);
+        out.dev.copy_from_slice(&q.dev);
+        out.vol.copy_from_slice(&q.vol);
+        out
+    }
+
+    #[inline(always)]
+    fn scatter<const N: usize>(
+        self,
+        buf: &mut [PairSums],
+        slot: &[usize; N],
+        give: &[[f32; N]; 4],
+    ) {
+        if N != LANES {
+            return scatter(buf, slot, give);
+        }
+        let give: [[f32; LANES]; 4] = std::array::from_fn(|k| give[k][..].try_into().unwrap());
+        scatter_avx(self.0, buf, slot[..].try_into().unwrap(), &give)
+    }
+}
+
+/// [`gather`] of 8 records in AVX: the lanes' positions from the records'
+/// first halves, two per register ([r0 | r2], [r1 | r3], [r4 | r6],
+/// [r5 | r7]), interleaved in f64; their other fields from the second
+/// halves ([r0 | r4] … [r3 | r7]), a 4 × 4 transpose in each 16-byte half.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn gather_avx(avx: pulp::core_arch::x86::Avx, packed: &[Packed], idx: &[usize; LANES]) -> Lanes {
+    use bytemuck::cast;
+    use std::arch::x86_64::{__m128, __m128d, __m256, __m256d};
+    let r: [&Packed; LANES] = idx.map(|j| &packed[j]);
+    let pos = |a: usize, b: usize| {
+        let lo: __m128d = cast(r[a].pos);
+        let hi: __m128d = cast(r[b].pos);
+        avx._mm256_insertf128_pd::<1>(avx._mm256_castpd128_pd256(lo), hi)
+    };
+    let fields = |a: usize| {
+        let lo: __m128 = cast(r[a].fields);
+        let hi: __m128 = cast(r[a + 4].fields);
+        avx._mm256_insertf128_ps::<1>(avx._mm256_castps128_ps256(lo), hi)
+    };
+    let (a0, a1, a2, a3) = (pos(0, 2), pos(1, 3), pos(4, 6), pos(5, 7));
+    let join = |lo: __m256d, hi: __m256d| -> [f64; LANES] {
+        let (lo, hi): ([f64; 4], [f64; 4]) = (cast(lo), cast(hi));
+        std::array::from_fn(|l| if l < 4 { lo[l] } else { hi[l - 4] })
+    };
+    let x = join(
+        avx._mm256_unpacklo_pd(a0, a1),
+        avx._mm256_unpacklo_pd(a2, a3),
+    );
+    let z = join(
+        avx._mm256_unpackhi_pd(a0, a1),
+        avx._mm256_unpackhi_pd(a2, a3),
+    );
+    let (b0, b1, b2, b3) = (fields(0), fields(1), fields(2), fields(3));
+    // [u0 u1 w0 w1 | u4 u5 w4 w5], [ρ0 ρ1 V0 V1 | …], and the same of 2, 3.
+    let t0 = avx._mm256_unpacklo_ps(b0, b1);
+    let t1 = avx._mm256_unpackhi_ps(b0, b1);
+    let t2 = avx._mm256_unpacklo_ps(b2, b3);
+    let t3 = avx._mm256_unpackhi_ps(b2, b3);
+    let lanes = |v: __m256| -> [f32; LANES] { cast(v) };
+    Lanes {
+        x,
+        z,
+        u: lanes(avx._mm256_shuffle_ps::<0x44>(t0, t2)),
+        w: lanes(avx._mm256_shuffle_ps::<0xEE>(t0, t2)),
+        dev: lanes(avx._mm256_shuffle_ps::<0x44>(t1, t3)),
+        vol: lanes(avx._mm256_shuffle_ps::<0xEE>(t1, t3)),
+    }
+}
+
+/// [`scatter`] of 8 lanes in AVX: the 4 sums' lanes transposed 4 × 4 in
+/// each 16-byte half, so that register k holds the shares of lanes k and
+/// k + 4, each added to its slot by one 16-byte read-add-write.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn scatter_avx(
+    avx: pulp::core_arch::x86::Avx,
+    buf: &mut [PairSums],
+    slot: &[usize; LANES],
+    give: &[[f32; LANES]; 4],
+) {
+    use bytemuck::cast;
+    use safe_arch::{add_m128, m128};
+    use std::arch::x86_64::__m256;
+    let g: [__m256; 4] = give.map(cast);
+    let t0 = avx._mm256_unpacklo_ps(g[0], g[1]);
+    let t1 = avx._mm256_unpackhi_ps(g[0], g[1]);
+    let t2 = avx._mm256_unpacklo_ps(g[2], g[3]);
+    let t3 = avx._mm256_unpackhi_ps(g[2], g[3]);
+    let s = [
+        avx._mm256_shuffle_ps::<0x44>(t0, t2),
+        avx._mm256_shuffle_ps::<0xEE>(t0, t2),
+        avx._mm256_shuffle_ps::<0x44>(t1, t3),
+        avx._mm256_shuffle_ps::<0xEE>(t1, t3),
+    ];
+    for (k, v) in s.into_iter().enumerate() {
+        let halves = [
+            avx._mm256_castps256_ps128(v),
+            avx._mm256_extractf128_ps::<1>(v),
+        ];
+        for (h, part) in halves.into_iter().enumerate() {
+            let t = &mut buf[slot[k + 4 * h]];
+            *t = add_m128(m128::from_array(*t), m128(part)).to_array();
+        }
+    }
+}
+
 /// The sum of the lanes in double precision by pairwise halving: (a0 +
 /// a4) + (a2 + a6) + ((a1 + a5) + (a3 + a7)), in that order.
 #[inline(always)]
@@ -244,6 +414,39 @@ mod tests {
         let idx = [3, 17, 0, 39, 8, 8, 21, 5];
         assert_eq!(gather(&p, &idx), gather_elementwise(&p, &idx));
         assert_eq!(gather(&p, &idx).vol[2], -p[0].vol());
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn avx_moves_match_the_elementwise_form_bit_for_bit() {
+        let Some(avx) = Avx::detect() else {
+            eprintln!("no AVX on this CPU: the AVX moves are not run");
+            return;
+        };
+        let p = records();
+        for idx in [[3, 17, 0, 39, 8, 8, 21, 5], [39, 38, 1, 2, 30, 10, 11, 12]] {
+            assert_eq!(avx.gather(&p, &idx), gather_elementwise(&p, &idx));
+            let half: [usize; 4] = idx[..4].try_into().unwrap();
+            assert_eq!(avx.gather(&p, &half), gather_elementwise(&p, &half));
+        }
+        let start: Vec<PairSums> = (0..20)
+            .map(|k| [0.1, -0.2, 1e-3, 7.0].map(|v: f32| v * (k as f32 + 0.3)))
+            .collect();
+        let give: [[f32; LANES]; 4] =
+            std::array::from_fn(|k| std::array::from_fn(|l| (1.0 + k as f32) / (3.0 + l as f32)));
+        let slot = [4, 19, 0, 7, 12, 3, 18, 9];
+        let (mut a, mut b) = (start.clone(), start);
+        for _ in 0..3 {
+            avx.scatter(&mut a, &slot, &give);
+            scatter_elementwise(&mut b, &slot, &give);
+        }
+        let bits = |v: &[PairSums]| v.iter().flatten().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&a), bits(&b));
+        assert_ne!(a[19], start_row(19));
+    }
+
+    fn start_row(k: usize) -> PairSums {
+        [0.1, -0.2, 1e-3, 7.0].map(|v: f32| v * (k as f32 + 0.3))
     }
 
     #[test]

@@ -8,7 +8,7 @@
 use crate::sph::colagrossi2003_kernel::{exp_neg_lanes_f32, Kernel, LANES};
 use crate::sph::ferrari2009_diffusion::{hydrostatic_correction, pair_term};
 use crate::sph::hu_adams2006_pressure::{pair_force_factor, pair_pressure};
-use crate::sph::lanes;
+use crate::sph::lanes::{self, Moves};
 use crate::sph::mahdavi2015_walls::{repulsion_acceleration, repulsion_magnitude};
 use crate::sph::monaghan1994_eos::{Eos, EosF32};
 use crate::sph::neighbours::{entry_index, CellGrid, NeighbourList, SYMMETRIC};
@@ -320,7 +320,8 @@ const GIVE_ALL: u8 = 2;
 /// lanes are copies of i, whose terms are zero and whose shares go to
 /// scratch slots, so leaving them out changes no bit).
 #[inline(always)]
-fn chunk_lanes<const SEVEN: bool, const GIVE: u8, const REPEL: bool, const W: usize>(
+fn chunk_lanes<M: Moves, const SEVEN: bool, const GIVE: u8, const REPEL: bool, const W: usize>(
+    moves: M,
     v: &PairView,
     c: &ChunkConsts,
     chunk: &[u32],
@@ -337,7 +338,7 @@ fn chunk_lanes<const SEVEN: bool, const GIVE: u8, const REPEL: bool, const W: us
     let (xi, zi, ui, wi, dev_i, vol_i) = (c.xi, c.zi, c.ui, c.wi, c.dev_i, c.vol_i);
     let idx: [usize; W] = std::array::from_fn(|l| entry_index(chunk[l]));
     let sym: [bool; W] = std::array::from_fn(|l| chunk[l] & SYMMETRIC != 0);
-    let q = lanes::gather(v.packed, &idx);
+    let q = moves.gather(v.packed, &idx);
     let mut dx = [0.0f32; W];
     let mut dz = [0.0f32; W];
     let mut e = [0.0f32; W];
@@ -407,10 +408,10 @@ fn chunk_lanes<const SEVEN: bool, const GIVE: u8, const REPEL: bool, const W: us
         // A lane that gives nothing adds its zeros to a scratch slot of its
         // own at the end of `buf`, so such lanes do not queue on one slot.
         let slot = std::array::from_fn(|l| if sym[l] { idx[l] - base } else { spare + l });
-        lanes::scatter(buf, &slot, &give);
+        moves.scatter(buf, &slot, &give);
     } else if GIVE == GIVE_ALL {
         let slot = std::array::from_fn(|l| idx[l] - base);
-        lanes::scatter(buf, &slot, &give);
+        moves.scatter(buf, &slot, &give);
     }
 }
 
@@ -418,7 +419,8 @@ fn chunk_lanes<const SEVEN: bool, const GIVE: u8, const REPEL: bool, const W: us
 /// list entries from `lo` on, given the list's `count` entries of which the
 /// first `shared` are [`SYMMETRIC`] (`[lo, count, shared]`).
 #[inline(always)]
-fn chunk_of_kind<const SEVEN: bool, const W: usize>(
+fn chunk_of_kind<M: Moves, const SEVEN: bool, const W: usize>(
+    moves: M,
     v: &PairView,
     c: &ChunkConsts,
     chunk: &[u32],
@@ -428,13 +430,13 @@ fn chunk_of_kind<const SEVEN: bool, const W: usize>(
     let hi = lo + W;
     let other = lo.max(shared) < hi.min(count);
     if hi <= shared {
-        chunk_lanes::<SEVEN, GIVE_ALL, false, W>(v, c, chunk, out);
+        chunk_lanes::<M, SEVEN, GIVE_ALL, false, W>(moves, v, c, chunk, out);
     } else if lo >= shared {
-        chunk_lanes::<SEVEN, GIVE_NONE, true, W>(v, c, chunk, out);
+        chunk_lanes::<M, SEVEN, GIVE_NONE, true, W>(moves, v, c, chunk, out);
     } else if other {
-        chunk_lanes::<SEVEN, GIVE_SOME, true, W>(v, c, chunk, out);
+        chunk_lanes::<M, SEVEN, GIVE_SOME, true, W>(moves, v, c, chunk, out);
     } else {
-        chunk_lanes::<SEVEN, GIVE_SOME, false, W>(v, c, chunk, out);
+        chunk_lanes::<M, SEVEN, GIVE_SOME, false, W>(moves, v, c, chunk, out);
     }
 }
 
@@ -453,7 +455,8 @@ fn chunk_of_kind<const SEVEN: bool, const W: usize>(
 /// (x_ii = 0); a lane that gives nothing to its neighbour adds zeros to one
 /// of the [`LANES`] scratch slots at the end of `buf` instead.
 #[inline(always)]
-pub fn fluid_pairs<const SEVEN: bool>(
+pub fn fluid_pairs<M: Moves, const SEVEN: bool>(
+    moves: M,
     v: &PairView,
     prm: &Params,
     i: usize,
@@ -518,9 +521,9 @@ pub fn fluid_pairs<const SEVEN: bool>(
         if count - lo <= HALF {
             // The last chunk, at most half of it entries: its first half only.
             pads -= LANES - HALF;
-            chunk_of_kind::<SEVEN, HALF>(v, &c, chunk, [lo, count, shared], &mut out);
+            chunk_of_kind::<M, SEVEN, HALF>(moves, v, &c, chunk, [lo, count, shared], &mut out);
         } else {
-            chunk_of_kind::<SEVEN, LANES>(v, &c, chunk, [lo, count, shared], &mut out);
+            chunk_of_kind::<M, SEVEN, LANES>(moves, v, &c, chunk, [lo, count, shared], &mut out);
         }
     }
     let LaneSums {
@@ -667,6 +670,26 @@ pub fn fluid_pairs_column(
     right: &mut [PairSums],
     buf: &mut Vec<PairSums>,
 ) {
+    #[cfg(target_arch = "x86_64")]
+    if multiversion::target::selected_target!().supports_feature_str("avx") {
+        if let Some(avx) = lanes::Avx::detect() {
+            return column_pairs(avx, v, prm, cols, out, right, buf);
+        }
+    }
+    column_pairs(lanes::Sse, v, prm, cols, out, right, buf)
+}
+
+/// [`fluid_pairs_column`] with the chunks' records moved by `moves`.
+#[inline(always)]
+fn column_pairs<M: Moves>(
+    moves: M,
+    v: &PairView,
+    prm: &Params,
+    cols: [usize; 3],
+    out: &mut [Partial],
+    right: &mut [PairSums],
+    buf: &mut Vec<PairSums>,
+) {
     let seven = prm.eos.is_seven();
     let [a, b, c] = cols;
     buf.clear();
@@ -677,9 +700,9 @@ pub fn fluid_pairs_column(
         // one turned outflow since still gives its partners their share
         // (its own sums go unused).
         *r = if seven {
-            fluid_pairs::<true>(v, prm, i, buf, a)
+            fluid_pairs::<M, true>(moves, v, prm, i, buf, a)
         } else {
-            fluid_pairs::<false>(v, prm, i, buf, a)
+            fluid_pairs::<M, false>(moves, v, prm, i, buf, a)
         };
     }
     right.copy_from_slice(&buf[b - a..c - a]);
