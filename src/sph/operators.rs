@@ -460,6 +460,7 @@ pub fn fluid_pairs<M: Moves, const SEVEN: bool>(
     v: &PairView,
     prm: &Params,
     i: usize,
+    own: [f32; 4],
     buf: &mut [PairSums],
     base: usize,
 ) -> Partial {
@@ -468,7 +469,7 @@ pub fn fluid_pairs<M: Moves, const SEVEN: bool>(
     let pi_ = v.packed[i];
     let (xi, zi, ui, wi) = (pi_.x(), pi_.z(), pi_.u(), pi_.w());
     let (dev_i, vol_i) = (pi_.rho_dev(), pi_.vol());
-    let (rho_i, p_i, roc2_i) = eos.fields::<SEVEN>(dev_i);
+    let [rho_i, p_i, roc2_i, _] = own;
     let corr = if prm.hydrostatic_correction { 1.0 } else { 0.0 };
     let rep = if prm.repulsion { 1.0 } else { 0.0 };
     let half_g = (0.5 * prm.g * corr) as f32;
@@ -692,17 +693,32 @@ fn column_pairs<M: Moves>(
 ) {
     let seven = prm.eos.is_seven();
     let [a, b, c] = cols;
+    let sums = c - a + LANES;
     buf.clear();
-    buf.resize(c - a + LANES, [0.0; 4]);
-    for (k, r) in out.iter_mut().enumerate() {
+    buf.resize(sums + (b - a), [0.0; 4]);
+    let (buf, own) = buf.split_at_mut(sums);
+    // The fields each particle's pairs need of its own EOS (ρ, p, ρ/c²),
+    // for the whole column first: some 20 dependent operations a particle,
+    // independent from one particle to the next, are then off the chain
+    // that leads into its pairs.
+    let eos = EosF32::new(&prm.eos);
+    for (o, p) in own.iter_mut().zip(&v.packed[a..b]) {
+        let (rho, p, roc2) = if seven {
+            eos.fields::<true>(p.rho_dev())
+        } else {
+            eos.fields::<false>(p.rho_dev())
+        };
+        *o = [rho, p, roc2, 0.0];
+    }
+    for ((k, r), &own) in out.iter_mut().enumerate().zip(&*own) {
         let i = a + k;
         // Every particle of the span was fluid when the lists were built;
         // one turned outflow since still gives its partners their share
         // (its own sums go unused).
         *r = if seven {
-            fluid_pairs::<M, true>(moves, v, prm, i, buf, a)
+            fluid_pairs::<M, true>(moves, v, prm, i, own, buf, a)
         } else {
-            fluid_pairs::<M, false>(moves, v, prm, i, buf, a)
+            fluid_pairs::<M, false>(moves, v, prm, i, own, buf, a)
         };
     }
     right.copy_from_slice(&buf[b - a..c - a]);
