@@ -9,9 +9,12 @@
 //! `docs/BENCHMARKS.md`); on x86-64 they are written here as SSE transposes
 //! of 4 × 4 blocks (one 16-byte load per record half, one 16-byte
 //! read-add-write per slot), through `safe_arch`'s safe wrappers of the
-//! SSE/SSE2 instructions every x86-64 CPU has. Only values are moved, and each
+//! SSE/SSE2 instructions every x86-64 CPU has, and, where the CPU has AVX,
+//! as AVX transposes of 8 × 4 blocks ([`Avx`], through `pulp`'s safe
+//! wrappers behind a run-time-detected token), whose lanes come out whole
+//! rather than in halves to be joined. Only values are moved, and each
 //! slot's four additions are the same IEEE additions as in the element form,
-//! so the two forms give the same bits (tested below).
+//! so the forms give the same bits (tested below).
 
 use crate::sph::colagrossi2003_kernel::LANES;
 use crate::sph::operators::{Packed, PairSums};
