@@ -445,7 +445,10 @@ fn chunk_of_kind<M: Moves, const SEVEN: bool, const W: usize>(
 /// [`SYMMETRIC`] entry j is computed once for both particles: i keeps its
 /// terms, and j's (the same terms with V_i for V_j, and the antisymmetric
 /// ones negated) are added to `buf[j − base]`. `buf[i − base]` holds what
-/// earlier particles gave i; it is read at the end.
+/// earlier particles gave i; it is read at the end. `own` is i's ρ, p and
+/// ρ/c² ([`EosF32::fields`] of its ρ − ρ0, which the caller takes for a
+/// whole column ahead of its pairs); `moves` gathers and scatters the
+/// chunks.
 ///
 /// Neighbours go [`LANES`] at a time: each lane gathers one neighbour, the
 /// arithmetic is branch-free (pairs beyond the support are masked, not
