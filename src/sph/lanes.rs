@@ -432,28 +432,13 @@ mod tests {
             let half: [usize; 4] = idx[..4].try_into().unwrap();
             assert_eq!(avx.gather(&p, &half), gather_elementwise(&p, &half));
         }
-        let start: Vec<PairSums> = (0..20)
-            .map(|k| [0.1, -0.2, 1e-3, 7.0].map(|v: f32| v * (k as f32 + 0.3)))
-            .collect();
-        let give: [[f32; LANES]; 4] =
-            std::array::from_fn(|k| std::array::from_fn(|l| (1.0 + k as f32) / (3.0 + l as f32)));
-        let slot = [4, 19, 0, 7, 12, 3, 18, 9];
-        let (mut a, mut b) = (start.clone(), start);
-        for _ in 0..3 {
-            avx.scatter(&mut a, &slot, &give);
-            scatter_elementwise(&mut b, &slot, &give);
-        }
-        let bits = |v: &[PairSums]| v.iter().flatten().map(|x| x.to_bits()).collect::<Vec<_>>();
-        assert_eq!(bits(&a), bits(&b));
-        assert_ne!(a[19], start_row(19));
+        scatter_matches_the_elementwise_form(|b, s, g| avx.scatter(b, s, g));
     }
 
-    fn start_row(k: usize) -> PairSums {
-        [0.1, -0.2, 1e-3, 7.0].map(|v: f32| v * (k as f32 + 0.3))
-    }
-
-    #[test]
-    fn scatter_matches_the_elementwise_form_bit_for_bit() {
+    /// `scatter` three times into a buffer, against the element form.
+    fn scatter_matches_the_elementwise_form(
+        scatter: impl Fn(&mut [PairSums], &[usize; LANES], &[[f32; LANES]; 4]),
+    ) {
         let start: Vec<PairSums> = (0..20)
             .map(|k| [0.1, -0.2, 1e-3, 7.0].map(|v: f32| v * (k as f32 + 0.3)))
             .collect();
@@ -468,5 +453,10 @@ mod tests {
         let bits = |v: &[PairSums]| v.iter().flatten().map(|x| x.to_bits()).collect::<Vec<_>>();
         assert_eq!(bits(&a), bits(&b));
         assert_ne!(a[4], [0.0; 4]);
+    }
+
+    #[test]
+    fn scatter_matches_the_elementwise_form_bit_for_bit() {
+        scatter_matches_the_elementwise_form(|b, s, g| scatter(b, s, g));
     }
 }
