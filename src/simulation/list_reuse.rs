@@ -67,7 +67,7 @@
 //! for another reason ([`Simulation::remove_spent_outflow`]): removed at
 //! once, one left nearly every step, and the lists with it.
 
-use super::{cells, state, Simulation, SKIN_MARGIN};
+use super::{affine, cells, chunk_len, state, Simulation, SKIN_MARGIN};
 use crate::error::{Error, Result};
 use crate::sph::neighbours::CellGrid;
 use crate::sph::particles::Kind;
@@ -428,13 +428,19 @@ impl Simulation {
             return [0.0; 4];
         }
         let magnitude = |v: f64| if v.is_nan() { f64::INFINITY } else { v.abs() };
-        self.pool.install(|| {
-            (0..p.len())
-                .into_par_iter()
-                .with_min_len(1024)
-                .map(|i| [p.x[i] - b.xr[i], p.z[i] - b.zr[i], p.u[i], p.w[i]].map(magnitude))
-                .reduce(|| [0.0; 4], |a, b| std::array::from_fn(|k| a[k].max(b[k])))
-        })
+        let most = |a: Motion, b: Motion| std::array::from_fn(|k| a[k].max(b[k]));
+        let n = p.len();
+        affine::run(
+            &self.pool,
+            affine::ranges(n, chunk_len(n)),
+            |r| r.len(),
+            |r| {
+                r.map(|i| [p.x[i] - b.xr[i], p.z[i] - b.zr[i], p.u[i], p.w[i]].map(magnitude))
+                    .fold([0.0; 4], most)
+            },
+        )
+        .into_iter()
+        .fold([0.0; 4], most)
     }
 
     /// Whether the current lists hold every pair within the support through
@@ -518,27 +524,42 @@ impl Simulation {
         cells::union_3x3(pool, &mut boxes, &mut spans, dims, &mut tmp, empty, union);
         self.reuse_tmp = tmp;
         let (boxes_ref, ring_ref) = (&boxes, &ring);
-        let ok = self.pool.install(|| {
-            (0..n).into_par_iter().all(|i| {
-                let [a, e] = disp(i);
-                // Every particle stays within its own room of where it was
-                // sorted (see [`own_room`]).
-                let own = (a[0] * a[0] + a[1] * a[1]).max(e[0] * e[0] + e[1] * e[1]);
-                let closer = |bx: &Boxes| farthest2(a, &bx[..4]).max(farthest2(e, &bx[4..]));
-                let c = b.cell[i] as usize;
-                // The farthest any particle of the 3 × 3 cells around can
-                // have come closer (the pairs the list may hold).
-                let listed = closer(&boxes_ref[c]) <= b.room2[i];
-                // A particle of the 5 × 5 cells beyond them lies in the
-                // strip of cells two away on one side ([`strips`]), and
-                // the gap on that side alone keeps it beyond the support:
-                // how far any of them can have closed it along that axis.
-                let (r, bx) = (&b.ring[i], &ring_ref[c]);
-                let (now, end) = (closing(a, &bx[..4]), closing(e, &bx[4..]));
-                let beyond = r[0] == f64::INFINITY || (0..4).all(|k| now[k].max(end[k]) <= r[k]);
-                own <= b.own2[i] && listed && beyond
-            })
-        });
+        let covered = |i: usize| {
+            let [a, e] = disp(i);
+            // Every particle stays within its own room of where it was
+            // sorted (see [`own_room`]).
+            let own = (a[0] * a[0] + a[1] * a[1]).max(e[0] * e[0] + e[1] * e[1]);
+            let closer = |bx: &Boxes| farthest2(a, &bx[..4]).max(farthest2(e, &bx[4..]));
+            let c = b.cell[i] as usize;
+            // The farthest any particle of the 3 × 3 cells around can
+            // have come closer (the pairs the list may hold).
+            let listed = closer(&boxes_ref[c]) <= b.room2[i];
+            // A particle of the 5 × 5 cells beyond them lies in the
+            // strip of cells two away on one side ([`strips`]), and
+            // the gap on that side alone keeps it beyond the support:
+            // how far any of them can have closed it along that axis.
+            let (r, bx) = (&b.ring[i], &ring_ref[c]);
+            let (now, end) = (closing(a, &bx[..4]), closing(e, &bx[4..]));
+            let beyond = r[0] == f64::INFINITY || (0..4).all(|k| now[k].max(end[k]) <= r[k]);
+            own <= b.own2[i] && listed && beyond
+        };
+        // A chunk that finds a list short stops the chunks not yet begun.
+        let short = std::sync::atomic::AtomicBool::new(false);
+        let ok = affine::run(
+            &self.pool,
+            affine::ranges(n, chunk_len(n)),
+            |r| r.len(),
+            |mut r| {
+                use std::sync::atomic::Ordering::Relaxed;
+                let ok = !short.load(Relaxed) && r.all(covered);
+                if !ok {
+                    short.store(true, Relaxed);
+                }
+                ok
+            },
+        )
+        .into_iter()
+        .all(|c| c);
         self.reuse_ring = ring;
         self.reuse_boxes = boxes;
         ok

@@ -25,6 +25,7 @@ use crate::sph::open_boundaries::InflowState;
 use crate::sph::operators::{Derived, Packed, PairSums, Params, Partial, Rates};
 use crate::sph::particles::Particles;
 
+mod affine;
 mod cells;
 mod list_reuse;
 mod open;

@@ -4,9 +4,9 @@
 //! applies an RK4 stage, the step itself with its time-step limits, and the
 //! failure check after it.
 
-use super::cells;
 use super::list_reuse::{list_radius2, LIST_STEPS};
 use super::phases::Laps;
+use super::{affine, cells};
 use super::{chunk_len, Simulation, StepInfo, SKIN_MARGIN};
 use crate::error::{Error, Instability, Result};
 use crate::sph::mahdavi2015_walls as walls;
@@ -150,25 +150,25 @@ impl Simulation {
         let len = chunk_len(self.p.len());
         let eos = self.eos;
         let p = &self.p;
-        self.pool.install(|| {
-            (self.pres.par_chunks_mut(len), self.vol.par_chunks_mut(len))
-                .into_par_iter()
-                .enumerate()
-                .for_each(|(c, (pres, vol))| {
-                    let span = c * len..c * len + pres.len();
-                    let (kind, rho, mass) =
-                        (&p.kind[span.clone()], &p.rho[span.clone()], &p.mass[span]);
-                    let vol = &mut vol[..pres.len()];
-                    // Computed for every particle and kept for the fluid and
-                    // outflow ones, without a branch (so in vector lanes).
-                    for k in 0..pres.len() {
-                        let (pk, vk) = eos.derived(rho[k], mass[k]);
-                        let keep = matches!(kind[k], Kind::Fluid | Kind::Outflow);
-                        pres[k] = if keep { pk } else { pres[k] };
-                        vol[k] = if keep { vk } else { vol[k] };
-                    }
-                })
-        })
+        affine::run(
+            &self.pool,
+            affine::chunk_pairs(&mut self.pres, &mut self.vol, len),
+            |_| 1,
+            |(c, (pres, vol))| {
+                let span = c * len..c * len + pres.len();
+                let (kind, rho, mass) =
+                    (&p.kind[span.clone()], &p.rho[span.clone()], &p.mass[span]);
+                let vol = &mut vol[..pres.len()];
+                // Computed for every particle and kept for the fluid and
+                // outflow ones, without a branch (so in vector lanes).
+                for k in 0..pres.len() {
+                    let (pk, vk) = eos.derived(rho[k], mass[k]);
+                    let keep = matches!(kind[k], Kind::Fluid | Kind::Outflow);
+                    pres[k] = if keep { pk } else { pres[k] };
+                    vol[k] = if keep { vk } else { vol[k] };
+                }
+            },
+        );
     }
 
     /// The packed copy the pair loop reads (one parallel pass), of every
@@ -197,55 +197,54 @@ impl Simulation {
         {
             let v = self.view();
             let (normals, ids) = (&self.wall_normal, &self.p.id);
-            self.pool.install(|| {
-                packed[first..]
-                    .par_chunks_mut(len)
-                    .zip(extrapolated[first..].par_chunks_mut(len))
-                    .enumerate()
-                    .for_each(|(c, (out, ext))| {
-                        for (k, (q, e)) in out.iter_mut().zip(ext.iter_mut()).enumerate() {
-                            let i = first + c * len + k;
-                            let kind = v.kind[i];
-                            let (rho, vol) = if kind.is_extrapolated() {
-                                let (num, den) = operators::extrapolated_pressure(&v, &prm, i);
-                                let pw = if kind == Kind::Inflow {
-                                    // Buffer particles beyond the fluid's reach keep
-                                    // the hydrostatic pressure of the inflow depth.
-                                    if den > 0.05 {
-                                        num / den
-                                    } else {
-                                        eos.rho0 * prm.g * (inflow_top - v.z[i])
-                                    }
-                                } else if den > 0.0 {
+            affine::run(
+                &self.pool,
+                affine::chunk_pairs(&mut packed[first..], &mut extrapolated[first..], len),
+                |_| 1,
+                |(c, (out, ext))| {
+                    for (k, (q, e)) in out.iter_mut().zip(ext.iter_mut()).enumerate() {
+                        let i = first + c * len + k;
+                        let kind = v.kind[i];
+                        let (rho, vol) = if kind.is_extrapolated() {
+                            let (num, den) = operators::extrapolated_pressure(&v, &prm, i);
+                            let pw = if kind == Kind::Inflow {
+                                // Buffer particles beyond the fluid's reach keep
+                                // the hydrostatic pressure of the inflow depth.
+                                if den > 0.05 {
                                     num / den
                                 } else {
-                                    0.0
-                                };
-                                let rho = eos.density(pw);
-                                let (_, vol) = eos.derived(rho, v.mass[i]);
-                                *e = Derived { rho, p: pw, vol };
-                                (rho, vol)
+                                    eos.rho0 * prm.g * (inflow_top - v.z[i])
+                                }
+                            } else if den > 0.0 {
+                                num / den
                             } else {
-                                (v.rho[i], v.vol[i])
+                                0.0
                             };
-                            // A first-layer wall particle (at rest) carries
-                            // its repulsion's direction in the velocity slots.
-                            let vel = if kind == Kind::WallFirst {
-                                normals.get(ids[i] as usize).copied().unwrap_or([0.0; 2])
-                            } else {
-                                [v.u[i], v.w[i]]
-                            };
-                            *q = Packed::new(
-                                [v.x[i], v.z[i]],
-                                vel,
-                                rho,
-                                rho0,
-                                vol,
-                                kind == Kind::WallFirst,
-                            );
-                        }
-                    })
-            });
+                            let rho = eos.density(pw);
+                            let (_, vol) = eos.derived(rho, v.mass[i]);
+                            *e = Derived { rho, p: pw, vol };
+                            (rho, vol)
+                        } else {
+                            (v.rho[i], v.vol[i])
+                        };
+                        // A first-layer wall particle (at rest) carries
+                        // its repulsion's direction in the velocity slots.
+                        let vel = if kind == Kind::WallFirst {
+                            normals.get(ids[i] as usize).copied().unwrap_or([0.0; 2])
+                        } else {
+                            [v.u[i], v.w[i]]
+                        };
+                        *q = Packed::new(
+                            [v.x[i], v.z[i]],
+                            vel,
+                            rho,
+                            rho0,
+                            vol,
+                            kind == Kind::WallFirst,
+                        );
+                    }
+                },
+            );
         }
         self.extrapolated = extrapolated;
         self.packed = packed;
@@ -285,25 +284,26 @@ impl Simulation {
                 tasks.push(([a, b, c], mine, right));
             }
         }
-        // One job per column: the fluid may fill a few columns only (a dam
-        // break's first quarter), which rayon's halving of the task list
-        // would leave on one thread (measured: 1.27× on 2 threads). Each
-        // job has a buffer of its own, kept from pass to pass. (Jobs in
+        // One item per column, split among the threads by their fluid
+        // ([`affine::run`]): the fluid may fill a few columns only (a dam
+        // break's first quarter), which a split by count would leave on one
+        // thread (measured with rayon's halving: 1.27× on 2 threads). Each
+        // item has a buffer of its own, kept from pass to pass. (Items in
         // order of their fluid, most first, were 7 % slower at H/Δx 20 on
         // 2 threads: consecutive columns share their particles in cache.)
         let bufs = &mut self.column_bufs;
         if bufs.len() < tasks.len() {
             bufs.resize_with(tasks.len(), Vec::new);
         }
-        self.pool.install(|| {
-            tasks
-                .into_par_iter()
-                .zip(bufs.par_iter_mut())
-                .with_max_len(1)
-                .for_each(|((span, out, right), buf)| {
-                    operators::fluid_pairs_column(&pv, &prm, span, out, right, buf)
-                })
-        });
+        let items: Vec<_> = tasks.into_iter().zip(bufs.iter_mut()).collect();
+        affine::run(
+            &self.pool,
+            items,
+            |(([a, b, _], _, _), _)| b - a,
+            |((span, out, right), buf)| {
+                operators::fluid_pairs_column(&pv, &prm, span, out, right, buf)
+            },
+        );
     }
 
     /// One parallel pass: with `compute`, the rates of every fluid particle
@@ -347,7 +347,7 @@ impl Simulation {
         // (and [`rk4::Stage::apply`] starts the sums acc from zero).
         let begin = stage.is_some_and(|st| st.is_first());
         let out = self.pool.install(|| {
-            (
+            let items = (
                 (
                     self.rates.par_chunks_mut(len),
                     x.par_chunks_mut(len),
@@ -378,85 +378,95 @@ impl Simulation {
             )
                 .into_par_iter()
                 .enumerate()
-                .map(
-                    |(c, ((rates, x, z, u, w, rho), (pres, vol, packed), acc, y0))| {
-                        let first = c * len;
-                        // Every array sliced to the chunk's length, so the
-                        // loops below index them without bounds checks.
-                        let n = rates.len();
-                        let span = first..first + n;
-                        let (kind, mass, ext) =
-                            (&kind[span.clone()], &mass[span.clone()], &ext[span.clone()]);
-                        let (partial, left) = (&partial[span.clone()], &left[span]);
-                        let [x, z, u, w, rho] = [x, z, u, w, rho].map(|a| &mut a[..n]);
-                        let (pres, vol, packed) = (&mut pres[..n], &mut vol[..n], &mut packed[..n]);
-                        let [y0x, y0z, y0u, y0w, y0r] = {
-                            let (a, b, c, d, e) = y0;
-                            [a, b, c, d, e].map(|a| &mut a[..n])
-                        };
-                        let [ax, az, au, aw, ar] = {
-                            let (a, b, c, d, e) = acc;
-                            [a, b, c, d, e].map(|a| &mut a[..n])
-                        };
-                        if begin {
-                            for (dst, src) in
-                                [&mut *y0x, &mut *y0z, &mut *y0u, &mut *y0w, &mut *y0r]
-                                    .into_iter()
-                                    .zip([&*x, &*z, &*u, &*w, &*rho])
-                            {
-                                dst.copy_from_slice(src);
-                            }
+                .with_min_len(usize::MAX)
+                .collect::<Vec<_>>();
+            let fluid = self.grid.fluid_count();
+            affine::run(
+                &self.pool,
+                items,
+                |(c, _)| {
+                    let span = [c * len, (c + 1) * len];
+                    let f = span.map(|e| e.min(fluid));
+                    4 * (f[1] - f[0]) + (span[1] - span[0])
+                },
+                |(c, ((rates, x, z, u, w, rho), (pres, vol, packed), acc, y0))| {
+                    let first = c * len;
+                    // Every array sliced to the chunk's length, so the
+                    // loops below index them without bounds checks.
+                    let n = rates.len();
+                    let span = first..first + n;
+                    let (kind, mass, ext) =
+                        (&kind[span.clone()], &mass[span.clone()], &ext[span.clone()]);
+                    let (partial, left) = (&partial[span.clone()], &left[span]);
+                    let [x, z, u, w, rho] = [x, z, u, w, rho].map(|a| &mut a[..n]);
+                    let (pres, vol, packed) = (&mut pres[..n], &mut vol[..n], &mut packed[..n]);
+                    let [y0x, y0z, y0u, y0w, y0r] = {
+                        let (a, b, c, d, e) = y0;
+                        [a, b, c, d, e].map(|a| &mut a[..n])
+                    };
+                    let [ax, az, au, aw, ar] = {
+                        let (a, b, c, d, e) = acc;
+                        [a, b, c, d, e].map(|a| &mut a[..n])
+                    };
+                    if begin {
+                        for (dst, src) in [&mut *y0x, &mut *y0z, &mut *y0u, &mut *y0w, &mut *y0r]
+                            .into_iter()
+                            .zip([&*x, &*z, &*u, &*w, &*rho])
+                        {
+                            dst.copy_from_slice(src);
                         }
-                        if compute {
-                            for (k, r) in rates.iter_mut().enumerate() {
-                                *r = if kind[k] == Kind::Fluid {
-                                    partial[k].rates(&left[k], &prm, mass[k])
-                                } else {
-                                    Rates::default()
-                                };
-                            }
+                    }
+                    if compute {
+                        for (k, r) in rates.iter_mut().enumerate() {
+                            *r = if kind[k] == Kind::Fluid {
+                                partial[k].rates(&left[k], &prm, mass[k])
+                            } else {
+                                Rates::default()
+                            };
                         }
-                        let mut pairs = 0u64;
-                        let mut amax2: f64 = 0.0;
-                        for k in 0..n {
-                            let r = &rates[k];
-                            pairs += if compute { r.pairs as u64 } else { 0 };
-                            if kind[k] == Kind::Fluid {
-                                amax2 = amax2.max(r.du * r.du + r.dw * r.dw);
-                            }
-                            if kind[k].is_extrapolated() {
-                                let d = &ext[k];
-                                (rho[k], pres[k], vol[k]) = (d.rho, d.p, d.vol);
-                            }
-                            let Some(st) = stage else { continue };
-                            if !kind[k].moves() {
-                                continue;
-                            }
-                            let s0 = [y0x[k], y0z[k], y0u[k], y0w[k], y0r[k]];
-                            st.apply(
-                                [&mut x[k], &mut z[k], &mut u[k], &mut w[k], &mut rho[k]],
-                                [&mut ax[k], &mut az[k], &mut au[k], &mut aw[k], &mut ar[k]],
-                                s0,
-                                r,
+                    }
+                    let mut pairs = 0u64;
+                    let mut amax2: f64 = 0.0;
+                    for k in 0..n {
+                        let r = &rates[k];
+                        pairs += if compute { r.pairs as u64 } else { 0 };
+                        if kind[k] == Kind::Fluid {
+                            amax2 = amax2.max(r.du * r.du + r.dw * r.dw);
+                        }
+                        if kind[k].is_extrapolated() {
+                            let d = &ext[k];
+                            (rho[k], pres[k], vol[k]) = (d.rho, d.p, d.vol);
+                        }
+                        let Some(st) = stage else { continue };
+                        if !kind[k].moves() {
+                            continue;
+                        }
+                        let s0 = [y0x[k], y0z[k], y0u[k], y0w[k], y0r[k]];
+                        st.apply(
+                            [&mut x[k], &mut z[k], &mut u[k], &mut w[k], &mut rho[k]],
+                            [&mut ax[k], &mut az[k], &mut au[k], &mut aw[k], &mut ar[k]],
+                            s0,
+                            r,
+                        );
+                        if !st.is_last() && matches!(kind[k], Kind::Fluid | Kind::Outflow) {
+                            (pres[k], vol[k]) = eos.derived(rho[k], mass[k]);
+                            // The next stage's packed record, as
+                            // [`Self::pack_pass`] would make it.
+                            packed[k] = Packed::new(
+                                [x[k], z[k]],
+                                [u[k], w[k]],
+                                rho[k],
+                                rho0,
+                                vol[k],
+                                false,
                             );
-                            if !st.is_last() && matches!(kind[k], Kind::Fluid | Kind::Outflow) {
-                                (pres[k], vol[k]) = eos.derived(rho[k], mass[k]);
-                                // The next stage's packed record, as
-                                // [`Self::pack_pass`] would make it.
-                                packed[k] = Packed::new(
-                                    [x[k], z[k]],
-                                    [u[k], w[k]],
-                                    rho[k],
-                                    rho0,
-                                    vol[k],
-                                    false,
-                                );
-                            }
                         }
-                        (pairs, amax2)
-                    },
-                )
-                .reduce(|| (0, 0.0), |a, b| (a.0 + b.0, a.1.max(b.1)))
+                    }
+                    (pairs, amax2)
+                },
+            )
+            .into_iter()
+            .fold((0u64, 0.0f64), |a, b| (a.0 + b.0, a.1.max(b.1)))
         });
         laps.lap(&mut self.phases.rates);
         out
@@ -484,13 +494,19 @@ impl Simulation {
         let s = &self.scene.scheme;
         let umax = {
             let p = &self.p;
-            (0..n)
-                .into_par_iter()
-                .with_min_len(1024)
-                .filter(|&i| p.kind[i] == Kind::Fluid)
-                .map(|i| p.u[i] * p.u[i] + p.w[i] * p.w[i])
-                .reduce(|| 0.0, f64::max)
-                .sqrt()
+            affine::run(
+                &self.pool,
+                affine::ranges(n, chunk_len(n)),
+                |r| r.len(),
+                |r| {
+                    r.filter(|&i| p.kind[i] == Kind::Fluid)
+                        .map(|i| p.u[i] * p.u[i] + p.w[i] * p.w[i])
+                        .fold(0.0, f64::max)
+                },
+            )
+            .into_iter()
+            .fold(0.0, f64::max)
+            .sqrt()
         };
         let dt_cfl = s.cfl * self.dx / (self.eos.c0 + umax);
         // The neighbour lists' skin must cover the relative motion of two
@@ -597,12 +613,16 @@ impl Simulation {
     /// are checked in parallel; the failure reported is that of the first
     /// failing particle in index order, whatever the thread count.
     fn check(&self) -> Result<()> {
-        let found = self.pool.install(|| {
-            (0..self.p.len())
-                .into_par_iter()
-                .with_min_len(512)
-                .find_map_first(|i| self.check_particle(i))
-        });
+        let n = self.p.len();
+        let found = affine::run(
+            &self.pool,
+            affine::ranges(n, chunk_len(n)),
+            |r| r.len(),
+            |mut r| r.find_map(|i| self.check_particle(i)),
+        )
+        .into_iter()
+        .flatten()
+        .next();
         match found {
             Some(cause) => Err(Error::Unstable {
                 t: self.time,
