@@ -179,6 +179,10 @@ pub struct Simulation {
     built: list_reuse::BuiltLists,
     /// Steps that kept the lists of an earlier one.
     list_reuses: u64,
+    /// Apply the first RK stage in the pass that computes its rates, with
+    /// the step the limits other than the force limit give (always, but in
+    /// the test that compares it with the separate pass).
+    fuse_first_stage: bool,
     /// Steps that renewed some of the lists only
     /// ([`Simulation::refresh_lists`]).
     list_refreshes: u64,

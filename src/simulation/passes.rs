@@ -312,12 +312,14 @@ impl Simulation {
     /// applied to each moving particle (with the EOS of its new density,
     /// unless it is the last stage). Returns the ordered pairs evaluated and
     /// max |a|² over the fluid. Without `compute`, the rates of the last pass
-    /// are applied again. The pair pass's time and the rest's go to their
-    /// phases.
+    /// are applied again. A pass of the step's first stage sets y0 ← state
+    /// first, or, `again`, state ← y0 (the first stage applied again, with
+    /// another dt). The pair pass's time and the rest's go to their phases.
     fn rates_pass(
         &mut self,
         compute: bool,
         stage: Option<rk4::Stage>,
+        again: bool,
         laps: &mut Laps,
     ) -> (u64, f64) {
         if compute {
@@ -408,12 +410,25 @@ impl Simulation {
                         let (a, b, c, d, e) = acc;
                         [a, b, c, d, e].map(|a| &mut a[..n])
                     };
+                    // The extrapolated fields first: an inflow-buffer
+                    // particle's y0 holds its density of this step.
+                    for k in 0..n {
+                        if kind[k].is_extrapolated() {
+                            let d = &ext[k];
+                            (rho[k], pres[k], vol[k]) = (d.rho, d.p, d.vol);
+                        }
+                    }
                     if begin {
-                        for (dst, src) in [&mut *y0x, &mut *y0z, &mut *y0u, &mut *y0w, &mut *y0r]
+                        let y0 = [&mut *y0x, &mut *y0z, &mut *y0u, &mut *y0w, &mut *y0r];
+                        for (y0, y) in y0
                             .into_iter()
-                            .zip([&*x, &*z, &*u, &*w, &*rho])
+                            .zip([&mut *x, &mut *z, &mut *u, &mut *w, &mut *rho])
                         {
-                            dst.copy_from_slice(src);
+                            if again {
+                                y.copy_from_slice(y0);
+                            } else {
+                                y0.copy_from_slice(y);
+                            }
                         }
                     }
                     if compute {
@@ -432,10 +447,6 @@ impl Simulation {
                         pairs += if compute { r.pairs as u64 } else { 0 };
                         if kind[k] == Kind::Fluid {
                             amax2 = amax2.max(r.du * r.du + r.dw * r.dw);
-                        }
-                        if kind[k].is_extrapolated() {
-                            let d = &ext[k];
-                            (rho[k], pres[k], vol[k]) = (d.rho, d.p, d.vol);
                         }
                         let Some(st) = stage else { continue };
                         if !kind[k].moves() {
@@ -541,7 +552,25 @@ impl Simulation {
         laps.lap(&mut self.phases.eos);
         self.pack_pass(0);
         laps.lap(&mut self.phases.packing);
-        let (mut pairs, amax2) = self.rates_pass(true, None, &mut laps);
+        // The step, not beyond the target (and no tiny last step).
+        let ending = |dt: f64| {
+            if remaining < dt * (1.0 + 1e-9) {
+                remaining
+            } else if remaining < 2.0 * dt {
+                0.5 * remaining
+            } else {
+                dt
+            }
+        };
+        let valid = |dt: f64| dt.is_finite() && dt > 0.0;
+        // The force limit needs the first stage's rates, but it has not
+        // bound in any scene measured (`docs/BENCHMARKS.md`): the stage is
+        // applied in the pass that computes its rates with the step the
+        // other limits give, and applied again, from y0, only where the
+        // force limit turns out shorter (the same bits either way).
+        let hoped = ending(dt_cfl.min(dt_skin));
+        let first = (self.fuse_first_stage && valid(hoped)).then(|| rk4::Stage::new(0, hoped));
+        let (mut pairs, amax2) = self.rates_pass(true, first, false, &mut laps);
         let amax = amax2.sqrt();
         let s = &self.scene.scheme;
         let dt_force = if amax > 0.0 {
@@ -549,28 +578,28 @@ impl Simulation {
         } else {
             f64::INFINITY
         };
-        let mut dt = dt_cfl.min(dt_force).min(dt_skin);
-        if remaining < dt * (1.0 + 1e-9) {
-            dt = remaining;
-        } else if remaining < 2.0 * dt {
-            dt = 0.5 * remaining; // avoid a tiny last step
-        }
-        if !(dt.is_finite() && dt > 0.0) {
+        let dt = ending(dt_cfl.min(dt_force).min(dt_skin));
+        if !valid(dt) {
+            if first.is_some() {
+                self.restore_start();
+            }
             return Err(Error::Unstable {
                 t: self.time,
                 cause: Instability::TimeStep { dt },
             });
         }
-        // Stage 1 applied (its pass first sets y0 ← state);
-        // then each of stages 2–4 as a packing pass and a pass that computes
-        // its rates and applies them.
         laps.lap(&mut self.phases.limits);
-        self.rates_pass(false, Some(rk4::Stage::new(0, dt)), &mut laps);
+        if first.is_none() || dt.to_bits() != hoped.to_bits() {
+            let again = first.is_some();
+            self.rates_pass(false, Some(rk4::Stage::new(0, dt)), again, &mut laps);
+        }
+        // Stages 2–4, each as a packing pass and a pass that computes its
+        // rates and applies them.
         for stage in 1..4 {
             self.pack_pass(self.grid.fluid_count());
             laps.lap(&mut self.phases.packing);
             pairs += self
-                .rates_pass(true, Some(rk4::Stage::new(stage, dt)), &mut laps)
+                .rates_pass(true, Some(rk4::Stage::new(stage, dt)), false, &mut laps)
                 .0;
         }
         self.time = if dt == remaining {
@@ -592,6 +621,18 @@ impl Simulation {
         self.open_boundaries(dt);
         laps.lap(&mut self.phases.open_boundaries);
         Ok(self.last)
+    }
+
+    /// Sets the moving particles back to the step's start state y0 (and
+    /// their p and V with it), after a first stage applied with a step that
+    /// turned out invalid.
+    fn restore_start(&mut self) {
+        let p = &mut self.p;
+        let [y0x, y0z, y0u, y0w, y0r] = &self.y0;
+        for k in (0..p.len()).filter(|&k| p.kind[k].moves()) {
+            (p.x[k], p.z[k], p.u[k], p.w[k], p.rho[k]) = (y0x[k], y0z[k], y0u[k], y0w[k], y0r[k]);
+        }
+        self.eos_pass();
     }
 
     pub(super) fn ensure_buffers(&mut self, n: usize) {

@@ -13,6 +13,10 @@ fn coarse_tank() -> Scene {
 }
 
 /// Case D on the trimmed domain (the default scene) at H/Δx = 10.
+/// A force factor at which case D at H/Δx = 10 is limited by the force
+/// condition at some of its first steps.
+const FORCE_FACTOR: f64 = 0.05;
+
 fn coarse_weir() -> Scene {
     let mut s = Scene::builtin("weir").unwrap();
     s.set_h_over_dx(10.0).unwrap();
@@ -37,6 +41,36 @@ fn serial_and_parallel_runs_are_bit_identical() {
     b.advance_to(0.05).unwrap();
     assert_eq!(a.particles(), b.particles());
     assert_eq!(a.steps(), b.steps());
+}
+
+/// The first RK stage applied in the pass that computes its rates, with
+/// the step of the limits but the force limit, and applied again from y0
+/// where the force limit is shorter, gives the bits of the separate pass:
+/// case D at H/Δx = 10 (with its inflow buffer), with a force factor that
+/// makes the force limit bind at some steps and not at others.
+#[test]
+fn the_first_stage_fused_into_its_rates_pass_changes_no_bit() {
+    let mut scene = coarse_weir();
+    scene.scheme.force_factor = FORCE_FACTOR;
+    let run = |fuse: bool| {
+        let mut sim = Simulation::new(scene.clone()).unwrap();
+        sim.fuse_first_stage = fuse;
+        let mut bound = 0;
+        while sim.time() < 0.3 {
+            sim.step_until(0.3).unwrap();
+            bound += (sim.last.dt_force < sim.last.dt_cfl) as usize;
+        }
+        (sim, bound)
+    };
+    let (fused, bound) = run(true);
+    let (separate, _) = run(false);
+    assert!(
+        bound > 0 && bound < fused.steps() as usize / 2,
+        "{bound} of {}",
+        fused.steps()
+    );
+    assert_eq!(fused.steps(), separate.steps());
+    assert_eq!(fused.particles(), separate.particles());
 }
 
 /// The lists cut to each neighbourhood's motion (`sort` with a reach), and
