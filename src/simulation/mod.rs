@@ -41,10 +41,10 @@ pub mod state;
 #[cfg(test)]
 mod tests;
 
-/// Chunk of particles per rayon task.
-/// Particles per parallel work item: about 16 items per pass, within
-/// 128–512 (small scenes need several items per thread to balance; large
-/// ones fewer, larger items). The split never changes a result.
+/// Particles per parallel work item ([`affine::run`]): about 16 items per
+/// pass, within 128–512 (small scenes need several items per thread to
+/// balance; large ones fewer, larger items). The split never changes a
+/// result.
 fn chunk_len(n: usize) -> usize {
     (n / 16).clamp(128, 512)
 }
