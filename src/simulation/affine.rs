@@ -27,7 +27,8 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
 
 /// One job's segment of items `[lo, hi)`, as `lo << 32 | hi`, so that the
-/// owner's claim at the front and a thief's at the back are one exchange.
+/// owner's claim at the front and a thief's at the back are one exchange
+/// (a pass has far fewer than 2³² items).
 struct Segment(AtomicU64);
 
 impl Segment {
@@ -60,8 +61,8 @@ impl Segment {
 }
 
 /// The segment bounds: `jobs + 1` item indices splitting the items into
-/// contiguous runs of about equal total weight (at least one item each
-/// where there are enough items).
+/// contiguous runs of about equal total weight (a run may be empty: its
+/// job then only takes the others' items).
 fn bounds(weights: &[usize], jobs: usize) -> Vec<usize> {
     let n = weights.len();
     let total: usize = weights.iter().sum::<usize>().max(1);
@@ -75,7 +76,7 @@ fn bounds(weights: &[usize], jobs: usize) -> Vec<usize> {
             acc += weights[i];
             i += 1;
         }
-        out.push(i.max(out[k - 1]));
+        out.push(i);
     }
     out.push(n);
     out
@@ -146,7 +147,7 @@ where
         while let Some(i) = segments[me].claim(true) {
             take(i);
         }
-        // The others' items, from the back, the nearest segment first.
+        // Then the other segments in turn, from the back.
         for d in 1..jobs {
             let other = &segments[(me + d) % jobs];
             while let Some(i) = other.claim(false) {
