@@ -348,6 +348,9 @@ impl Simulation {
         // The step's first stage starts from the state as it is: y0 ← state
         // (and [`rk4::Stage::apply`] starts the sums acc from zero).
         let begin = stage.is_some_and(|st| st.is_first());
+        // The items: the 22 arrays cut into chunks side by side, zipped by
+        // rayon's tuple zip (std zips only pairs) and collected in one
+        // piece, serially (`with_min_len`), inside the pool it belongs to.
         let out = self.pool.install(|| {
             let items = (
                 (
