@@ -202,7 +202,9 @@ fn help_runs_nothing() {
 /// at rest (the tank) keeps its first lists, falling water (case D, its
 /// nappe landing within the first 0.6 s) rebuilds them in a good part of
 /// the steps, not all, and renews only some of them in others
-/// (`list_partial_builds`).
+/// (`list_partial_builds`; 84 builds and 10 partial ones in 339 steps on
+/// 2026-12-24, 121 and 37 before the lists reached for the closing speed
+/// of the water around rather than its speed).
 #[test]
 fn the_summary_counts_the_list_builds() {
     let builds = |args: &[&str], tag: &str| {
@@ -225,7 +227,7 @@ fn the_summary_counts_the_list_builds() {
     );
     let (b, steps, partial) = builds(&["weir", "--h-over-dx", "10", "--t-end", "0.6"], "weir");
     assert!(
-        b * 8 > steps && partial * 20 > steps && b + partial < steps,
+        b * 8 > steps && partial * 50 > steps && b + partial < steps,
         "weir: {b} builds and {partial} partial ones in {steps} steps"
     );
 }

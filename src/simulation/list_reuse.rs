@@ -74,19 +74,26 @@ use crate::sph::particles::Kind;
 use rayon::prelude::*;
 
 /// The number of steps of its neighbourhood's motion a list is built for
-/// (the speeds of the particle and of the fastest around it, times the
-/// step's bound on dt, times this).
+/// (how fast the particles around can close in on it, times the step's
+/// bound on dt, times this and [`LIST_SLACK`]).
 pub(super) const LIST_STEPS: f64 = 2.0;
 
-/// The factor on the motion term of a list's reach ([`Simulation::sort`]):
-/// √2. [`Simulation::lists_cover`] bounds how far two particles have come
-/// closer by the farthest corner of the box of the displacements around,
-/// which is up to √2 times the largest displacement when the water moves
-/// in several directions (beside a wall under the nappe's impact). Built
-/// for the motion alone, such lists failed the check one step after they
-/// were built: late in case D at H/Δx 80, those of about 50 fluid
-/// particles and 46 walls of 24 500 particles, at every step.
-pub(super) const LIST_CORNER: f64 = std::f64::consts::SQRT_2;
+/// The factor on the motion term of a list's reach ([`Simulation::sort`]),
+/// over the closing speed ([`closing_speed`]) that [`Simulation::lists_cover`]
+/// bounds the relative motion by at the present velocities: room for the
+/// velocities to change within the steps the list is built for.
+///
+/// Until 2026-12-24 the motion term was √2 (|u_i| + the largest speed
+/// around) instead: what two particles could close in by if they moved
+/// apart from each other, not together. Water that moves together (the
+/// flume's approach flow, the nappe) keeps its lists with far less reach:
+/// case D at H/Δx 80, 200 steps from t = 0, 287 700 lanes per step against
+/// 349 700 (−18 %), full and partial builds 30 and 78 against 21 and 151.
+/// The factor hardly matters there (1: 286 800 lanes, 22 full and 151
+/// partial builds; 2: 287 700, 19 and 123; 3: 292 900, 17 and 116, with
+/// partial rebuilds of up to a quarter of the lists), since the closing
+/// speeds are small: 2 gives the fewest builds for no more lanes.
+pub(super) const LIST_SLACK: f64 = 2.0;
 
 /// A list's reach beyond the support and the acceleration margin, in Δx,
 /// besides the motion: where the water is nearly at rest (the tank) the
@@ -97,7 +104,11 @@ pub(super) const LIST_CORNER: f64 = std::f64::consts::SQRT_2;
 /// (60 built); (1.5, 0.05 Δx) 2.96 G (45); (2, 0.03) 2.94 G (43); (2, 0.05)
 /// 2.76 G (27); (2, 0.08) 2.90 G (24); (2.5, 0.05) 2.90 G (25). Longer
 /// lists cost the pair loop more than the builds they save. (Measured with
-/// the skin of then, 0.3 Δx, and no [`LIST_CORNER`].)
+/// the skin of then, 0.3 Δx, and the reach of the speeds, [`LIST_SLACK`].)
+/// With the closing speed, case D at H/Δx 80, 200 steps from t = 0, lanes
+/// per step and full/partial builds: 0.02 Δx 286 300 (41/48), 0.05 287 700
+/// (30/78), 0.1 303 100 (21/108), 0.2 357 900 (18/108); 1 thread, one run
+/// each: 414, 411, 419, 452 ns per particle-step.
 pub(super) const LIST_EXTRA: f64 = 0.05;
 
 /// A partial rebuild ([`Simulation::refresh_lists`]) renews at most one
@@ -121,15 +132,41 @@ fn own_room(side: f64, support: f64, margin: f64) -> f64 {
 }
 
 /// A list's squared radius R_i²: the support, the margin, [`LIST_EXTRA`],
-/// and [`LIST_CORNER`] times `dt` of motion at `speeds` (the particle's
-/// speed and the largest in the 3 × 3 cells around), at most `full`
-/// (support + skin). [`Simulation::sort`] gives every list this reach, and
-/// [`Simulation::refresh_lists`] every list it renews.
+/// and [`LIST_SLACK`] times `dt` of motion at the `closing` speed (of the
+/// particles in the 3 × 3 cells around toward i, [`closing_speed`]), at
+/// most `full` (support + skin). [`Simulation::sort`] gives every list
+/// this reach, and [`Simulation::refresh_lists`] every list it renews.
 #[inline(always)]
-pub(super) fn list_radius2([support, full]: [f64; 2], dx: f64, dt: f64, speeds: f64) -> f64 {
-    let motion = LIST_CORNER * dt * speeds;
+pub(super) fn list_radius2([support, full]: [f64; 2], dx: f64, dt: f64, closing: f64) -> f64 {
+    let motion = LIST_SLACK * dt * closing;
     let r = (support + SKIN_MARGIN * dx + LIST_EXTRA * dx + motion).min(full);
     r * r
+}
+
+/// A box of velocities, as the largest −u, u, −w, w.
+pub(super) type VelocityBox = [f64; 4];
+
+/// The box of no velocities, the start of a union.
+pub(super) const NO_VELOCITIES: VelocityBox = [f64::NEG_INFINITY; 4];
+
+/// `b` grown to hold the velocity `v`.
+#[inline(always)]
+pub(super) fn velocity_box(b: VelocityBox, v: [f64; 2]) -> VelocityBox {
+    [
+        b[0].max(-v[0]),
+        b[1].max(v[0]),
+        b[2].max(-v[1]),
+        b[3].max(v[1]),
+    ]
+}
+
+/// The fastest that particles with velocities in `around` can close in
+/// on one with velocity `v`, as [`Simulation::lists_cover`] bounds it: the
+/// distance from `v` to the box's farthest corner. At most √2 (|v| + the
+/// largest speed in the box); zero where all move alike.
+#[inline(always)]
+pub(super) fn closing_speed(v: [f64; 2], around: &VelocityBox) -> f64 {
+    farthest2(v, around).sqrt()
 }
 
 /// How far the strips of the cells two away ([`strips`], `b` their box of
@@ -666,26 +703,26 @@ impl Simulation {
         if ids.len() > fluid / REFRESH_SHARE {
             return false;
         }
-        // The reach a build would give each (the speeds of the particle
-        // and of the fastest in the 3 × 3 cells around its own).
+        // The reach a build would give each (the closing speed of the
+        // particles in the 3 × 3 cells around its own).
         let support = self.prm.kernel.support();
         let margin = SKIN_MARGIN * self.dx;
         let full = support + self.skin;
-        let speed = |i: usize| (p.u[i] * p.u[i] + p.w[i] * p.w[i]).sqrt();
         let radius2: Vec<f64> = ids
             .iter()
             .map(|&i| {
                 let c = cell[i] as usize;
                 let (ix, iz) = (c / g.nz, c % g.nz);
-                let mut fastest: f64 = 0.0;
+                let mut around = NO_VELOCITIES;
                 for jx in ix.saturating_sub(1)..(ix + 2).min(g.nx) {
                     for jz in iz.saturating_sub(1)..(iz + 2).min(g.nz) {
                         for r in g.cell_ranges(jx, jz) {
-                            fastest = r.fold(fastest, |m, j| m.max(speed(j)));
+                            around = r.fold(around, |m, j| velocity_box(m, [p.u[j], p.w[j]]));
                         }
                     }
                 }
-                list_radius2([support, full], self.dx, reach, speed(i) + fastest)
+                let v = [p.u[i], p.w[i]];
+                list_radius2([support, full], self.dx, reach, closing_speed(v, &around))
             })
             .collect();
         let over = self

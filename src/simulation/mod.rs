@@ -158,10 +158,11 @@ pub struct Simulation {
     y0: [Vec<f64>; 5],
     acc: [Vec<f64>; 5],
     order: Vec<usize>,
-    /// Largest speed in each cell (scratch of [`Self::sort`]).
-    cell_speed: Vec<f64>,
+    /// The box of the velocities in each cell, then over the 3 × 3 cells
+    /// around (scratch of [`Self::sort`]).
+    cell_velocities: Vec<[f64; 4]>,
     /// Scratch of [`Self::sort`], one value per cell.
-    scratch_cells: Vec<f64>,
+    scratch_cells: Vec<[f64; 4]>,
     scratch: Vec<f64>,
     time: f64,
     steps: u64,

@@ -4,7 +4,7 @@
 //! applies an RK4 stage, the step itself with its time-step limits, and the
 //! failure check after it.
 
-use super::list_reuse::{list_radius2, LIST_STEPS};
+use super::list_reuse::{closing_speed, list_radius2, velocity_box, LIST_STEPS, NO_VELOCITIES};
 use super::phases::Laps;
 use super::{affine, cells};
 use super::{chunk_len, Simulation, StepInfo, SKIN_MARGIN};
@@ -21,14 +21,14 @@ impl Simulation {
     /// Without `reach`, every list reaches support + skin, and the lists are
     /// not kept beyond the next step. With `reach`, an upper bound of the
     /// time the lists are built for ([`LIST_STEPS`] steps' dt), particle i's
-    /// list reaches support + 0.05 Δx + [`LIST_EXTRA`] Δx + [`LIST_CORNER`] ·
-    /// reach · (|u_i| + the largest speed in the 3 × 3 cells around i's), at
-    /// most support + skin: two particles close in by at most (|u_i| +
-    /// |u_j|) dt within a
-    /// step, and the 0.05 Δx ([`SKIN_MARGIN`]) covers their accelerations, as
-    /// it does for the fixed skin ([`super::SKIN`] Δx ≥ 2 max|u| dt + 0.05
-    /// Δx). Slow water gets shorter lists, so fewer neighbours beyond the
-    /// support are visited. What the lists were built from is kept for
+    /// list reaches support + 0.05 Δx + [`LIST_EXTRA`] Δx + [`LIST_SLACK`] ·
+    /// reach · the closing speed of the 3 × 3 cells around i's (the
+    /// farthest corner of their velocities' box from u_i), at most support
+    /// + skin: that is the bound [`Self::lists_cover`] checks the relative
+    /// motion against, and the 0.05 Δx ([`SKIN_MARGIN`]) covers the
+    /// accelerations, as it does for the fixed skin ([`super::SKIN`] Δx ≥ 2
+    /// max|u| dt + 0.05 Δx). Water that moves together gets short lists, so
+    /// few neighbours beyond the support are visited. What the lists were built from is kept for
     /// [`Self::lists_cover`].
     pub(super) fn sort(&mut self, reach: Option<f64>) -> Result<()> {
         self.stale = false;
@@ -45,30 +45,40 @@ impl Simulation {
         let dx = self.dx;
         let g = &self.grid;
         let (x, z, u, w) = (&self.p.x, &self.p.z, &self.p.u, &self.p.w);
-        let speed = |i: usize| (u[i] * u[i] + w[i] * w[i]).sqrt();
-        // The largest speed in each cell (both classes: the buffers move
-        // too), then over the 3 × 3 cells around it.
-        let mut cell_speed = std::mem::take(&mut self.cell_speed);
-        cell_speed.clear();
+        // The box of the velocities in each cell (both classes: the
+        // buffers move too), then over the 3 × 3 cells around it.
+        let mut cell_velocities = std::mem::take(&mut self.cell_velocities);
+        cell_velocities.clear();
         if reach.is_some() {
             let mut spans = Vec::new();
             let pool = &self.pool;
-            cells::reduce(pool, g, &mut cell_speed, &mut spans, 0.0, |m, j| {
-                m.max(speed(j))
-            });
+            cells::reduce(
+                pool,
+                g,
+                &mut cell_velocities,
+                &mut spans,
+                NO_VELOCITIES,
+                |m, j| velocity_box(m, [u[j], w[j]]),
+            );
             let tmp = &mut self.scratch_cells;
             let dims = [g.nx, g.nz];
             // Read at the particles' cells only, which the spans hold.
-            cells::union_3x3(pool, &mut cell_speed, &mut spans, dims, tmp, 0.0, |a, b| {
-                a.max(*b)
-            });
+            cells::union_3x3(
+                pool,
+                &mut cell_velocities,
+                &mut spans,
+                dims,
+                tmp,
+                NO_VELOCITIES,
+                |a, b| std::array::from_fn(|k| a[k].max(b[k])),
+            );
         }
         let radius2 = |i: usize| match reach {
             None => full * full,
             Some(dt) => {
                 let (ix, iz) = g.cell_coords(x[i], z[i]);
-                let fastest = cell_speed[g.cell_index(ix, iz)];
-                list_radius2([support, full], dx, dt, speed(i) + fastest)
+                let around = &cell_velocities[g.cell_index(ix, iz)];
+                list_radius2([support, full], dx, dt, closing_speed([u[i], w[i]], around))
             }
         };
         // The radii, kept with the positions and kinds for
@@ -96,7 +106,7 @@ impl Simulation {
             built.kind.extend_from_slice(&self.p.kind);
         }
         self.built = built;
-        self.cell_speed = cell_speed;
+        self.cell_velocities = cell_velocities;
         if self.built.reusable {
             self.derive_built();
         }

@@ -214,7 +214,7 @@ impl Simulation {
             y0: Default::default(),
             acc: Default::default(),
             order: Vec::new(),
-            cell_speed: Vec::new(),
+            cell_velocities: Vec::new(),
             scratch_cells: Vec::new(),
             scratch: Vec::new(),
             time: 0.0,
