@@ -14,9 +14,13 @@ use crate::sph::neighbours::CellGrid;
 use rayon::prelude::*;
 
 /// The fewest cells a parallel job of these passes takes: a smaller grid
-/// (case D at H/Δx 20 has 480 cells) is one job, spared the hand-over
-/// to the other threads, which costs more than its few microseconds.
-const MIN_CELLS_PER_JOB: usize = 1024;
+/// is one job, spared the hand-over to the other threads, which costs
+/// more than its few microseconds. At 1024 (until 2026-12-24) the list
+/// check of case D at H/Δx 40 ran as fast on 2 threads as on 1 (16.7
+/// against 17.9 ms over 200 steps, temporary clocks); at 256, 12.1 ms,
+/// and 2 threads against 1024, alternated: case D at H/Δx 20, 40, 80
+/// 1.05, 1.04, 1.13, the tank 1.02 (1 thread 1.00–1.01).
+const MIN_CELLS_PER_JOB: usize = 256;
 
 /// Whole columns of `nz` cells per job, at least [`MIN_CELLS_PER_JOB`] cells.
 pub(super) fn columns_per_job(nz: usize) -> usize {

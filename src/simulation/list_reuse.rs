@@ -115,6 +115,11 @@ pub(super) const LIST_EXTRA: f64 = 0.05;
 /// list in this many; beyond, all are built.
 const REFRESH_SHARE: usize = 16;
 
+/// The fewest lists' radii a parallel job of a partial rebuild
+/// ([`Simulation::refresh_lists`]) computes (each reads the 3 × 3 cells
+/// around its particle).
+const RADII_PER_JOB: usize = 32;
+
 /// The lists partial rebuilds append, in entries per particle, before all
 /// are built anew (and the appended ones dropped).
 const REFRESH_ENTRIES: usize = 4;
@@ -698,7 +703,13 @@ impl Simulation {
         if status.contains(&2) {
             return false;
         }
-        let ids: Vec<usize> = (0..n).filter(|&i| status[i] == 1).collect();
+        let ids: Vec<usize> = pool.install(|| {
+            (0..n)
+                .into_par_iter()
+                .with_min_len(4096)
+                .filter(|&i| status[i] == 1)
+                .collect()
+        });
         let fluid = self.grid.fluid_count();
         if ids.len() > fluid / REFRESH_SHARE {
             return false;
@@ -708,23 +719,26 @@ impl Simulation {
         let support = self.prm.kernel.support();
         let margin = SKIN_MARGIN * self.dx;
         let full = support + self.skin;
-        let radius2: Vec<f64> = ids
-            .iter()
-            .map(|&i| {
-                let c = cell[i] as usize;
-                let (ix, iz) = (c / g.nz, c % g.nz);
-                let mut around = NO_VELOCITIES;
-                for jx in ix.saturating_sub(1)..(ix + 2).min(g.nx) {
-                    for jz in iz.saturating_sub(1)..(iz + 2).min(g.nz) {
-                        for r in g.cell_ranges(jx, jz) {
-                            around = r.fold(around, |m, j| velocity_box(m, [p.u[j], p.w[j]]));
+        let dx = self.dx;
+        let radius2: Vec<f64> = pool.install(|| {
+            ids.par_iter()
+                .with_min_len(RADII_PER_JOB)
+                .map(|&i| {
+                    let c = cell[i] as usize;
+                    let (ix, iz) = (c / g.nz, c % g.nz);
+                    let mut around = NO_VELOCITIES;
+                    for jx in ix.saturating_sub(1)..(ix + 2).min(g.nx) {
+                        for jz in iz.saturating_sub(1)..(iz + 2).min(g.nz) {
+                            for r in g.cell_ranges(jx, jz) {
+                                around = r.fold(around, |m, j| velocity_box(m, [p.u[j], p.w[j]]));
+                            }
                         }
                     }
-                }
-                let v = [p.u[i], p.w[i]];
-                list_radius2([support, full], self.dx, reach, closing_speed(v, &around))
-            })
-            .collect();
+                    let v = [p.u[i], p.w[i]];
+                    list_radius2([support, full], dx, reach, closing_speed(v, &around))
+                })
+                .collect()
+        });
         let over = self
             .nbrs
             .rebuild_some(g, [&p.x, &p.z], [&b.x, &b.z], &b.kind, &ids, &radius2);
