@@ -148,15 +148,16 @@ pub(super) fn list_radius2([support, full]: [f64; 2], dx: f64, dt: f64, closing:
     r * r
 }
 
-/// A box of velocities, as the largest −u, u, −w, w.
-pub(super) type VelocityBox = [f64; 4];
+/// A box of 2-vectors (velocities, displacements), as the largest −x, x,
+/// −z, z.
+pub(super) type VectorBox = [f64; 4];
 
-/// The box of no velocities, the start of a union.
-pub(super) const NO_VELOCITIES: VelocityBox = [f64::NEG_INFINITY; 4];
+/// The box of no vectors, the start of a union.
+pub(super) const EMPTY_BOX: VectorBox = [f64::NEG_INFINITY; 4];
 
-/// `b` grown to hold the velocity `v`.
+/// `b` grown to hold the vector `v`.
 #[inline(always)]
-pub(super) fn velocity_box(b: VelocityBox, v: [f64; 2]) -> VelocityBox {
+pub(super) fn grown(b: VectorBox, v: [f64; 2]) -> VectorBox {
     [
         b[0].max(-v[0]),
         b[1].max(v[0]),
@@ -165,12 +166,19 @@ pub(super) fn velocity_box(b: VelocityBox, v: [f64; 2]) -> VelocityBox {
     ]
 }
 
+/// The union of two boxes (of any number of sides, [`VectorBox`] and
+/// [`Boxes`] alike).
+#[inline(always)]
+pub(super) fn union<const N: usize>(a: [f64; N], b: &[f64; N]) -> [f64; N] {
+    std::array::from_fn(|k| a[k].max(b[k]))
+}
+
 /// The fastest that particles with velocities in `around` can close in
 /// on one with velocity `v`, as [`Simulation::lists_cover`] bounds it: the
 /// distance from `v` to the box's farthest corner. At most √2 (|v| + the
 /// largest speed in the box); zero where all move alike.
 #[inline(always)]
-pub(super) fn closing_speed(v: [f64; 2], around: &VelocityBox) -> f64 {
+pub(super) fn closing_speed(v: [f64; 2], around: &VectorBox) -> f64 {
     farthest2(v, around).sqrt()
 }
 
@@ -554,7 +562,6 @@ impl Simulation {
             std::array::from_fn(|k| m[k].max(q[k]))
         });
         let mut tmp = std::mem::take(&mut self.reuse_tmp);
-        let union = |a: Boxes, b: &Boxes| std::array::from_fn(|k| a[k].max(b[k]));
         let dims = [g.nx, g.nz];
         let pool = &self.pool;
         // Each side's strip of the cells two away, from the cells' own
@@ -645,19 +652,12 @@ impl Simulation {
         let p = &self.p;
         // Per build cell, the box of the displacements t u of the coming
         // step, over the 3 × 3 cells around and each side's strip.
-        let empty = [f64::NEG_INFINITY; 4];
+        let empty = EMPTY_BOX;
         let [tu3, tu5, tmp] = scratch;
         let mut spans = Vec::new();
-        cells::reduce(pool, g, tu3, &mut spans, empty, |m: [f64; 4], j| {
-            let e = [t * p.u[j], t * p.w[j]];
-            [
-                m[0].max(-e[0]),
-                m[1].max(e[0]),
-                m[2].max(-e[1]),
-                m[3].max(e[1]),
-            ]
+        cells::reduce(pool, g, tu3, &mut spans, empty, |m, j| {
+            grown(m, [t * p.u[j], t * p.w[j]])
         });
-        let union = |a: [f64; 4], b: &[f64; 4]| std::array::from_fn(|k| a[k].max(b[k]));
         let dims = [g.nx, g.nz];
         strips(pool, tu3, &spans, dims, tu5, empty);
         cells::union_3x3(pool, tu3, &mut spans, dims, tmp, empty, union);
@@ -726,11 +726,11 @@ impl Simulation {
                 .map(|&i| {
                     let c = cell[i] as usize;
                     let (ix, iz) = (c / g.nz, c % g.nz);
-                    let mut around = NO_VELOCITIES;
+                    let mut around = EMPTY_BOX;
                     for jx in ix.saturating_sub(1)..(ix + 2).min(g.nx) {
                         for jz in iz.saturating_sub(1)..(iz + 2).min(g.nz) {
                             for r in g.cell_ranges(jx, jz) {
-                                around = r.fold(around, |m, j| velocity_box(m, [p.u[j], p.w[j]]));
+                                around = r.fold(around, |m, j| grown(m, [p.u[j], p.w[j]]));
                             }
                         }
                     }

@@ -4,7 +4,7 @@
 //! applies an RK4 stage, the step itself with its time-step limits, and the
 //! failure check after it.
 
-use super::list_reuse::{closing_speed, list_radius2, velocity_box, LIST_STEPS, NO_VELOCITIES};
+use super::list_reuse::{closing_speed, grown, list_radius2, union, EMPTY_BOX, LIST_STEPS};
 use super::phases::Laps;
 use super::{affine, cells};
 use super::{chunk_len, Simulation, StepInfo, SKIN_MARGIN};
@@ -23,13 +23,13 @@ impl Simulation {
     /// time the lists are built for ([`LIST_STEPS`] steps' dt), particle i's
     /// list reaches support + 0.05 Δx + [`LIST_EXTRA`] Δx + [`LIST_SLACK`] ·
     /// reach · the closing speed of the 3 × 3 cells around i's (the
-    /// farthest corner of their velocities' box from u_i), at most support
-    /// + skin: that is the bound [`Self::lists_cover`] checks the relative
-    /// motion against, and the 0.05 Δx ([`SKIN_MARGIN`]) covers the
+    /// farthest corner of their velocities' box from u_i), at most
+    /// support + skin: that is the bound [`Self::lists_cover`] checks the
+    /// relative motion against, and the 0.05 Δx ([`SKIN_MARGIN`]) covers the
     /// accelerations, as it does for the fixed skin ([`super::SKIN`] Δx ≥ 2
     /// max|u| dt + 0.05 Δx). Water that moves together gets short lists, so
-    /// few neighbours beyond the support are visited. What the lists were built from is kept for
-    /// [`Self::lists_cover`].
+    /// few neighbours beyond the support are visited. What the lists were
+    /// built from is kept for [`Self::lists_cover`].
     pub(super) fn sort(&mut self, reach: Option<f64>) -> Result<()> {
         self.stale = false;
         self.ensure_buffers(self.p.len());
@@ -57,8 +57,8 @@ impl Simulation {
                 g,
                 &mut cell_velocities,
                 &mut spans,
-                NO_VELOCITIES,
-                |m, j| velocity_box(m, [u[j], w[j]]),
+                EMPTY_BOX,
+                |m, j| grown(m, [u[j], w[j]]),
             );
             let tmp = &mut self.scratch_cells;
             let dims = [g.nx, g.nz];
@@ -69,8 +69,8 @@ impl Simulation {
                 &mut spans,
                 dims,
                 tmp,
-                NO_VELOCITIES,
-                |a, b| std::array::from_fn(|k| a[k].max(b[k])),
+                EMPTY_BOX,
+                union,
             );
         }
         let radius2 = |i: usize| match reach {
