@@ -22,7 +22,7 @@ use crate::sph::gauges::Line;
 use crate::sph::monaghan1994_eos::Eos;
 use crate::sph::neighbours::{CellGrid, NeighbourList};
 use crate::sph::open_boundaries::InflowState;
-use crate::sph::operators::{Derived, Packed, PairSums, Params, Partial, Rates};
+use crate::sph::operators::{Derived, Packed, PairSums, Params, Partial};
 use crate::sph::particles::Particles;
 
 mod affine;
@@ -146,7 +146,6 @@ pub struct Simulation {
     packed: Vec<Packed>,
     /// Walls' and inflow buffer's extrapolated fields of the stage (double precision).
     extrapolated: Vec<Derived>,
-    rates: Vec<Rates>,
     /// The pair pass's per-particle sums, and what each cell column gave
     /// the next one ([`crate::sph::operators::fluid_pairs_column`]).
     partial: Vec<Partial>,

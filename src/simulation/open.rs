@@ -54,7 +54,7 @@ impl Simulation {
             self.p.retain(&keep);
             self.open.removed += removed as u64;
         }
-        self.stale = self.stale || removed > 0 || self.p.len() != self.rates.len();
+        self.stale = self.stale || removed > 0 || self.p.len() != self.partial.len();
         self.record_history();
     }
 

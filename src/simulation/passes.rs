@@ -358,13 +358,12 @@ impl Simulation {
         // The step's first stage starts from the state as it is: y0 ← state
         // (and [`rk4::Stage::apply`] starts the sums acc from zero).
         let begin = stage.is_some_and(|st| st.is_first());
-        // The items: the 22 arrays cut into chunks side by side, zipped by
+        // The items: the 21 arrays cut into chunks side by side, zipped by
         // rayon's tuple zip (std zips only pairs) and collected in one
         // piece, serially (`with_min_len`), inside the pool it belongs to.
         let out = self.pool.install(|| {
             let items = (
                 (
-                    self.rates.par_chunks_mut(len),
                     x.par_chunks_mut(len),
                     z.par_chunks_mut(len),
                     u.par_chunks_mut(len),
@@ -404,11 +403,11 @@ impl Simulation {
                     let f = span.map(|e| e.min(fluid));
                     4 * (f[1] - f[0]) + (span[1] - span[0])
                 },
-                |(c, ((rates, x, z, u, w, rho), (pres, vol, packed), acc, y0))| {
+                |(c, ((x, z, u, w, rho), (pres, vol, packed), acc, y0))| {
                     let first = c * len;
                     // Every array sliced to the chunk's length, so the
                     // loops below index them without bounds checks.
-                    let n = rates.len();
+                    let n = x.len();
                     let span = first..first + n;
                     let (kind, mass, ext) =
                         (&kind[span.clone()], &mass[span.clone()], &ext[span.clone()]);
@@ -444,21 +443,20 @@ impl Simulation {
                             }
                         }
                     }
-                    if compute {
-                        for (k, r) in rates.iter_mut().enumerate() {
-                            *r = if kind[k] == Kind::Fluid {
-                                partial[k].rates(&left[k], &prm, mass[k])
-                            } else {
-                                Rates::default()
-                            };
-                        }
-                    }
                     let mut pairs = 0u64;
                     let mut amax2: f64 = 0.0;
                     for k in 0..n {
-                        let r = &rates[k];
+                        // The rates from the pair pass's sums, which a
+                        // pass that only applies the stage again reads
+                        // as the pass that computed them did.
+                        let fluid = kind[k] == Kind::Fluid;
+                        let r = &if fluid {
+                            partial[k].rates(&left[k], &prm, mass[k])
+                        } else {
+                            Rates::default()
+                        };
                         pairs += if compute { r.pairs as u64 } else { 0 };
-                        if kind[k] == Kind::Fluid {
+                        if fluid {
                             amax2 = amax2.max(r.du * r.du + r.dw * r.dw);
                         }
                         let Some(st) = stage else { continue };
@@ -655,7 +653,6 @@ impl Simulation {
         for v in [&mut self.pres, &mut self.vol] {
             v.resize(n, 0.0);
         }
-        self.rates.resize(n, Rates::default());
         self.partial.resize(n, Partial::default());
         self.left.resize(n, [0.0; 4]);
         self.packed.resize(n, Packed::default());

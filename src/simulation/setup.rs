@@ -11,7 +11,7 @@ use crate::sph::mahdavi2015_walls as walls;
 use crate::sph::monaghan1994_eos::Eos;
 use crate::sph::neighbours::{CellGrid, NeighbourList};
 use crate::sph::open_boundaries::InflowState;
-use crate::sph::operators::{Derived, Packed, Params, Partial, Rates};
+use crate::sph::operators::{Derived, Packed, Params, Partial};
 use crate::sph::particles::{Kind, Particles};
 
 impl Simulation {
@@ -207,7 +207,6 @@ impl Simulation {
             vol: vec![0.0; n],
             packed: vec![Packed::default(); n],
             extrapolated: vec![Derived::default(); n],
-            rates: vec![Rates::default(); n],
             partial: vec![Partial::default(); n],
             left: vec![[0.0; 4]; n],
             column_bufs: Vec::new(),
