@@ -478,7 +478,7 @@ impl Simulation {
             return [0.0; 4];
         }
         let magnitude = |v: f64| if v.is_nan() { f64::INFINITY } else { v.abs() };
-        let most = |a: Motion, b: Motion| std::array::from_fn(|k| a[k].max(b[k]));
+        let most = |a: Motion, b: Motion| union(a, &b);
         let n = p.len();
         affine::run(
             &self.pool,
@@ -703,6 +703,8 @@ impl Simulation {
         if status.contains(&2) {
             return false;
         }
+        // A plain scan: jobs of a few thousand particles, so that the small
+        // cases run it as one.
         let ids: Vec<usize> = pool.install(|| {
             (0..n)
                 .into_par_iter()
