@@ -10,7 +10,8 @@
 //! This file has the types and the getters; the methods of [`Simulation`]
 //! are split by concern: `setup.rs` ([`Simulation::new`]), `passes.rs` (the
 //! cell sort, the EOS, packing and rates passes, the RK4 step and its
-//! check, [`Simulation::advance_to`]), `list_reuse.rs` (keeping the lists
+//! check, [`Simulation::advance_to`]), `fluid_blocks.rs` (the rates pass's
+//! vector path for the fluid), `list_reuse.rs` (keeping the lists
 //! for the next steps while they cover them), `open.rs` (open-boundary
 //! bookkeeping, [`Simulation::set_inflow`], the discharge window, the
 //! [`Ledger`]), `outputs.rs` ([`Outputs`], [`Diagnostics`], sampling) and
@@ -27,6 +28,7 @@ use crate::sph::particles::Particles;
 
 mod affine;
 mod cells;
+mod fluid_blocks;
 mod list_reuse;
 mod open;
 mod outputs;

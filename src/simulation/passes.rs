@@ -4,6 +4,7 @@
 //! applies an RK4 stage, the step itself with its time-step limits, and the
 //! failure check after it.
 
+use super::fluid_blocks::{self, FluidBlocks, BLOCK};
 use super::list_reuse::{closing_speed, grown, list_radius2, union, EMPTY_BOX, LIST_STEPS};
 use super::phases::Laps;
 use super::{affine, cells};
@@ -443,9 +444,33 @@ impl Simulation {
                             }
                         }
                     }
-                    let mut pairs = 0u64;
-                    let mut amax2: f64 = 0.0;
-                    for k in 0..n {
+                    // The chunk's fluid in whole blocks, in vector lanes.
+                    let nb = if eos.is_seven() {
+                        fluid.saturating_sub(first).min(n) / BLOCK * BLOCK
+                    } else {
+                        0
+                    };
+                    let t = fluid_blocks::run(
+                        FluidBlocks {
+                            partial: &partial[..nb],
+                            left: &left[..nb],
+                            mass: &mass[..nb],
+                            y: [&mut *x, &mut *z, &mut *u, &mut *w, &mut *rho]
+                                .map(|a| &mut a[..nb]),
+                            acc: [&mut *ax, &mut *az, &mut *au, &mut *aw, &mut *ar]
+                                .map(|a| &mut a[..nb]),
+                            y0: [&*y0x, &*y0z, &*y0u, &*y0w, &*y0r].map(|a| &a[..nb]),
+                            pres: &mut pres[..nb],
+                            vol: &mut vol[..nb],
+                            packed: &mut packed[..nb],
+                        },
+                        &prm,
+                        &eos,
+                        stage,
+                    );
+                    let mut pairs = if compute { t.pairs } else { 0 };
+                    let mut amax2: f64 = t.amax2();
+                    for k in nb..n {
                         // The rates from the pair pass's sums, which a
                         // pass that only applies the stage again reads
                         // as the pass that computed them did.

@@ -32,14 +32,21 @@ impl Eos {
     /// Pressure from density, (4).
     #[inline(always)]
     pub fn pressure(&self, rho: f64) -> f64 {
-        let r = rho / self.rho0;
         if self.seven {
-            let r2 = r * r;
-            let r3 = r2 * r;
-            self.b * (r3 * r3 * r - 1.0)
+            self.pressure_seven(rho)
         } else {
-            self.b * (r.powf(self.gamma) - 1.0)
+            self.b * ((rho / self.rho0).powf(self.gamma) - 1.0)
         }
+    }
+
+    /// Pressure from density with γ = 7, by multiplication (no branch, so
+    /// loops over particles run it in vector lanes).
+    #[inline(always)]
+    pub fn pressure_seven(&self, rho: f64) -> f64 {
+        let r = rho / self.rho0;
+        let r2 = r * r;
+        let r3 = r2 * r;
+        self.b * (r3 * r3 * r - 1.0)
     }
 
     /// Sound speed c = c0 (ρ/ρ0)^((γ-1)/2), (8).
@@ -64,6 +71,12 @@ impl Eos {
     #[inline(always)]
     pub fn derived(&self, rho: f64, m: f64) -> (f64, f64) {
         (self.pressure(rho), m / rho)
+    }
+
+    /// [`Self::derived`] with γ = 7 ([`Self::pressure_seven`]).
+    #[inline(always)]
+    pub fn derived_seven(&self, rho: f64, m: f64) -> (f64, f64) {
+        (self.pressure_seven(rho), m / rho)
     }
 
     /// Density from pressure, the inverse of (4). Pressures below −B (which

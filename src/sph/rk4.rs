@@ -21,12 +21,12 @@ pub type StateMut<'a> = [&'a mut f64; 5];
 #[derive(Clone, Copy, Debug)]
 pub struct Stage {
     weight: f64,
-    /// `a_{s+1} dt` for stages 0–2.
-    advance: Option<f64>,
-    /// dt/6 after the last stage.
-    finish: Option<f64>,
+    /// `a_{s+1} dt` for stages 0–2, dt/6 after the last stage.
+    coef: f64,
     /// Stage 0.
     first: bool,
+    /// Stage 3.
+    last: bool,
 }
 
 impl Stage {
@@ -34,9 +34,9 @@ impl Stage {
     pub fn new(stage: usize, dt: f64) -> Stage {
         Stage {
             weight: WEIGHT[stage],
-            advance: ADVANCE.get(stage).map(|a| a * dt),
-            finish: (stage == 3).then_some(dt / 6.0),
+            coef: ADVANCE.get(stage).map_or(dt / 6.0, |a| a * dt),
             first: stage == 0,
+            last: stage == 3,
         }
     }
 
@@ -47,7 +47,7 @@ impl Stage {
 
     /// Whether this is the last stage (the step's end state is set).
     pub fn is_last(&self) -> bool {
-        self.finish.is_some()
+        self.last
     }
 
     /// `acc += w_s · (u, w, rates)` (`acc ← 0 + w_s · …` in the first
@@ -56,30 +56,50 @@ impl Stage {
     /// `y = y0 + dt/6 · acc`.
     #[inline(always)]
     pub fn apply(&self, y: StateMut, acc: StateMut, y0: [f64; 5], r: &Rates) {
+        match (self.first, self.last) {
+            (true, _) => self.apply_as::<true, false>(y, acc, y0, r),
+            (false, false) => self.apply_as::<false, false>(y, acc, y0, r),
+            (false, true) => self.apply_as::<false, true>(y, acc, y0, r),
+        }
+    }
+
+    /// [`Self::apply`] for a stage known to be the first (`FIRST`), the
+    /// last (`LAST`) or neither, so that a loop over the particles of one
+    /// stage has no branch inside (the caller matches the stage once).
+    #[inline(always)]
+    pub fn apply_as<const FIRST: bool, const LAST: bool>(
+        &self,
+        y: StateMut,
+        acc: StateMut,
+        y0: [f64; 5],
+        r: &Rates,
+    ) {
+        debug_assert!(FIRST == self.first && LAST == self.last);
         let [x, z, u, w, rho] = y;
         let [ax, az, au, aw, ar] = acc;
         let wgt = self.weight;
         // The first stage starts the sum from zero (0 + w·k, the same
         // addition as on a zeroed sum), so the sums need no clearing.
-        let sum = |a: &mut f64, k: f64| *a = if self.first { 0.0 } else { *a } + wgt * k;
+        let sum = |a: &mut f64, k: f64| *a = if FIRST { 0.0 } else { *a } + wgt * k;
         sum(ax, *u);
         sum(az, *w);
         sum(au, r.du);
         sum(aw, r.dw);
         sum(ar, r.drho);
         let [x0, z0, u0, w0, r0] = y0;
-        if let Some(adv) = self.advance {
-            *x = x0 + adv * *u;
-            *z = z0 + adv * *w;
-            *u = u0 + adv * r.du;
-            *w = w0 + adv * r.dw;
-            *rho = r0 + adv * r.drho;
-        } else if let Some(h6) = self.finish {
-            *x = x0 + h6 * *ax;
-            *z = z0 + h6 * *az;
-            *u = u0 + h6 * *au;
-            *w = w0 + h6 * *aw;
-            *rho = r0 + h6 * *ar;
+        let c = self.coef;
+        if LAST {
+            *x = x0 + c * *ax;
+            *z = z0 + c * *az;
+            *u = u0 + c * *au;
+            *w = w0 + c * *aw;
+            *rho = r0 + c * *ar;
+        } else {
+            *x = x0 + c * *u;
+            *z = z0 + c * *w;
+            *u = u0 + c * r.du;
+            *w = w0 + c * r.dw;
+            *rho = r0 + c * r.drho;
         }
     }
 }
