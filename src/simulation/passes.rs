@@ -444,14 +444,21 @@ impl Simulation {
                             }
                         }
                     }
-                    // The chunk's fluid in whole blocks, in vector lanes.
+                    // The chunk's fluid (and fluid turned outflow since
+                    // the sort) in whole blocks, in vector lanes.
+                    let nf = fluid.saturating_sub(first).min(n);
+                    let nf = kind[..nf]
+                        .iter()
+                        .position(|k| !matches!(k, Kind::Fluid | Kind::Outflow))
+                        .unwrap_or(nf);
                     let nb = if eos.is_seven() {
-                        fluid.saturating_sub(first).min(n) / BLOCK * BLOCK
+                        nf / BLOCK * BLOCK
                     } else {
                         0
                     };
                     let t = fluid_blocks::run(
                         FluidBlocks {
+                            kind: &kind[..nb],
                             partial: &partial[..nb],
                             left: &left[..nb],
                             mass: &mass[..nb],
