@@ -9,15 +9,15 @@
 //! so a chunk's fluid are its first particles; the pass hands their whole
 //! blocks here and runs its per-particle loop on the rest. A fluid
 //! particle that has entered the outflow buffer since the sort keeps its
-//! place among them until the next one: the blocks take it too, with the
-//! zero rates the per-particle loop gives it (it moves on at its speed).
+//! place among them until the next one (with zero rates, it moves on at
+//! its speed): the blocks end before the first such particle of a chunk,
+//! and the per-particle loop takes it and the chunk's rest.
 //!
 //! [`Simulation::rates_pass`]: super::Simulation
 //! [`CellGrid::fluid_count`]: crate::sph::neighbours::CellGrid::fluid_count
 
 use crate::sph::monaghan1994_eos::Eos;
-use crate::sph::operators::{Packed, PairSums, Params, Partial, Rates};
-use crate::sph::particles::Kind;
+use crate::sph::operators::{Packed, PairSums, Params, Partial};
 use crate::sph::rk4::Stage;
 use multiversion::multiversion;
 
@@ -29,8 +29,6 @@ pub(super) const BLOCK: usize = 8;
 /// start state y0, and the outputs of a stage that is not the last (p, V
 /// and the packed record of the next stage's pair pass).
 pub(super) struct FluidBlocks<'a> {
-    /// Each particle's kind: fluid or outflow.
-    pub kind: &'a [Kind],
     /// The pair pass's sums of each particle.
     pub partial: &'a [Partial],
     /// What the column to the left gave each.
@@ -71,17 +69,12 @@ impl Tally {
 }
 
 /// Runs `stage` (or, without one, only the rates) on the blocks, whose
-/// length is a multiple of [`BLOCK`], of fluid and outflow particles; `eos`
-/// has γ = 7. Compiled once per
+/// length is a multiple of [`BLOCK`], all fluid; `eos` has γ = 7. Compiled once per
 /// CPU feature level and dispatched at run time; fused multiply-add is not
 /// enabled, so every version gives the same bits.
 #[multiversion(targets("x86_64+avx512f+avx512dq+avx512vl+avx2+avx", "x86_64+avx2+avx"))]
 pub(super) fn run(b: FluidBlocks, prm: &Params, eos: &Eos, stage: Option<Stage>) -> Tally {
     debug_assert!(eos.is_seven() && b.mass.len() % BLOCK == 0);
-    debug_assert!(b
-        .kind
-        .iter()
-        .all(|&k| matches!(k, Kind::Fluid | Kind::Outflow)));
     match stage {
         None => blocks::<false, false, false>(b, prm, eos, None),
         Some(st) => match (st.is_first(), st.is_last()) {
@@ -102,7 +95,6 @@ fn blocks<const APPLY: bool, const FIRST: bool, const LAST: bool>(
     stage: Option<Stage>,
 ) -> Tally {
     let FluidBlocks {
-        kind,
         partial,
         left,
         mass,
@@ -121,7 +113,6 @@ fn blocks<const APPLY: bool, const FIRST: bool, const LAST: bool>(
         let s = k..k + BLOCK;
         // Every read first, into local arrays, then the lanes, then every
         // write: the compiler need not prove that the arrays do not overlap.
-        let fluid: [bool; BLOCK] = block(&kind[s.clone()]).map(|k| k == Kind::Fluid);
         let part: &[Partial; BLOCK] = block(&partial[s.clone()]);
         let lft: &[PairSums; BLOCK] = block(&left[s.clone()]);
         let m: [f64; BLOCK] = *block(&mass[s.clone()]);
@@ -132,11 +123,7 @@ fn blocks<const APPLY: bool, const FIRST: bool, const LAST: bool>(
         let mut pb = [0.0; BLOCK];
         let mut vb = [0.0; BLOCK];
         for l in 0..BLOCK {
-            let r = if fluid[l] {
-                part[l].rates(&lft[l], prm, m[l])
-            } else {
-                Rates::default()
-            };
+            let r = part[l].rates(&lft[l], prm, m[l]);
             tally.pairs += r.pairs as u64;
             let a2 = r.du * r.du + r.dw * r.dw;
             let bits = if a2.is_nan() { 0 } else { a2.to_bits() };
@@ -206,9 +193,7 @@ mod tests {
 
     /// The block path gives, bit for bit, what one particle at a time
     /// through [`Partial::rates`], [`Stage::apply`], [`Eos::derived`] and
-    /// [`Packed::new`] gives, for every shape of stage (and none), with
-    /// some of the particles turned outflow (zero rates; they still move,
-    /// and get their p, V and packed record).
+    /// [`Packed::new`] gives, for every shape of stage (and none).
     #[test]
     fn blocks_give_the_bits_of_one_particle_at_a_time() {
         let n = 3 * BLOCK;
@@ -235,15 +220,6 @@ mod tests {
             .map(|k| std::array::from_fn(|f| val(k, f + 7, -5.0, 5.0) as f32))
             .collect();
         let mass: Vec<f64> = (0..n).map(|k| val(k, 11, 0.09, 0.11)).collect();
-        let kind: Vec<Kind> = (0..n)
-            .map(|k| {
-                if k % 7 == 3 {
-                    Kind::Outflow
-                } else {
-                    Kind::Fluid
-                }
-            })
-            .collect();
         let start = |f: usize, k: usize| match f {
             4 => val(k, 12, 995.0, 1005.0),
             _ => val(k, 12 + f, -1.0, 1.0),
@@ -269,11 +245,7 @@ mod tests {
             let mut packed_s = vec![Packed::default(); n];
             let (mut pairs, mut amax2) = (0u64, 0.0f64);
             for k in 0..n {
-                let r = if kind[k] == Kind::Fluid {
-                    partial[k].rates(&left[k], &prm, mass[k])
-                } else {
-                    Rates::default()
-                };
+                let r = partial[k].rates(&left[k], &prm, mass[k]);
                 pairs += r.pairs as u64;
                 amax2 = amax2.max(r.du * r.du + r.dw * r.dw);
                 let Some(st) = stage else { continue };
@@ -313,7 +285,6 @@ mod tests {
             };
             let tally = run(
                 FluidBlocks {
-                    kind: &kind,
                     partial: &partial,
                     left: &left,
                     mass: &mass,
@@ -344,10 +315,6 @@ mod tests {
             assert_eq!(packed_b, packed_s, "{s:?}");
             if s.is_some() {
                 assert_ne!(bits(&yb), bits(&y), "the stage moved nothing: {s:?}");
-                if s != Some(3) {
-                    // An outflow particle's velocity is its y0's: no rates.
-                    assert_eq!(yb[2][3].to_bits(), y0[2][3].to_bits(), "{s:?}");
-                }
             }
         }
     }

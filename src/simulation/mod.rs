@@ -185,6 +185,10 @@ pub struct Simulation {
     /// the step the limits other than the force limit give (always, but in
     /// the test that compares it with the separate pass).
     fuse_first_stage: bool,
+    /// Run the rates pass's fluid in vector blocks (`fluid_blocks.rs`;
+    /// always, but in the test that compares them with one particle at a
+    /// time).
+    vector_rates: bool,
     /// Steps that renewed some of the lists only
     /// ([`Simulation::refresh_lists`]).
     list_refreshes: u64,

@@ -359,6 +359,7 @@ impl Simulation {
         // The step's first stage starts from the state as it is: y0 ← state
         // (and [`rk4::Stage::apply`] starts the sums acc from zero).
         let begin = stage.is_some_and(|st| st.is_first());
+        let vector_rates = self.vector_rates && eos.is_seven();
         // The items: the 21 arrays cut into chunks side by side, zipped by
         // rayon's tuple zip (std zips only pairs) and collected in one
         // piece, serially (`with_min_len`), inside the pool it belongs to.
@@ -444,21 +445,17 @@ impl Simulation {
                             }
                         }
                     }
-                    // The chunk's fluid (and fluid turned outflow since
-                    // the sort) in whole blocks, in vector lanes.
+                    // The chunk's fluid in whole blocks, in vector lanes,
+                    // up to its first particle turned outflow since the
+                    // sort (if any: [`fluid_blocks`]).
                     let nf = fluid.saturating_sub(first).min(n);
                     let nf = kind[..nf]
                         .iter()
-                        .position(|k| !matches!(k, Kind::Fluid | Kind::Outflow))
+                        .position(|&k| k != Kind::Fluid)
                         .unwrap_or(nf);
-                    let nb = if eos.is_seven() {
-                        nf / BLOCK * BLOCK
-                    } else {
-                        0
-                    };
+                    let nb = if vector_rates { nf / BLOCK * BLOCK } else { 0 };
                     let t = fluid_blocks::run(
                         FluidBlocks {
-                            kind: &kind[..nb],
                             partial: &partial[..nb],
                             left: &left[..nb],
                             mass: &mass[..nb],

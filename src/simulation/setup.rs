@@ -228,6 +228,7 @@ impl Simulation {
             built: Default::default(),
             list_reuses: 0,
             fuse_first_stage: true,
+            vector_rates: true,
             list_refreshes: 0,
             phases: PhaseTimes::default(),
             reuse_boxes: Vec::new(),

@@ -43,6 +43,29 @@ fn serial_and_parallel_runs_are_bit_identical() {
     assert_eq!(a.steps(), b.steps());
 }
 
+/// The rates pass's vector blocks give the bits of one particle at a time
+/// over a run of case D at H/Δx = 10 to 1.5 s, through steps at which
+/// fluid particles have turned outflow among the sorted fluid (which the
+/// blocks must leave to the per-particle loop: they have no rates).
+#[test]
+fn the_rates_pass_blocks_change_no_bit_with_outflow_among_the_fluid() {
+    let run = |vector: bool| {
+        let mut sim = Simulation::new(coarse_weir()).unwrap();
+        sim.vector_rates = vector;
+        let mut mixed = 0;
+        while sim.time() < 1.5 {
+            sim.step_until(1.5).unwrap();
+            let nf = sim.grid.fluid_count().min(sim.p.len());
+            mixed += sim.p.kind[..nf].contains(&Kind::Outflow) as usize;
+        }
+        (sim, mixed)
+    };
+    let ((a, mixed), (b, _)) = (run(true), run(false));
+    assert!(mixed > 10, "outflow among the fluid at {mixed} steps only");
+    assert_eq!(a.steps(), b.steps());
+    assert_eq!(a.particles(), b.particles());
+}
+
 /// The first RK stage applied in the pass that computes its rates, with
 /// the step of the limits but the force limit, and applied again from y0
 /// where the force limit is shorter, gives the bits of the separate pass:
