@@ -69,9 +69,9 @@ impl Tally {
 }
 
 /// Runs `stage` (or, without one, only the rates) on the blocks, whose
-/// length is a multiple of [`BLOCK`], all fluid; `eos` has γ = 7. Compiled once per
-/// CPU feature level and dispatched at run time; fused multiply-add is not
-/// enabled, so every version gives the same bits.
+/// length is a multiple of [`BLOCK`], all fluid; `eos` has γ = 7.
+/// Compiled once per CPU feature level and dispatched at run time; fused
+/// multiply-add is not enabled, so every version gives the same bits.
 #[multiversion(targets("x86_64+avx512f+avx512dq+avx512vl+avx2+avx", "x86_64+avx2+avx"))]
 pub(super) fn run(b: FluidBlocks, prm: &Params, eos: &Eos, stage: Option<Stage>) -> Tally {
     debug_assert!(eos.is_seven() && b.mass.len() % BLOCK == 0);
