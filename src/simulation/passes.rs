@@ -11,6 +11,7 @@ use super::{affine, cells};
 use super::{chunk_len, Simulation, StepInfo, SKIN_MARGIN};
 use crate::error::{Error, Instability, Result};
 use crate::sph::mahdavi2015_walls as walls;
+use crate::sph::monaghan1994_eos::Eos;
 use crate::sph::operators::{self, Derived, Packed, Partial, Rates, View};
 use crate::sph::particles::{Kind, Particles};
 use crate::sph::rk4;
@@ -203,6 +204,7 @@ impl Simulation {
             .map(|f| f.bed + f.rows as f64 * self.dx)
             .unwrap_or(0.0);
         let rho0 = eos.rho0;
+        let rho_dry = eos.density(0.0);
         let mut packed = std::mem::take(&mut self.packed);
         let mut extrapolated = std::mem::take(&mut self.extrapolated);
         {
@@ -218,20 +220,23 @@ impl Simulation {
                         let kind = v.kind[i];
                         let (rho, vol) = if kind.is_extrapolated() {
                             let (num, den) = operators::extrapolated_pressure(&v, &prm, i);
-                            let pw = if kind == Kind::Inflow {
+                            let (pw, rho) = if kind == Kind::Inflow {
                                 // Buffer particles beyond the fluid's reach keep
                                 // the hydrostatic pressure of the inflow depth.
-                                if den > 0.05 {
+                                let pw = if den > 0.05 {
                                     num / den
                                 } else {
                                     eos.rho0 * prm.g * (inflow_top - v.z[i])
-                                }
+                                };
+                                (pw, eos.density(pw))
                             } else if den > 0.0 {
-                                num / den
+                                (num / den, eos.density(num / den))
                             } else {
-                                0.0
+                                // No fluid within the support (about half
+                                // the walls in case D): the density of p = 0,
+                                // taken once for the pass.
+                                (0.0, rho_dry)
                             };
-                            let rho = eos.density(pw);
                             let (_, vol) = eos.derived(rho, v.mass[i]);
                             *e = Derived { rho, p: pw, vol };
                             (rho, vol)
@@ -321,8 +326,10 @@ impl Simulation {
     /// from the pair pass's sums (run first); the extrapolated density and
     /// pressure copied into the arrays; and, given a stage, that stage
     /// applied to each moving particle (with the EOS of its new density,
-    /// unless it is the last stage). Returns the ordered pairs evaluated and
-    /// max |a|² over the fluid. Without `compute`, the rates of the last pass
+    /// unless it is the last stage). Returns the ordered pairs evaluated,
+    /// max |a|² over the fluid and, in the step's last stage, the first
+    /// particle's failure in index order ([`FailureBounds`]), each chunk's
+    /// particles checked once it has moved them. Without `compute`, the rates of the last pass
     /// are applied again. A pass of the step's first stage sets y0 ← state
     /// first, or, `again`, state ← y0 (the first stage applied again, with
     /// another dt). The pair pass's time and the rest's go to their phases.
@@ -332,7 +339,7 @@ impl Simulation {
         stage: Option<rk4::Stage>,
         again: bool,
         laps: &mut Laps,
-    ) -> (u64, f64) {
+    ) -> (u64, f64, Option<Instability>) {
         if compute {
             self.pair_pass();
             laps.lap(&mut self.phases.pairs);
@@ -341,6 +348,9 @@ impl Simulation {
         let eos = self.eos;
         let rho0 = eos.rho0;
         let prm = self.prm;
+        // The step's last stage checks what it has moved for failure.
+        let check = stage.is_some_and(|st| st.is_last());
+        let bounds = failure_bounds(&self.scene, self.eos, self.domain, self.dx);
         let Particles {
             x,
             z,
@@ -349,9 +359,10 @@ impl Simulation {
             rho,
             mass,
             kind,
+            id,
             ..
         } = &mut self.p;
-        let (kind, mass) = (&*kind, &*mass);
+        let (kind, mass, id) = (&*kind, &*mass, &*id);
         let (partial, left) = (&self.partial, &self.left);
         let [y0x, y0z, y0u, y0w, y0r] = &mut self.y0;
         let ext = &self.extrapolated;
@@ -413,7 +424,8 @@ impl Simulation {
                     let span = first..first + n;
                     let (kind, mass, ext) =
                         (&kind[span.clone()], &mass[span.clone()], &ext[span.clone()]);
-                    let (partial, left) = (&partial[span.clone()], &left[span]);
+                    let (partial, left) = (&partial[span.clone()], &left[span.clone()]);
+                    let id = &id[span];
                     let [x, z, u, w, rho] = [x, z, u, w, rho].map(|a| &mut a[..n]);
                     let (pres, vol, packed) = (&mut pres[..n], &mut vol[..n], &mut packed[..n]);
                     let [y0x, y0z, y0u, y0w, y0r] = {
@@ -513,11 +525,20 @@ impl Simulation {
                             );
                         }
                     }
-                    (pairs, amax2)
+                    let failed = if check {
+                        (0..n).find_map(|k| {
+                            bounds.of(kind[k], id[k], [x[k], z[k], u[k], w[k], rho[k]])
+                        })
+                    } else {
+                        None
+                    };
+                    (pairs, amax2, failed)
                 },
             )
             .into_iter()
-            .fold((0u64, 0.0f64), |a, b| (a.0 + b.0, a.1.max(b.1)))
+            .fold((0u64, 0.0f64, None), |a, b| {
+                (a.0 + b.0, a.1.max(b.1), a.2.or(b.2))
+            })
         });
         laps.lap(&mut self.phases.rates);
         out
@@ -610,7 +631,7 @@ impl Simulation {
         // force limit turns out shorter (the same bits either way).
         let hoped = ending(dt_cfl.min(dt_skin));
         let first = (self.fuse_first_stage && valid(hoped)).then(|| rk4::Stage::new(0, hoped));
-        let (mut pairs, amax2) = self.rates_pass(true, first, false, &mut laps);
+        let (mut pairs, amax2, _) = self.rates_pass(true, first, false, &mut laps);
         let amax = amax2.sqrt();
         let s = &self.scene.scheme;
         let dt_force = if amax > 0.0 {
@@ -634,13 +655,14 @@ impl Simulation {
             self.rates_pass(false, Some(rk4::Stage::new(0, dt)), again, &mut laps);
         }
         // Stages 2–4, each as a packing pass and a pass that computes its
-        // rates and applies them.
+        // rates and applies them; the last one checks the step's result.
+        let mut failed = None;
         for stage in 1..4 {
             self.pack_pass(self.grid.fluid_count());
             laps.lap(&mut self.phases.packing);
-            pairs += self
-                .rates_pass(true, Some(rk4::Stage::new(stage, dt)), false, &mut laps)
-                .0;
+            let (p, _, f) =
+                self.rates_pass(true, Some(rk4::Stage::new(stage, dt)), false, &mut laps);
+            (pairs, failed) = (pairs + p, f);
         }
         self.time = if dt == remaining {
             t_limit
@@ -656,7 +678,12 @@ impl Simulation {
             max_speed: umax,
             pairs,
         };
-        self.check()?;
+        if let Some(cause) = failed {
+            return Err(Error::Unstable {
+                t: self.time,
+                cause,
+            });
+        }
         laps.lap(&mut self.phases.check);
         self.open_boundaries(dt);
         laps.lap(&mut self.phases.open_boundaries);
@@ -688,71 +715,6 @@ impl Simulation {
         self.extrapolated.resize(n, Derived::default());
     }
 
-    /// Failure detection after a step: non-finite state, density beyond the
-    /// bound, a particle out of the domain or through a wall. The particles
-    /// are checked in parallel; the failure reported is that of the first
-    /// failing particle in index order, whatever the thread count.
-    fn check(&self) -> Result<()> {
-        let n = self.p.len();
-        let found = affine::run(
-            &self.pool,
-            affine::ranges(n, chunk_len(n)),
-            |r| r.len(),
-            |mut r| r.find_map(|i| self.check_particle(i)),
-        )
-        .into_iter()
-        .flatten()
-        .next();
-        match found {
-            Some(cause) => Err(Error::Unstable {
-                t: self.time,
-                cause,
-            }),
-            None => Ok(()),
-        }
-    }
-
-    /// [`Self::check`] for particle `i`: what is wrong with it, if anything.
-    #[inline]
-    fn check_particle(&self, i: usize) -> Option<Instability> {
-        let p = &self.p;
-        let rho0 = self.eos.rho0;
-        let bound = self.scene.scheme.max_density_deviation;
-        let d = &self.domain;
-        if p.kind[i] != Kind::Fluid {
-            let lost = p.kind[i] == Kind::Outflow && !(p.x[i].is_finite() && p.z[i].is_finite());
-            return lost.then_some(Instability::NonFiniteState { particle: None });
-        }
-        let (x, z) = (p.x[i], p.z[i]);
-        if !(x.is_finite()
-            && z.is_finite()
-            && p.u[i].is_finite()
-            && p.w[i].is_finite()
-            && p.rho[i].is_finite())
-        {
-            return Some(Instability::NonFiniteState {
-                particle: Some(p.id[i]),
-            });
-        }
-        let dev = (p.rho[i] - rho0).abs() / rho0;
-        if dev > bound {
-            return Some(Instability::DensityBound {
-                deviation: dev,
-                bound,
-                at: [x, z],
-            });
-        }
-        if !(x >= d[0][0] && x <= d[0][1] && z >= d[1][0] && z <= d[1][1]) {
-            return Some(Instability::LeftDomain { at: [x, z] });
-        }
-        // Deeper than the staircase of a bevelled face (≈ Δx/√2) plus the lattice offset.
-        let deep = (1.0 + self.scene.scheme.wall_offset) * self.dx;
-        if walls::strictly_inside_any(&self.scene.wall, x, z, deep) {
-            return Some(Instability::WallPenetration { at: [x, z] });
-        }
-        None
-    }
-
     /// Steps until `t` is reached exactly (the last step is shortened).
     pub fn advance_to(&mut self, t: f64) -> Result<()> {
         if !t.is_finite() || t < self.time {
@@ -768,5 +730,73 @@ impl Simulation {
             }
             Ok(())
         })
+    }
+}
+
+/// What the failure check holds each particle to ([`FailureBounds::of`]).
+pub(super) fn failure_bounds(
+    scene: &crate::scene::Scene,
+    eos: Eos,
+    domain: [[f64; 2]; 2],
+    dx: f64,
+) -> FailureBounds<'_> {
+    FailureBounds {
+        rho0: eos.rho0,
+        bound: scene.scheme.max_density_deviation,
+        domain,
+        // Deeper than the staircase of a bevelled face (≈ Δx/√2) plus the
+        // lattice offset.
+        deep: (1.0 + scene.scheme.wall_offset) * dx,
+        walls: &scene.wall,
+    }
+}
+
+/// Failure detection after a step: non-finite state, density beyond the
+/// bound, a particle out of the domain or through a wall. The step's last
+/// [`Simulation::rates_pass`] checks each chunk's particles once it has
+/// moved them, and the failure reported is that of the first failing
+/// particle in index order, whatever the thread count.
+#[derive(Clone, Copy)]
+pub(super) struct FailureBounds<'a> {
+    rho0: f64,
+    bound: f64,
+    domain: [[f64; 2]; 2],
+    deep: f64,
+    walls: &'a [crate::scene::WallBlock],
+}
+
+impl FailureBounds<'_> {
+    /// What is wrong with a particle of `kind` and `id` at state
+    /// `[x, z, u, w, ρ]`, if anything.
+    #[inline]
+    pub(super) fn of(
+        &self,
+        kind: Kind,
+        id: u64,
+        [x, z, u, w, rho]: [f64; 5],
+    ) -> Option<Instability> {
+        if kind != Kind::Fluid {
+            let lost = kind == Kind::Outflow && !(x.is_finite() && z.is_finite());
+            return lost.then_some(Instability::NonFiniteState { particle: None });
+        }
+        if !(x.is_finite() && z.is_finite() && u.is_finite() && w.is_finite() && rho.is_finite()) {
+            return Some(Instability::NonFiniteState { particle: Some(id) });
+        }
+        let dev = (rho - self.rho0).abs() / self.rho0;
+        if dev > self.bound {
+            return Some(Instability::DensityBound {
+                deviation: dev,
+                bound: self.bound,
+                at: [x, z],
+            });
+        }
+        let d = &self.domain;
+        if !(x >= d[0][0] && x <= d[0][1] && z >= d[1][0] && z <= d[1][1]) {
+            return Some(Instability::LeftDomain { at: [x, z] });
+        }
+        if walls::strictly_inside_any(self.walls, x, z, self.deep) {
+            return Some(Instability::WallPenetration { at: [x, z] });
+        }
+        None
     }
 }

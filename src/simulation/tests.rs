@@ -3,6 +3,7 @@
 
 use super::*;
 use crate::sph::neighbours::SYMMETRIC;
+use crate::error::Instability;
 use crate::sph::particles::Kind;
 
 fn coarse_tank() -> Scene {
@@ -41,6 +42,47 @@ fn serial_and_parallel_runs_are_bit_identical() {
     b.advance_to(0.05).unwrap();
     assert_eq!(a.particles(), b.particles());
     assert_eq!(a.steps(), b.steps());
+}
+
+/// The failure check, run by the step's last rates pass chunk by chunk,
+/// reports what a scan of the whole state in index order finds first, on
+/// 1 and 2 threads alike: the tank at H/Δx = 40 with CFL 3 (far beyond
+/// RK4's limit) stops within 0.1 s, with failing particles in more than
+/// one of the pass's chunks.
+#[test]
+fn a_failing_step_reports_its_first_failing_particle_on_any_thread_count() {
+    let run = |threads: usize| {
+        let mut s = coarse_tank();
+        s.set_h_over_dx(40.0).unwrap();
+        s.scheme.cfl = 3.0;
+        let mut sim = Simulation::new(s).unwrap();
+        sim.set_threads(threads).unwrap();
+        let err = sim.advance_to(1.0).unwrap_err();
+        (sim, err)
+    };
+    let ((a, ea), (b, eb)) = (run(1), run(2));
+    assert_eq!(format!("{ea:?}"), format!("{eb:?}"));
+    assert_eq!(a.particles(), b.particles());
+    let Error::Unstable { t, cause } = ea else {
+        panic!("expected a stop, got {ea:?}");
+    };
+    assert!(t > 0.0 && t < 0.1, "t = {t}");
+    let bounds = passes::failure_bounds(&a.scene, a.eos, a.domain, a.dx);
+    let p = &a.p;
+    let failing: Vec<(usize, Instability)> = (0..p.len())
+        .filter_map(|i| {
+            let s = [p.x[i], p.z[i], p.u[i], p.w[i], p.rho[i]];
+            bounds.of(p.kind[i], p.id[i], s).map(|c| (i, c))
+        })
+        .collect();
+    assert_eq!(
+        format!("{:?}", failing.first().map(|f| &f.1)),
+        format!("{:?}", Some(cause))
+    );
+    // The order mattered: the failures lie in more than one chunk.
+    let len = chunk_len(p.len());
+    let chunks = failing.iter().map(|f| f.0 / len);
+    assert!(chunks.clone().max() > chunks.min(), "failures {failing:?}");
 }
 
 /// The rates pass's vector blocks give the bits of one particle at a time
