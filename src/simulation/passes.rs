@@ -190,7 +190,9 @@ impl Simulation {
     /// fluid (11) and their density from the inverse EOS; it goes into the
     /// packed copy only, and [`Self::rates_pass`] copies it back. Within a
     /// step, [`Self::rates_pass`] packs the fluid and outflow particles it
-    /// moves itself, so the later stages pack the rest only.
+    /// moves itself, so the later stages pack the rest only, less the walls
+    /// with empty lists (their records stay those of the step's first
+    /// packing).
     ///
     /// [`CellGrid::fluid_count`]: crate::sph::neighbours::CellGrid::fluid_count
     fn pack_pass(&mut self, first: usize) {
@@ -205,6 +207,11 @@ impl Simulation {
             .unwrap_or(0.0);
         let rho0 = eos.rho0;
         let rho_dry = eos.density(0.0);
+        // A wall particle with an empty list has no fluid within its
+        // support while the lists hold (about 44 % of the walls in case D
+        // at H/Δx 80): the step's first packing gave it the record of
+        // p = 0, which its later stages keep.
+        let keep_dry = first > 0;
         let mut packed = std::mem::take(&mut self.packed);
         let mut extrapolated = std::mem::take(&mut self.extrapolated);
         {
@@ -218,6 +225,9 @@ impl Simulation {
                     for (k, (q, e)) in out.iter_mut().zip(ext.iter_mut()).enumerate() {
                         let i = first + c * len + k;
                         let kind = v.kind[i];
+                        if keep_dry && kind.is_wall() && v.nbrs.sizes(i).0 == 0 {
+                            continue;
+                        }
                         let (rho, vol) = if kind.is_extrapolated() {
                             let (num, den) = operators::extrapolated_pressure(&v, &prm, i);
                             let (pw, rho) = if kind == Kind::Inflow {

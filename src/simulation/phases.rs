@@ -25,9 +25,12 @@ pub struct PhaseTimes {
     pub packing: f64,
     /// The pair pass (continuity, diffusion, momentum, repulsion).
     pub pairs: f64,
-    /// The rates from the pair sums and the RK4 stage update.
+    /// The rates from the pair sums and the RK4 stage update (with, since
+    /// 2026-12-24, the failure check in the step's last stage).
     pub rates: f64,
-    /// The failure check after each step.
+    /// What is left of the failure check after each step once the last
+    /// rates pass has run it: the hand-over of its result (the key is kept
+    /// for `bench.json`'s readers).
     pub check: f64,
     /// Open-boundary bookkeeping: inflow, outflow, sinks, discharges.
     pub open_boundaries: f64,

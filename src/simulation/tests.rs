@@ -2,8 +2,8 @@
 //! save/restore bit-identity, the neighbour lists' reach, the gauges' parallel count.
 
 use super::*;
-use crate::sph::neighbours::SYMMETRIC;
 use crate::error::Instability;
+use crate::sph::neighbours::SYMMETRIC;
 use crate::sph::particles::Kind;
 
 fn coarse_tank() -> Scene {
