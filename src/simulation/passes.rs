@@ -339,10 +339,11 @@ impl Simulation {
     /// unless it is the last stage). Returns the ordered pairs evaluated,
     /// max |a|² over the fluid and, in the step's last stage, the first
     /// particle's failure in index order ([`FailureBounds`]), each chunk's
-    /// particles checked once it has moved them. Without `compute`, the rates of the last pass
-    /// are applied again. A pass of the step's first stage sets y0 ← state
-    /// first, or, `again`, state ← y0 (the first stage applied again, with
-    /// another dt). The pair pass's time and the rest's go to their phases.
+    /// particles checked once it has moved them. Without `compute`, the
+    /// rates of the last pass are applied again. A pass of the step's
+    /// first stage sets y0 ← state first, or, `again`, state ← y0 (the
+    /// first stage applied again, with another dt). The pair pass's time
+    /// and the rest's go to their phases.
     fn rates_pass(
         &mut self,
         compute: bool,
