@@ -23,8 +23,61 @@
 //! Which thread runs an item never changes a result: every item writes
 //! places of its own, and the results come back in the items' order.
 
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+/// How long a worker kept awake by [`awake`] waits with no work before it
+/// goes back to rayon's own idling (and sleep): longer than the serial
+/// parts of a step (case D at H/Δx 80: the open boundaries, about 0.2 ms),
+/// short enough that a worker held in an unforeseen nesting delays the
+/// others by no more than this.
+const MAX_IDLE: Duration = Duration::from_millis(1);
+
+/// Runs `f` on the calling worker of `pool` (it must be one) while each
+/// other worker of the pool stays awake, polling for the passes `f`
+/// spawns, until `f` returns. A step is a dozen short parallel passes with
+/// serial parts between them (the neighbour lists' rebuilds, the open
+/// boundaries); a worker left idle through those parts falls asleep, and
+/// waking it delays the next pass by 10–50 µs or more on a virtual machine
+/// (measured: `docs/BENCHMARKS.md`). Scheduling only: no result changes.
+pub(super) fn awake<R: Send>(pool: &rayon::ThreadPool, f: impl FnOnce() -> R + Send) -> R {
+    let n = pool.current_num_threads();
+    let owner = rayon::current_thread_index();
+    if n == 1 || owner.is_none() {
+        return f();
+    }
+    let done = AtomicBool::new(false);
+    rayon::scope(|s| {
+        for k in (0..n).filter(|&k| Some(k) != owner) {
+            let done = &done;
+            s.spawn(move |_| keep_awake(k, done));
+        }
+        let r = f();
+        done.store(true, Ordering::Release);
+        r
+    })
+}
+
+/// [`awake`]'s job for worker `k`: on any other worker it returns at once
+/// (the one running `f` pops what was not stolen only after `f`); on its
+/// own, it runs the pool's jobs as they come until `done`, or until it has
+/// found none for [`MAX_IDLE`].
+fn keep_awake(k: usize, done: &AtomicBool) {
+    if rayon::current_thread_index() != Some(k) {
+        return;
+    }
+    let mut idle_since = None;
+    while !done.load(Ordering::Acquire) {
+        if rayon::yield_now() == Some(rayon::Yield::Executed) {
+            idle_since = None;
+        } else if idle_since.get_or_insert_with(Instant::now).elapsed() > MAX_IDLE {
+            return;
+        } else {
+            std::hint::spin_loop();
+        }
+    }
+}
 
 /// One job's segment of items `[lo, hi)`, as `lo << 32 | hi`, so that the
 /// owner's claim at the front and a thief's at the back are one exchange
