@@ -34,6 +34,12 @@ use std::time::{Duration, Instant};
 /// others by no more than this.
 const MAX_IDLE: Duration = Duration::from_millis(1);
 
+/// The polls for work a worker kept awake by [`awake`] makes in a busy
+/// loop (a few µs, the gap between two passes) before it yields its core
+/// to the system's other threads at each poll: a system call that delays
+/// the next pass's start by about 1 µs more (measured at H/Δx 20).
+const SPIN_POLLS: u32 = 64;
+
 /// Runs `f` on the calling worker of `pool` (it must be one) while each
 /// other worker of the pool stays awake, polling for the passes `f`
 /// spawns, until `f` returns. A step is a dozen short parallel passes with
@@ -67,14 +73,20 @@ fn keep_awake(k: usize, done: &AtomicBool) {
     if rayon::current_thread_index() != Some(k) {
         return;
     }
-    let mut idle_since = None;
+    let (mut idle_since, mut polls) = (None, 0u32);
     while !done.load(Ordering::Acquire) {
         if rayon::yield_now() == Some(rayon::Yield::Executed) {
-            idle_since = None;
+            (idle_since, polls) = (None, 0);
         } else if idle_since.get_or_insert_with(Instant::now).elapsed() > MAX_IDLE {
             return;
-        } else {
+        } else if polls < SPIN_POLLS {
+            polls += 1;
             std::hint::spin_loop();
+        } else {
+            // Past the short gaps between passes, another thread that
+            // wants this core (another instance's, say) gets it; with
+            // none, this returns at once.
+            std::thread::yield_now();
         }
     }
 }
@@ -255,6 +267,43 @@ mod tests {
                     "{threads} {n}"
                 );
             }
+        }
+    }
+
+    /// Passes inside [`awake`] give the results they give without it, on
+    /// pools of 1 to 5 threads, with nested rayon work in the items and
+    /// serial gaps longer than [`MAX_IDLE`] between the passes; outside a
+    /// worker of the pool, `f` simply runs.
+    #[test]
+    fn passes_kept_awake_give_the_same_results_on_any_pool() {
+        use rayon::prelude::*;
+        let passes = |pool: &rayon::ThreadPool| -> Vec<u64> {
+            (0..40u64)
+                .map(|k| {
+                    if k % 10 == 9 {
+                        std::thread::sleep(MAX_IDLE * 2);
+                    }
+                    let items: Vec<u64> = (0..64).collect();
+                    run(pool, items, |&i| 1 + i as usize % 3, |i| {
+                        (0..200u64).into_par_iter().map(|j| j * i + k).sum::<u64>()
+                    })
+                    .iter()
+                    .sum()
+                })
+                .collect()
+        };
+        let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+        let expected = passes(&one);
+        for threads in [1, 2, 3, 5] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            for _ in 0..3 {
+                let got = pool.install(|| awake(&pool, || passes(&pool)));
+                assert_eq!(got, expected, "{threads} threads");
+            }
+            assert_eq!(awake(&pool, || 7), 7);
         }
     }
 
