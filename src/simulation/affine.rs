@@ -23,73 +23,8 @@
 //! Which thread runs an item never changes a result: every item writes
 //! places of its own, and the results come back in the items' order.
 
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
-use std::time::{Duration, Instant};
-
-/// How long a worker kept awake by [`awake`] waits with no work before it
-/// goes back to rayon's own idling (and sleep): longer than the serial
-/// parts of a step (case D at H/Δx 80: the open boundaries, about 0.2 ms),
-/// short enough that a worker held in an unforeseen nesting delays the
-/// others by no more than this.
-const MAX_IDLE: Duration = Duration::from_millis(1);
-
-/// The polls for work a worker kept awake by [`awake`] makes in a busy
-/// loop (a few µs, the gap between two passes) before it yields its core
-/// to the system's other threads at each poll: a system call that delays
-/// the next pass's start by about 1 µs more (measured at H/Δx 20).
-const SPIN_POLLS: u32 = 64;
-
-/// Runs `f` on the calling worker of `pool` (it must be one) while each
-/// other worker of the pool stays awake, polling for the passes `f`
-/// spawns, until `f` returns. A step is a dozen short parallel passes with
-/// serial parts between them (the neighbour lists' rebuilds, the open
-/// boundaries); a worker left idle through those parts falls asleep, and
-/// waking it delays the next pass by 10–50 µs or more on a virtual machine
-/// (measured: `docs/BENCHMARKS.md`). Scheduling only: no result changes.
-pub(super) fn awake<R: Send>(pool: &rayon::ThreadPool, f: impl FnOnce() -> R + Send) -> R {
-    let n = pool.current_num_threads();
-    let owner = rayon::current_thread_index();
-    if n == 1 || owner.is_none() {
-        return f();
-    }
-    let done = AtomicBool::new(false);
-    rayon::scope(|s| {
-        for k in (0..n).filter(|&k| Some(k) != owner) {
-            let done = &done;
-            s.spawn(move |_| keep_awake(k, done));
-        }
-        let r = f();
-        done.store(true, Ordering::Release);
-        r
-    })
-}
-
-/// [`awake`]'s job for worker `k`: on any other worker it returns at once
-/// (the one running `f` pops what was not stolen only after `f`); on its
-/// own, it runs the pool's jobs as they come until `done`, or until it has
-/// found none for [`MAX_IDLE`].
-fn keep_awake(k: usize, done: &AtomicBool) {
-    if rayon::current_thread_index() != Some(k) {
-        return;
-    }
-    let (mut idle_since, mut polls) = (None, 0u32);
-    while !done.load(Ordering::Acquire) {
-        if rayon::yield_now() == Some(rayon::Yield::Executed) {
-            (idle_since, polls) = (None, 0);
-        } else if idle_since.get_or_insert_with(Instant::now).elapsed() > MAX_IDLE {
-            return;
-        } else if polls < SPIN_POLLS {
-            polls += 1;
-            std::hint::spin_loop();
-        } else {
-            // Past the short gaps between passes, another thread that
-            // wants this core (another instance's, say) gets it; with
-            // none, this returns at once.
-            std::thread::yield_now();
-        }
-    }
-}
 
 /// One job's segment of items `[lo, hi)`, as `lo << 32 | hi`, so that the
 /// owner's claim at the front and a thief's at the back are one exchange
@@ -267,43 +202,6 @@ mod tests {
                     "{threads} {n}"
                 );
             }
-        }
-    }
-
-    /// Passes inside [`awake`] give the results they give without it, on
-    /// pools of 1 to 5 threads, with nested rayon work in the items and
-    /// serial gaps longer than [`MAX_IDLE`] between the passes; outside a
-    /// worker of the pool, `f` simply runs.
-    #[test]
-    fn passes_kept_awake_give_the_same_results_on_any_pool() {
-        use rayon::prelude::*;
-        let passes = |pool: &rayon::ThreadPool| -> Vec<u64> {
-            (0..40u64)
-                .map(|k| {
-                    if k % 10 == 9 {
-                        std::thread::sleep(MAX_IDLE * 2);
-                    }
-                    let items: Vec<u64> = (0..64).collect();
-                    run(pool, items, |&i| 1 + i as usize % 3, |i| {
-                        (0..200u64).into_par_iter().map(|j| j * i + k).sum::<u64>()
-                    })
-                    .iter()
-                    .sum()
-                })
-                .collect()
-        };
-        let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
-        let expected = passes(&one);
-        for threads in [1, 2, 3, 5] {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap();
-            for _ in 0..3 {
-                let got = pool.install(|| awake(&pool, || passes(&pool)));
-                assert_eq!(got, expected, "{threads} threads");
-            }
-            assert_eq!(awake(&pool, || 7), 7);
         }
     }
 

@@ -560,10 +560,9 @@ impl Simulation {
         // The whole step runs on a worker of the instance's pool, so its
         // many short parallel passes do not each hand work over from the
         // caller's thread (measured: a third of the time at H/Δx = 20 went
-        // to waking and parking threads), with the pool's other workers
-        // kept awake through the step's serial parts ([`affine::awake`]).
+        // to waking and parking threads).
         let pool = std::sync::Arc::clone(&self.pool);
-        pool.install(|| affine::awake(&pool, || self.step_inner(t_limit)))
+        pool.install(|| self.step_inner(t_limit))
     }
 
     pub(super) fn step_inner(&mut self, t_limit: f64) -> Result<StepInfo> {
