@@ -186,7 +186,8 @@ mod tests {
 
     /// Deterministic values in [lo, hi), different for every (k, f).
     fn val(k: usize, f: usize, lo: f64, hi: f64) -> f64 {
-        let h = (k as u64 * 0x9E37_79B9_7F4A_7C15) ^ (f as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F);
+        let h = (k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+            ^ (f as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F);
         let u = (h.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64;
         lo + (hi - lo) * u
     }
