@@ -5,6 +5,8 @@
 //! `φ = 1 / (π d² (1 - (1 + κ²) exp(-κ²)))` so that `∫ W dA = 1` in 2-D.
 //! The gradient needs no square root: `∇_i W_ij = -(2φ/d²) exp(-r²/d²) x_ij`.
 
+use crate::sph::real::mul_add;
+
 /// exp(x) for x ≤ 0, to about 1e-11 relative error: x = −(k + f)/64 with
 /// 0 ≤ f < 1, exp(−k/64) from a table of exp(−k/64) and exp(−f/64) from a
 /// degree-4 polynomial evaluated in Estrin form (short dependency chain).
@@ -31,27 +33,29 @@ pub const LANES: usize = 8;
 /// without a table (so it vectorises): x = n ln2 + r with |r| ≤ ln2/2,
 /// exp(r) by a degree-7 Taylor polynomial in Estrin form (relative error
 /// ≲ 2e-7, the rounding of f32), 2ⁿ built from the exponent bits. Inputs
-/// below −80 are clamped (the result is then ≈ 2e-35, not 0).
+/// below −80 are clamped (the result is then ≈ 2e-35, not 0). `FUSED`:
+/// the products and sums by fused multiply-add ([`mul_add`]).
 #[inline(always)]
-pub fn exp_neg_lanes_f32<const N: usize>(x: [f32; N]) -> [f32; N] {
+pub fn exp_neg_lanes_f32<const FUSED: bool, const N: usize>(x: [f32; N]) -> [f32; N] {
+    let fma = mul_add::<FUSED>;
     const MAGIC: f32 = 12_582_912.0; // 1.5 · 2²³: adding it rounds to an integer
     const LN2_HI: f32 = 0.693_359_4; // ln 2 to 12 bits, so n·LN2_HI is exact
     const LN2_LO: f32 = -2.121_944_4e-4;
     let mut out = [0.0; N];
     for l in 0..N {
         let xl = if x[l] > -80.0 { x[l] } else { -80.0 };
-        let big = xl * std::f32::consts::LOG2_E + MAGIC;
+        let big = fma(xl, std::f32::consts::LOG2_E, MAGIC);
         let n = big - MAGIC;
-        let r = (xl - n * LN2_HI) - n * LN2_LO;
+        let r = fma(-n, LN2_LO, fma(-n, LN2_HI, xl));
         let ni = (big.to_bits() as i32).wrapping_sub(MAGIC.to_bits() as i32);
         let scale = f32::from_bits(((ni + 127) as u32) << 23);
         let r2 = r * r;
         let r4 = r2 * r2;
         let a0 = 1.0 + r;
-        let a1 = 0.5 + r * (1.0 / 6.0);
-        let a2 = 1.0 / 24.0 + r * (1.0 / 120.0);
-        let a3 = 1.0 / 720.0 + r * (1.0 / 5_040.0);
-        let p = (a0 + a1 * r2) + (a2 + a3 * r2) * r4;
+        let a1 = fma(r, 1.0 / 6.0, 0.5);
+        let a2 = fma(r, 1.0 / 120.0, 1.0 / 24.0);
+        let a3 = fma(r, 1.0 / 5_040.0, 1.0 / 720.0);
+        let p = fma(fma(a3, r2, a2), r4, fma(a1, r2, a0));
         out[l] = p * scale;
     }
     out
@@ -170,20 +174,27 @@ mod tests {
 
     #[test]
     fn single_precision_lane_exp_matches_libm() {
-        let mut worst: f64 = 0.0;
-        for i in 0..=100_000 / LANES {
-            let x: [f32; LANES] =
-                std::array::from_fn(|l| -12.0 * (i * LANES + l) as f32 / 100_000.0);
-            let e = exp_neg_lanes_f32(x);
-            for l in 0..LANES {
-                let exact = (x[l] as f64).exp();
-                worst = worst.max((e[l] as f64 - exact).abs() / exact);
+        fn check<const FUSED: bool>() {
+            let mut worst: f64 = 0.0;
+            for i in 0..=100_000 / LANES {
+                let x: [f32; LANES] =
+                    std::array::from_fn(|l| -12.0 * (i * LANES + l) as f32 / 100_000.0);
+                let e = exp_neg_lanes_f32::<FUSED, LANES>(x);
+                for l in 0..LANES {
+                    let exact = (x[l] as f64).exp();
+                    worst = worst.max((e[l] as f64 - exact).abs() / exact);
+                }
             }
+            assert!(worst < 3e-7, "{FUSED}: {worst}");
+            assert_eq!(
+                exp_neg_lanes_f32::<FUSED, LANES>([0.0; LANES]),
+                [1.0; LANES]
+            );
+            let tiny = exp_neg_lanes_f32::<FUSED, LANES>([-1e6; LANES]);
+            assert!(tiny[0] > 0.0 && tiny[0] < 1e-34, "{}", tiny[0]);
         }
-        assert!(worst < 3e-7, "{worst}");
-        assert_eq!(exp_neg_lanes_f32([0.0; LANES]), [1.0; LANES]);
-        let tiny = exp_neg_lanes_f32([-1e6; LANES]);
-        assert!(tiny[0] > 0.0 && tiny[0] < 1e-34, "{}", tiny[0]);
+        check::<false>();
+        check::<true>();
     }
 
     #[test]

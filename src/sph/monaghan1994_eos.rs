@@ -3,6 +3,8 @@
 //! `p = B ((ρ/ρ0)^γ - 1)` with `B = ρ0 c0² / γ`. The paper uses γ = 7; the
 //! powers are evaluated by multiplication for that case.
 
+use crate::sph::real::mul_add;
+
 /// Equation of state parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Eos {
@@ -114,18 +116,16 @@ impl EosF32 {
         }
     }
 
-    /// (ρ, p, ρ/c²) from the deviation ρ − ρ0; `SEVEN` selects γ = 7.
+    /// (ρ, p, ρ/c²) from the deviation ρ − ρ0; `SEVEN` selects γ = 7,
+    /// `FUSED` its polynomial by fused multiply-add ([`mul_add`]).
     #[inline(always)]
-    pub fn fields<const SEVEN: bool>(&self, dev: f32) -> (f32, f32, f32) {
+    pub fn fields<const SEVEN: bool, const FUSED: bool>(&self, dev: f32) -> (f32, f32, f32) {
         let eps = dev * self.inv_rho0;
         let a = 1.0 + eps;
         let rho = self.rho0 + dev;
         if SEVEN {
-            let p = self.b
-                * eps
-                * (7.0
-                    + eps
-                        * (21.0 + eps * (35.0 + eps * (35.0 + eps * (21.0 + eps * (7.0 + eps))))));
+            let fma = |a, b| mul_add::<FUSED>(eps, a, b);
+            let p = self.b * eps * fma(fma(fma(fma(fma(eps + 7.0, 21.0), 35.0), 35.0), 21.0), 7.0);
             let a2 = a * a;
             let c = self.c0 * a2 * a;
             (rho, p, rho / (c * c))
@@ -181,9 +181,13 @@ mod tests {
             for dev in [-20.0, -0.5, 1e-4, 0.003, 0.7, 12.0, 35.0] {
                 let rho = 1000.0 + dev;
                 let (r, p, roc2) = if gamma == 7.0 {
-                    f.fields::<true>(dev as f32)
+                    let split = f.fields::<true, false>(dev as f32);
+                    let fused = f.fields::<true, true>(dev as f32);
+                    let (pf, ps) = (fused.1 as f64, split.1 as f64);
+                    assert!((pf - ps).abs() <= 1e-6 * ps.abs(), "{dev}: {pf} vs {ps}");
+                    fused
                 } else {
-                    f.fields::<false>(dev as f32)
+                    f.fields::<false, false>(dev as f32)
                 };
                 let c = e.sound_speed(rho);
                 let tol = if gamma == 7.0 { 1e-6 } else { 2e-6 };

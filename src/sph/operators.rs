@@ -13,6 +13,7 @@ use crate::sph::mahdavi2015_walls::{repulsion_acceleration, repulsion_magnitude}
 use crate::sph::monaghan1994_eos::{Eos, EosF32};
 use crate::sph::neighbours::{entry_index, CellGrid, NeighbourList, SYMMETRIC};
 use crate::sph::particles::Kind;
+use crate::sph::real::mul_add;
 use multiversion::multiversion;
 
 /// Constants every operator needs.
@@ -318,9 +319,17 @@ const GIVE_ALL: u8 = 2;
 /// repulsion (zero) is not computed. `W`: the lanes computed, [`LANES`] or
 /// the first 4 (a list's last chunk with at most 4 entries: its other
 /// lanes are copies of i, whose terms are zero and whose shares go to
-/// scratch slots, so leaving them out changes no bit).
+/// scratch slots, so leaving them out changes no bit). `FUSED`: products
+/// and sums by fused multiply-add where the CPU has it ([`mul_add`]).
 #[inline(always)]
-fn chunk_lanes<M: Moves, const SEVEN: bool, const GIVE: u8, const REPEL: bool, const W: usize>(
+fn chunk_lanes<
+    M: Moves,
+    const SEVEN: bool,
+    const FUSED: bool,
+    const GIVE: u8,
+    const REPEL: bool,
+    const W: usize,
+>(
     moves: M,
     v: &PairView,
     c: &ChunkConsts,
@@ -339,19 +348,20 @@ fn chunk_lanes<M: Moves, const SEVEN: bool, const GIVE: u8, const REPEL: bool, c
     let idx: [usize; W] = std::array::from_fn(|l| entry_index(chunk[l]));
     let sym: [bool; W] = std::array::from_fn(|l| chunk[l] & SYMMETRIC != 0);
     let q = moves.gather(v.packed, &idx);
+    let fma = mul_add::<FUSED>;
     let mut dx = [0.0f32; W];
     let mut dz = [0.0f32; W];
     let mut e = [0.0f32; W];
     for l in 0..W {
         dx[l] = (xi - q.x[l]) as f32;
         dz[l] = (zi - q.z[l]) as f32;
-        e[l] = -(dx[l] * dx[l] + dz[l] * dz[l]) * c.inv_d2;
+        e[l] = -fma(dx[l], dx[l], dz[l] * dz[l]) * c.inv_d2;
     }
-    let ex = exp_neg_lanes_f32(e);
+    let ex = exp_neg_lanes_f32::<FUSED, W>(e);
     // What each lane gives its neighbour (zero unless symmetric).
     let mut give = [[0.0f32; W]; 4];
     for l in 0..W {
-        let r2 = dx[l] * dx[l] + dz[l] * dz[l];
+        let r2 = fma(dx[l], dx[l], dz[l] * dz[l]);
         let inside = r2 < c.support2;
         acc.inside_count[l] += inside as u32 + (inside & sym[l]) as u32;
         let f = if inside { c.f0 * ex[l] } else { 0.0 };
@@ -360,23 +370,23 @@ fn chunk_lanes<M: Moves, const SEVEN: bool, const GIVE: u8, const REPEL: bool, c
         // velocity slots (walls are at rest).
         let (uj, wj) = if first { (0.0, 0.0) } else { (q.u[l], q.w[l]) };
         let vol_j = q.vol[l].abs();
-        let (rho_j, p_j, roc2_j) = eos.fields::<SEVEN>(q.dev[l]);
+        let (rho_j, p_j, roc2_j) = eos.fields::<SEVEN, FUSED>(q.dev[l]);
         let r = r2.sqrt();
         // Continuity: ρ_i Σ V_j (u_i − u_j)·∇_i W_ij; for j the same
         // with V_i (both factors change sign).
-        let cont = ((ui - uj) * dx[l] + (wi - wj) * dz[l]) * f;
-        acc.div[l] += vol_j * cont;
+        let cont = fma(ui - uj, dx[l], (wi - wj) * dz[l]) * f;
+        acc.div[l] = fma(vol_j, cont, acc.div[l]);
         // Diffusion, n_ij·∇_i W_ij = −F r (n_ij = −x_ij / r), with Π_ij
         // (9); antisymmetric (Π_ji = −Π_ij).
         let pi = hydrostatic_correction(c.half_g, c.roc2_i, roc2_j, dz[l]);
         let cmax = eos.max_sound_speed::<SEVEN>(dev_i, q.dev[l]);
         let dterm = pair_term(cmax, 1.0, dev_i, q.dev[l], pi, -f * r);
-        acc.diff[l] += vol_j * dterm;
+        acc.diff[l] = fma(vol_j, dterm, acc.diff[l]);
         // Hu–Adams (10): equal and opposite.
         let pt = pair_pressure(c.rho_i, rho_j, c.p_i, p_j);
         let ff = pair_force_factor(c.vol_i2, vol_j, pt, f);
-        acc.ax[l] += ff * dx[l];
-        acc.az[l] += ff * dz[l];
+        acc.ax[l] = fma(ff, dx[l], acc.ax[l]);
+        acc.az[l] = fma(ff, dz[l], acc.az[l]);
         if GIVE == GIVE_SOME {
             let s = if sym[l] { 1.0 } else { 0.0 };
             give[0][l] = s * vol_i * cont;
@@ -419,7 +429,7 @@ fn chunk_lanes<M: Moves, const SEVEN: bool, const GIVE: u8, const REPEL: bool, c
 /// list entries from `lo` on, given the list's `count` entries of which the
 /// first `shared` are [`SYMMETRIC`] (`[lo, count, shared]`).
 #[inline(always)]
-fn chunk_of_kind<M: Moves, const SEVEN: bool, const W: usize>(
+fn chunk_of_kind<M: Moves, const SEVEN: bool, const FUSED: bool, const W: usize>(
     moves: M,
     v: &PairView,
     c: &ChunkConsts,
@@ -430,13 +440,13 @@ fn chunk_of_kind<M: Moves, const SEVEN: bool, const W: usize>(
     let hi = lo + W;
     let other = lo.max(shared) < hi.min(count);
     if hi <= shared {
-        chunk_lanes::<M, SEVEN, GIVE_ALL, false, W>(moves, v, c, chunk, out);
+        chunk_lanes::<M, SEVEN, FUSED, GIVE_ALL, false, W>(moves, v, c, chunk, out);
     } else if lo >= shared {
-        chunk_lanes::<M, SEVEN, GIVE_NONE, true, W>(moves, v, c, chunk, out);
+        chunk_lanes::<M, SEVEN, FUSED, GIVE_NONE, true, W>(moves, v, c, chunk, out);
     } else if other {
-        chunk_lanes::<M, SEVEN, GIVE_SOME, true, W>(moves, v, c, chunk, out);
+        chunk_lanes::<M, SEVEN, FUSED, GIVE_SOME, true, W>(moves, v, c, chunk, out);
     } else {
-        chunk_lanes::<M, SEVEN, GIVE_SOME, false, W>(moves, v, c, chunk, out);
+        chunk_lanes::<M, SEVEN, FUSED, GIVE_SOME, false, W>(moves, v, c, chunk, out);
     }
 }
 
@@ -458,7 +468,7 @@ fn chunk_of_kind<M: Moves, const SEVEN: bool, const W: usize>(
 /// (x_ii = 0); a lane that gives nothing to its neighbour adds zeros to one
 /// of the [`LANES`] scratch slots at the end of `buf` instead.
 #[inline(always)]
-pub fn fluid_pairs<M: Moves, const SEVEN: bool>(
+pub fn fluid_pairs<M: Moves, const SEVEN: bool, const FUSED: bool>(
     moves: M,
     v: &PairView,
     prm: &Params,
@@ -525,9 +535,23 @@ pub fn fluid_pairs<M: Moves, const SEVEN: bool>(
         if count - lo <= HALF {
             // The last chunk, at most half of it entries: its first half only.
             pads -= LANES - HALF;
-            chunk_of_kind::<M, SEVEN, HALF>(moves, v, &c, chunk, [lo, count, shared], &mut out);
+            chunk_of_kind::<M, SEVEN, FUSED, HALF>(
+                moves,
+                v,
+                &c,
+                chunk,
+                [lo, count, shared],
+                &mut out,
+            );
         } else {
-            chunk_of_kind::<M, SEVEN, LANES>(moves, v, &c, chunk, [lo, count, shared], &mut out);
+            chunk_of_kind::<M, SEVEN, FUSED, LANES>(
+                moves,
+                v,
+                &c,
+                chunk,
+                [lo, count, shared],
+                &mut out,
+            );
         }
     }
     let LaneSums {
@@ -659,11 +683,12 @@ fn fluid_rates_reference(v: &PairView, prm: &Params, i: usize) -> Rates {
 /// `right` (the next column's own pass gives nothing to this one, so the
 /// columns can run in any order, and in parallel). `buf` is scratch.
 /// Compiled once per CPU feature level and dispatched at run time (AVX2
-/// where the CPU has it); fused multiply-add is not enabled, so every
-/// version gives the same bits.
+/// where the CPU has it); the AVX2 and AVX-512 versions use fused
+/// multiply-add, so they give the same bits, and the versions for CPUs
+/// without FMA round each product and sum apart ([`mul_add`]).
 #[multiversion(targets(
-    "x86_64+avx512f+avx512dq+avx512vl+avx2+avx",
-    "x86_64+avx2+avx",
+    "x86_64+avx512f+avx512dq+avx512vl+avx2+avx+fma",
+    "x86_64+avx2+avx+fma",
     "x86_64+avx"
 ))]
 pub fn fluid_pairs_column(
@@ -675,17 +700,25 @@ pub fn fluid_pairs_column(
     buf: &mut Vec<PairSums>,
 ) {
     #[cfg(target_arch = "x86_64")]
-    if multiversion::target::selected_target!().supports_feature_str("avx") {
-        if let Some(avx) = lanes::Avx::detect() {
-            return column_pairs(avx, v, prm, cols, out, right, buf);
+    {
+        let target = multiversion::target::selected_target!();
+        if target.supports_feature_str("avx") {
+            if let Some(avx) = lanes::Avx::detect() {
+                return if target.supports_feature_str("fma") {
+                    column_pairs::<_, true>(avx, v, prm, cols, out, right, buf)
+                } else {
+                    column_pairs::<_, false>(avx, v, prm, cols, out, right, buf)
+                };
+            }
         }
     }
-    column_pairs(lanes::Sse, v, prm, cols, out, right, buf)
+    column_pairs::<_, false>(lanes::Sse, v, prm, cols, out, right, buf)
 }
 
-/// [`fluid_pairs_column`] with the chunks' records moved by `moves`.
+/// [`fluid_pairs_column`] with the chunks' records moved by `moves`, fused
+/// multiply-add if `FUSED`.
 #[inline(always)]
-fn column_pairs<M: Moves>(
+fn column_pairs<M: Moves, const FUSED: bool>(
     moves: M,
     v: &PairView,
     prm: &Params,
@@ -707,9 +740,9 @@ fn column_pairs<M: Moves>(
     let eos = EosF32::new(&prm.eos);
     for (o, p) in own.iter_mut().zip(&v.packed[a..b]) {
         let (rho, p, roc2) = if seven {
-            eos.fields::<true>(p.rho_dev())
+            eos.fields::<true, FUSED>(p.rho_dev())
         } else {
-            eos.fields::<false>(p.rho_dev())
+            eos.fields::<false, FUSED>(p.rho_dev())
         };
         *o = [rho, p, roc2, 0.0];
     }
@@ -719,9 +752,9 @@ fn column_pairs<M: Moves>(
         // one turned outflow since still gives its partners their share
         // (its own sums go unused).
         *r = if seven {
-            fluid_pairs::<M, true>(moves, v, prm, i, own, buf, a)
+            fluid_pairs::<M, true, FUSED>(moves, v, prm, i, own, buf, a)
         } else {
-            fluid_pairs::<M, false>(moves, v, prm, i, own, buf, a)
+            fluid_pairs::<M, false, FUSED>(moves, v, prm, i, own, buf, a)
         };
     }
     right.copy_from_slice(&buf[b - a..c - a]);
@@ -759,8 +792,8 @@ pub fn simd_path() -> &'static str {
 /// dispatch picks: the same target list as [`fluid_pairs_column`], so the
 /// same choice.
 #[multiversion(targets(
-    "x86_64+avx512f+avx512dq+avx512vl+avx2+avx",
-    "x86_64+avx2+avx",
+    "x86_64+avx512f+avx512dq+avx512vl+avx2+avx+fma",
+    "x86_64+avx2+avx+fma",
     "x86_64+avx"
 ))]
 fn simd_level() -> usize {
