@@ -764,13 +764,22 @@ fn column_pairs<M: Moves, const FUSED: bool>(
 /// ([`fluid_pairs_column`], column by column, serially), for tests and
 /// checks; the simulation runs the columns in parallel.
 pub fn fluid_rates_all(v: &PairView, grid: &CellGrid, prm: &Params) -> Vec<Rates> {
+    rates_all_by(v, grid, prm, fluid_pairs_column)
+}
+
+/// [`fluid_rates_all`] with `column` as the pair pass of a column (a test
+/// runs the version for CPUs without FMA through it).
+fn rates_all_by<F>(v: &PairView, grid: &CellGrid, prm: &Params, column: F) -> Vec<Rates>
+where
+    F: Fn(&PairView, &Params, [usize; 3], &mut [Partial], &mut [PairSums], &mut Vec<PairSums>),
+{
     let n = v.packed.len();
     let mut partial = vec![Partial::default(); n];
     let mut left = vec![[0.0f32; 4]; n];
     let mut buf = Vec::new();
     for [a, b, c] in grid.column_spans() {
         let mut right = vec![[0.0f32; 4]; c - b];
-        fluid_pairs_column(v, prm, [a, b, c], &mut partial[a..b], &mut right, &mut buf);
+        column(v, prm, [a, b, c], &mut partial[a..b], &mut right, &mut buf);
         left[b..c].copy_from_slice(&right);
     }
     (0..n)
@@ -977,9 +986,27 @@ mod tests {
         let (acc_scale, rho_scale) = (5000.0 / (rho0 * dx), rho0);
         let mut worst: [f64; 2] = [0.0; 2];
         let all = fluid_rates_all(&vf.pairs(), &grid_w, &full);
-        let mut pair_counts = [0u32; 2];
+        // The version for CPUs without FMA (each product and sum rounded
+        // apart), which this CPU's dispatch may not pick, against the same
+        // reference.
+        let split = rates_all_by(
+            &vf.pairs(),
+            &grid_w,
+            &full,
+            |v: &PairView, p: &Params, c, o: &mut [Partial], r: &mut [PairSums], b: &mut Vec<_>| {
+                column_pairs::<_, false>(lanes::Sse, v, p, c, o, r, b)
+            },
+        );
+        let mut pair_counts = [0u32; 3];
         for k in (0..m).filter(|&k| kind_w[k] == Kind::Fluid) {
-            let (a, b) = (all[k], fluid_rates_reference(&vf.pairs(), &full, k));
+            let b = fluid_rates_reference(&vf.pairs(), &full, k);
+            let s = split[k];
+            worst[0] = worst[0].max((s.drho - b.drho).abs() / rho_scale);
+            for (x, y) in [(s.du, b.du), (s.dw, b.dw)] {
+                worst[1] = worst[1].max((x - y).abs() / acc_scale);
+            }
+            pair_counts[2] += s.pairs;
+            let a = all[k];
             // A symmetric pair is counted twice by its first particle.
             pair_counts[0] += a.pairs;
             pair_counts[1] += b.pairs;
@@ -989,6 +1016,7 @@ mod tests {
             }
         }
         assert_eq!(pair_counts[0], pair_counts[1]);
+        assert_eq!(pair_counts[2], pair_counts[1]);
         assert!(worst[0] < 1e-5 && worst[1] < 2e-6, "{worst:?}");
         let rho_c = rho[centre];
         assert!(
