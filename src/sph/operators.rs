@@ -532,26 +532,13 @@ pub fn fluid_pairs<M: Moves, const SEVEN: bool, const FUSED: bool>(
         // the terms that are zero for it left out, so the bits are those of
         // the general code.
         let lo = k * LANES;
+        let at = [lo, count, shared];
         if count - lo <= HALF {
             // The last chunk, at most half of it entries: its first half only.
             pads -= LANES - HALF;
-            chunk_of_kind::<M, SEVEN, FUSED, HALF>(
-                moves,
-                v,
-                &c,
-                chunk,
-                [lo, count, shared],
-                &mut out,
-            );
+            chunk_of_kind::<M, SEVEN, FUSED, HALF>(moves, v, &c, chunk, at, &mut out);
         } else {
-            chunk_of_kind::<M, SEVEN, FUSED, LANES>(
-                moves,
-                v,
-                &c,
-                chunk,
-                [lo, count, shared],
-                &mut out,
-            );
+            chunk_of_kind::<M, SEVEN, FUSED, LANES>(moves, v, &c, chunk, at, &mut out);
         }
     }
     let LaneSums {
