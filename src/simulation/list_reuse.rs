@@ -132,7 +132,7 @@ const REFRESH_ENTRIES: usize = 4;
 /// A point query ([`crate::sph::point_sampling`]) visits the 5 × 5 cells
 /// around its point, which hold every particle within support + this of
 /// it.
-fn own_room(side: f64, support: f64, margin: f64) -> f64 {
+pub(super) fn own_room(side: f64, support: f64, margin: f64) -> f64 {
     side - 0.5 * (support + margin)
 }
 
@@ -249,65 +249,115 @@ pub(super) struct BuiltLists {
 /// a value that is not a number).
 pub(super) type Motion = [f64; 4];
 
+/// One particle's part of the record [`BuiltLists::derive`] fills: its
+/// build cell, the room its list leaves and the gaps to the cells two away
+/// (see the fields of [`BuiltLists`]), from its position, squared radius
+/// and kind at the build.
+#[inline(always)]
+fn derived_of(
+    grid: &CellGrid,
+    [x, z]: [f64; 2],
+    r2: f64,
+    kind: Kind,
+    [support, margin]: [f64; 2],
+) -> (u32, f64, [f64; 4]) {
+    let (ix, iz) = grid.cell_coords(x, z);
+    let cell = grid.cell_index(ix, iz) as u32;
+    if kind == Kind::Outflow {
+        // No list.
+        return (cell, f64::INFINITY, [f64::INFINITY; 4]);
+    }
+    let side = grid.cell;
+    let room = r2.sqrt() - support - margin;
+    let room2 = if room >= 0.0 { room * room } else { -1.0 };
+    // Where i lies in its cell (clamped into it: a point clamped into the
+    // grid has no cells beyond it on that side, and on the other its gap
+    // is only larger).
+    let ox = (x - (grid.origin[0] + ix as f64 * side)).clamp(0.0, side);
+    let oz = (z - (grid.origin[1] + iz as f64 * side)).clamp(0.0, side);
+    let gap = |o: f64| side + o - support - margin;
+    (
+        cell,
+        room2,
+        [gap(ox), gap(side - ox), gap(oz), gap(side - oz)],
+    )
+}
+
+/// The minima of `least`'s first five values, as a reduction's step.
+#[inline(always)]
+fn least5(a: [f64; 5], b: [f64; 5]) -> [f64; 5] {
+    std::array::from_fn(|k| a[k].min(b[k]))
+}
+
 impl BuiltLists {
-    /// Fills `cell`, `room2`, `ring`, `own2` and `least` from the record,
-    /// and starts `xr`, `zr` at the build's positions with no partial
-    /// rebuild yet (the same bits in the run that built the lists and in
-    /// one restored from its state).
-    fn derive(
+    /// A new record of the lists [`Simulation::sort`] is about to build
+    /// from the particles at `x`, `z` of kinds `kind`, particle i's list
+    /// with the squared radius `radius2(i)`: the build's positions, radii
+    /// and kinds, and what the check derives from them (each particle's
+    /// cell, room and gaps, [`BuiltLists::least`]; `own2`, `xr` and `zr`
+    /// started afresh), in one parallel pass.
+    pub(super) fn record<F: Fn(usize) -> f64 + Sync>(
         &mut self,
         pool: &rayon::ThreadPool,
         grid: &CellGrid,
-        support: f64,
-        margin: f64,
-        own: f64,
+        [x, z]: [&[f64]; 2],
+        kind: &[Kind],
+        radius2: F,
+        [support, margin, own]: [f64; 3],
     ) {
-        let n = self.x.len();
-        self.cell.resize(n, 0);
-        self.room2.resize(n, 0.0);
-        self.ring.resize(n, [0.0; 4]);
+        let n = x.len();
+        for v in [
+            &mut self.x,
+            &mut self.z,
+            &mut self.r2,
+            &mut self.room2,
+            &mut self.xr,
+            &mut self.zr,
+        ] {
+            v.resize(n, 0.0);
+        }
         self.own2.clear();
         self.own2.resize(n, own * own);
-        for (dst, src) in [(&mut self.xr, &self.x), (&mut self.zr, &self.z)] {
-            dst.clear();
-            dst.extend_from_slice(src);
-        }
+        self.kind.clear();
+        self.kind.extend_from_slice(kind);
+        self.cell.resize(n, 0);
+        self.ring.resize(n, [0.0; 4]);
         self.refreshes = 0;
-        let (x, z, r2, kind) = (&self.x, &self.z, &self.r2, &self.kind);
-        let side = grid.cell;
         let least = pool.install(|| {
             (
+                self.x.par_iter_mut(),
+                self.z.par_iter_mut(),
+                self.xr.par_iter_mut(),
+                self.zr.par_iter_mut(),
+                self.r2.par_iter_mut(),
                 self.cell.par_iter_mut(),
                 self.room2.par_iter_mut(),
                 self.ring.par_iter_mut(),
             )
                 .into_par_iter()
                 .enumerate()
-                .map(|(i, (c, room2, ring))| {
-                    let (ix, iz) = grid.cell_coords(x[i], z[i]);
-                    *c = grid.cell_index(ix, iz) as u32;
-                    if kind[i] == Kind::Outflow {
-                        // No list.
-                        (*room2, *ring) = (f64::INFINITY, [f64::INFINITY; 4]);
-                        return [f64::INFINITY; 5];
-                    }
-                    let room = r2[i].sqrt() - support - margin;
-                    *room2 = if room >= 0.0 { room * room } else { -1.0 };
-                    // Where i lies in its cell (clamped into it: a point
-                    // clamped into the grid has no cells beyond it on that
-                    // side, and on the other its gap is only larger).
-                    let ox = (x[i] - (grid.origin[0] + ix as f64 * side)).clamp(0.0, side);
-                    let oz = (z[i] - (grid.origin[1] + iz as f64 * side)).clamp(0.0, side);
-                    let gap = |o: f64| side + o - support - margin;
-                    *ring = [gap(ox), gap(side - ox), gap(oz), gap(side - oz)];
+                .with_min_len(1024)
+                .map(|(i, (bx, bz, xr, zr, r2, c, room2, ring))| {
+                    (*bx, *bz, *xr, *zr, *r2) = (x[i], z[i], x[i], z[i], radius2(i));
+                    (*c, *room2, *ring) =
+                        derived_of(grid, [x[i], z[i]], *r2, kind[i], [support, margin]);
                     [*room2, ring[0], ring[1], ring[2], ring[3]]
                 })
-                .reduce(
-                    || [f64::INFINITY; 5],
-                    |a, b| std::array::from_fn(|k| a[k].min(b[k])),
-                )
+                .reduce(|| [f64::INFINITY; 5], least5)
         });
         self.least = std::array::from_fn(|k| if k < 5 { least[k] } else { own * own });
+    }
+
+    /// Fills `cell`, `room2`, `ring`, `own2` and `least` from the record,
+    /// and starts `xr`, `zr` at the build's positions with no partial
+    /// rebuild yet: [`BuiltLists::record`] of the record's own positions,
+    /// radii and kinds, so a run restored from its state holds the bits of
+    /// the run that built the lists.
+    fn derive(&mut self, pool: &rayon::ThreadPool, grid: &CellGrid, consts: [f64; 3]) {
+        let take = std::mem::take::<Vec<f64>>;
+        let (x, z, r2) = (take(&mut self.x), take(&mut self.z), take(&mut self.r2));
+        let kind = std::mem::take(&mut self.kind);
+        self.record(pool, grid, [&x, &z], &kind, |i| r2[i], consts);
     }
 
     /// [`BuiltLists::least`] from the record as it is.
@@ -832,7 +882,7 @@ impl Simulation {
         let (support, margin) = (self.prm.kernel.support(), SKIN_MARGIN * self.dx);
         let own = own_room(self.grid.cell, support, margin);
         self.built
-            .derive(&self.pool, &self.grid, support, margin, own);
+            .derive(&self.pool, &self.grid, [support, margin, own]);
     }
 }
 

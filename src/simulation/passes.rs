@@ -5,7 +5,9 @@
 //! failure check after it.
 
 use super::fluid_blocks::{self, FluidBlocks, BLOCK};
-use super::list_reuse::{closing_speed, grown, list_radius2, union, EMPTY_BOX, LIST_STEPS};
+use super::list_reuse::{
+    closing_speed, grown, list_radius2, own_room, union, EMPTY_BOX, LIST_STEPS,
+};
 use super::phases::Laps;
 use super::{affine, cells};
 use super::{chunk_len, Simulation, StepInfo, SKIN_MARGIN};
@@ -75,43 +77,30 @@ impl Simulation {
                 union,
             );
         }
-        let radius2 = |i: usize| match reach {
-            None => full * full,
-            Some(dt) => {
+        // The radii, kept with the positions and kinds for
+        // [`Self::lists_cover`] (and the saved state), with what that
+        // check derives from them, in one pass.
+        let mut built = std::mem::take(&mut self.built);
+        if let Some(dt) = reach {
+            let radius2 = |i: usize| {
                 let (ix, iz) = g.cell_coords(x[i], z[i]);
                 let around = &cell_velocities[g.cell_index(ix, iz)];
                 list_radius2([support, full], dx, dt, closing_speed([u[i], w[i]], around))
-            }
-        };
-        // The radii, kept with the positions and kinds for
-        // [`Self::lists_cover`] (and the saved state).
-        let mut built = std::mem::take(&mut self.built);
-        built.r2.resize(x.len(), 0.0);
-        self.pool.install(|| {
-            built
-                .r2
-                .par_iter_mut()
-                .enumerate()
-                .for_each(|(i, r)| *r = radius2(i))
-        });
+            };
+            let margin = SKIN_MARGIN * dx;
+            let consts = [support, margin, own_room(g.cell, support, margin)];
+            built.record(&self.pool, g, [x, z], &self.p.kind, radius2, consts);
+        } else {
+            built.r2.clear();
+            built.r2.resize(x.len(), full * full);
+        }
         let r2 = &built.r2;
         let over = self
             .nbrs
             .build(&self.pool, g, x, z, &self.p.kind, |i| r2[i]);
         built.reusable = reach.is_some();
-        if built.reusable {
-            for (dst, src) in [(&mut built.x, x), (&mut built.z, z)] {
-                dst.clear();
-                dst.extend_from_slice(src);
-            }
-            built.kind.clear();
-            built.kind.extend_from_slice(&self.p.kind);
-        }
         self.built = built;
         self.cell_velocities = cell_velocities;
-        if self.built.reusable {
-            self.derive_built();
-        }
         if let Some(i) = over {
             return Err(Error::Unstable {
                 t: self.time,

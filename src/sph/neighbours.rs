@@ -431,7 +431,11 @@ struct ChunkLists<'a> {
 /// Compiled per CPU feature level, like the pair loop: the candidate tests
 /// are the same IEEE operations on every level (no fused multiply-add), so
 /// every level lists the same entries.
-#[multiversion(targets("x86_64+avx2+avx", "x86_64+avx"))]
+#[multiversion(targets(
+    "x86_64+avx512f+avx512dq+avx512vl+avx512bw+avx2+avx",
+    "x86_64+avx2+avx",
+    "x86_64+avx"
+))]
 fn build_chunk(
     grid: &CellGrid,
     [x, z]: [&[f64]; 2],

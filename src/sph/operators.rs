@@ -717,9 +717,13 @@ fn column_pairs<M: Moves, const FUSED: bool>(
     let seven = prm.eos.is_seven();
     let [a, b, c] = cols;
     let sums = c - a + LANES;
-    buf.clear();
-    buf.resize(sums + (b - a), [0.0; 4]);
+    // The shares start at zero; the own fields are all written below.
+    if buf.len() < sums + (b - a) {
+        buf.resize(sums + (b - a), [0.0; 4]);
+    }
+    buf[..sums].fill([0.0; 4]);
     let (buf, own) = buf.split_at_mut(sums);
+    let own = &mut own[..b - a];
     // The fields each particle's pairs need of its own EOS (ρ, p, ρ/c²),
     // for the whole column first: some 20 dependent operations a particle,
     // independent from one particle to the next, are then off the chain
