@@ -83,11 +83,47 @@ impl Eos {
 
     /// Density from pressure, the inverse of (4). Pressures below −B (which
     /// would give zero or negative density) are clamped to 1 % of ρ0.
+    /// With γ = 7 the root is [`seventh_root`]'s.
     #[inline]
     pub fn density(&self, p: f64) -> f64 {
         let a = (1.0 + p / self.b).max(1e-14);
-        (self.rho0 * a.powf(1.0 / self.gamma)).max(0.01 * self.rho0)
+        let r = if self.seven {
+            seventh_root(a)
+        } else {
+            a.powf(1.0 / self.gamma)
+        };
+        (self.rho0 * r).max(0.01 * self.rho0)
     }
+}
+
+/// a^(1/7) for a > 0, the density ratio of a pressure with γ = 7. Where
+/// |a − 1| ≤ 1/8 (densities within 1.7 % of ρ0: the walls' extrapolated
+/// pressures, but at an impact), the degree-6 Taylor polynomial of
+/// (1 + t)^(1/7) (error below 7e-9 there) and one Newton step on y⁷ = a
+/// (error then below 2e-16, about an ulp): a third of `powf`'s time, which
+/// the walls' packing took every stage. Elsewhere `powf`.
+#[inline(always)]
+pub fn seventh_root(a: f64) -> f64 {
+    let t = a - 1.0;
+    if !(t.abs() <= 0.125) {
+        return a.powf(1.0 / 7.0);
+    }
+    // The Taylor coefficients c_k = Π_{m<k} (1/7 − m) / k!.
+    const C: [f64; 6] = {
+        let mut c = [0.0; 6];
+        let (mut acc, mut k) = (1.0, 0);
+        while k < 6 {
+            acc = acc * (1.0 / 7.0 - k as f64) / (k + 1) as f64;
+            c[k] = acc;
+            k += 1;
+        }
+        c
+    };
+    let y = 1.0 + t * (C[0] + t * (C[1] + t * (C[2] + t * (C[3] + t * (C[4] + t * C[5])))));
+    // y − (y⁷ − a) / (7 y⁶), written as a small correction to y.
+    let y2 = y * y;
+    let y7 = y2 * y2 * y2 * y;
+    y + y * (a / y7 - 1.0) * (1.0 / 7.0)
 }
 
 /// The EOS in single precision on the density deviation ε ρ0 = ρ − ρ0,
@@ -169,6 +205,33 @@ mod tests {
         let h = 1e-4;
         let dpdrho = (e.pressure(rho + h) - e.pressure(rho - h)) / (2.0 * h);
         assert!((dpdrho.sqrt() - e.sound_speed(rho)).abs() < 1e-6);
+    }
+
+    /// The seventh root agrees with `powf` to 2 ulp over the polynomial's
+    /// range and across its ends, and is `powf` beyond them.
+    #[test]
+    fn seventh_root_matches_powf() {
+        let ulps = |a: f64, b: f64| (a.to_bits() as i64 - b.to_bits() as i64).abs();
+        let mut worst = 0;
+        for k in 0..=100_000 {
+            let a = 0.87 + 0.26 * k as f64 / 100_000.0;
+            let (got, want) = (seventh_root(a), a.powf(1.0 / 7.0));
+            worst = worst.max(ulps(got, want));
+        }
+        for a in [
+            0.875,
+            1.125,
+            0.875f64.next_down(),
+            1.125f64.next_up(),
+            1.0,
+            1e-14,
+            40.0,
+        ] {
+            worst = worst.max(ulps(seventh_root(a), a.powf(1.0 / 7.0)));
+        }
+        assert!(worst <= 2, "{worst} ulp");
+        assert_eq!(seventh_root(1.0), 1.0);
+        assert!(seventh_root(f64::NAN).is_nan());
     }
 
     /// The single-precision form agrees with the double-precision EOS to
