@@ -3,7 +3,7 @@
 //! and sink removal, the averaging window, the particle ledger and the
 //! cumulative volumes.
 
-use super::{Ledger, Simulation};
+use super::{affine, chunk_len, Ledger, Simulation};
 use crate::error::{Error, Result};
 use crate::sph::gauges::{self, Line};
 use crate::sph::open_boundaries as ob;
@@ -26,29 +26,52 @@ impl Simulation {
         if self.scene.outflow.is_some() {
             self.open.vol_out += volumes[lines + 1];
         }
+        // Each particle's fate in one parallel pass: the inflow buffer's
+        // particles past its threshold turn fluid, fluid past the outflow
+        // buffer's x turns outflow, and sinks and backflow remove theirs.
+        let t = ob::Thresholds {
+            inflow: self.open.inflow.as_ref().map(|f| f.x),
+            outflow: self.scene.outflow.as_ref().map(|o| o.x),
+            // The domain's upstream end is a bound too, should the
+            // threshold lie within half a spacing of it.
+            backflow: (self.open.inflow.as_ref())
+                .map(|f| f.backflow_x().max(self.domain[0][0] + 0.5 * self.dx)),
+            sinks: &self.scene.sink,
+        };
+        let n = self.p.len();
+        let mut keep = vec![true; n];
+        let (x, z) = (&self.p.x, &self.p.z);
+        let counts = affine::run(
+            &self.pool,
+            affine::chunk_pairs(&mut self.p.kind, &mut keep, chunk_len(n)),
+            |_| 1,
+            |(c, (kinds, keeps))| {
+                let at = c * chunk_len(n);
+                let mut count = [0usize; 2];
+                for (k, (kind, kept)) in kinds.iter_mut().zip(keeps.iter_mut()).enumerate() {
+                    let i = at + k;
+                    let (now, stays, entered) = ob::after_step_of(*kind, x[i], z[i], &t);
+                    (*kind, *kept) = (now, stays);
+                    count[0] += entered as usize;
+                    count[1] += !*kept as usize;
+                }
+                count
+            },
+        );
+        let [entered, removed] = counts
+            .into_iter()
+            .fold([0, 0], |a, b| [a[0] + b[0], a[1] + b[1]]);
+        // New fluid among the others in the sort: new lists.
+        self.stale = self.stale || entered > 0;
         let mass = rho0 * self.dx * self.dx;
         let (eos, g) = (self.eos, self.prm.g);
         if let Some(inf) = &mut self.open.inflow {
-            let before = self.p.len();
             let surface = inf.bed + inf.rows as f64 * self.dx;
-            let entered = inf.after_step(&mut self.p, dt, &mut self.open.next_id, mass, |z| {
+            inf.inject(&mut self.p, dt, &mut self.open.next_id, mass, |z| {
                 eos.density(rho0 * g * (surface - z))
             });
-            // New fluid among the others in the sort: new lists.
-            self.stale = self.stale || entered > 0;
-            self.open.created += (self.p.len() - before) as u64;
-        }
-        let mut keep = vec![true; self.p.len()];
-        let mut removed = 0;
-        if let Some(o) = &self.scene.outflow {
-            ob::outflow_after_step(&mut self.p, o.x);
-        }
-        removed += ob::sinks_after_step(&self.p, &self.scene.sink, &mut keep);
-        if let Some(inf) = &self.open.inflow {
-            // The domain's upstream end is a bound too, should the
-            // threshold lie within half a spacing of it.
-            let edge = inf.backflow_x().max(self.domain[0][0] + 0.5 * self.dx);
-            removed += ob::backflow_after_step(&self.p, edge, &mut keep);
+            self.open.created += (self.p.len() - n) as u64;
+            keep.resize(self.p.len(), true);
         }
         if removed > 0 {
             self.p.retain(&keep);

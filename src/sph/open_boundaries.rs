@@ -118,13 +118,30 @@ impl InflowState {
         mass: f64,
         rho: impl Fn(f64) -> f64,
     ) -> usize {
+        let t = Thresholds {
+            inflow: Some(self.x),
+            ..Thresholds::default()
+        };
         let mut entered = 0;
         for i in 0..p.len() {
-            if p.kind[i] == Kind::Inflow && p.x[i] >= self.x {
-                p.kind[i] = Kind::Fluid;
-                entered += 1;
-            }
+            let (kind, _, turned) = after_step_of(p.kind[i], p.x[i], p.z[i], &t);
+            p.kind[i] = kind;
+            entered += turned as usize;
         }
+        self.inject(p, dt, next_id, mass, rho);
+        entered
+    }
+
+    /// The buffer's rows moved on by `dt`: a new buffer particle at the
+    /// inlet edge of each row wherever there is room for one.
+    pub fn inject(
+        &mut self,
+        p: &mut Particles,
+        dt: f64,
+        next_id: &mut u64,
+        mass: f64,
+        rho: impl Fn(f64) -> f64,
+    ) {
         let edge = self.edge();
         for k in 0..self.rows {
             self.row_tail[k] += self.u * dt;
@@ -134,7 +151,6 @@ impl InflowState {
                 self.push(p, next_id, self.row_tail[k], z, mass, &rho);
             }
         }
-        entered
     }
 
     /// Changes q and h_in. Rows are added (filled like the bottom row) or
@@ -222,17 +238,53 @@ impl InflowState {
     }
 }
 
-/// Outflow buffer: fluid crossing `x` is frozen (becomes [`Kind::Outflow`],
-/// and moves on at its velocity). Returns how many entered.
-pub fn outflow_after_step(p: &mut Particles, x: f64) -> usize {
-    let mut entered = 0;
-    for i in 0..p.len() {
-        if p.kind[i] == Kind::Fluid && p.x[i] >= x {
-            p.kind[i] = Kind::Outflow;
-            entered += 1;
-        }
+/// Where the open boundaries act on the particles after a step
+/// ([`after_step_of`]); `None` where a scene has no such boundary.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Thresholds<'a> {
+    /// The inflow threshold's x: a buffer particle at or past it becomes
+    /// fluid.
+    pub inflow: Option<f64>,
+    /// The outflow buffer's x: fluid at or past it is frozen (becomes
+    /// [`Kind::Outflow`], and moves on at its velocity).
+    pub outflow: Option<f64>,
+    /// Backflow through the inflow boundary: fluid upstream of this x
+    /// ([`InflowState::backflow_x`]) has left the model there and is
+    /// removed. It happens when the reservoir stands above the requested
+    /// inflow depth (a master lowering h_in with q faster than the
+    /// reservoir drains): the water above the buffer then runs back over
+    /// it. Left in the buffer's region, such a particle sank between the
+    /// buffer's rows, which keep their places and velocity, and was crushed
+    /// there (the flood wave at H/Δx 40 stopped at 23.70 s with a 66.7 %
+    /// density deviation); before that, with no removal at all, it ran out
+    /// of the domain and stopped the run.
+    pub backflow: Option<f64>,
+    /// Fluid and outflow particles inside any of these rectangles are
+    /// removed.
+    pub sinks: &'a [crate::scene::Sink],
+}
+
+/// What the open boundaries do after a step to a particle of `kind` at
+/// (`x`, `z`), in this order: an inflow-buffer particle past the inflow
+/// threshold becomes fluid, fluid past the outflow buffer's x becomes
+/// outflow, fluid or outflow inside a sink is removed, and fluid upstream
+/// of the backflow line is removed. Returns the particle's new kind,
+/// whether it is kept, and whether it has just become fluid. Each
+/// particle's fate is its own, so the simulation decides them all in one
+/// parallel pass.
+#[inline]
+pub fn after_step_of(kind: Kind, x: f64, z: f64, t: &Thresholds) -> (Kind, bool, bool) {
+    let entered = kind == Kind::Inflow && t.inflow.is_some_and(|xi| x >= xi);
+    let mut kind = if entered { Kind::Fluid } else { kind };
+    if kind == Kind::Fluid && t.outflow.is_some_and(|xo| x >= xo) {
+        kind = Kind::Outflow;
     }
-    entered
+    let sunk = matches!(kind, Kind::Fluid | Kind::Outflow)
+        && t.sinks
+            .iter()
+            .any(|s| x >= s.x[0] && x <= s.x[1] && z >= s.z[0] && z <= s.z[1]);
+    let back = kind == Kind::Fluid && t.backflow.is_some_and(|e| x < e);
+    (kind, !(sunk || back), entered)
 }
 
 /// Outflow-buffer particles past the buffer's far end `end` are marked for
@@ -243,45 +295,6 @@ pub fn spent_outflow(p: &Particles, end: f64, keep: &mut [bool]) -> usize {
         if *k && *kind == Kind::Outflow && *x >= end {
             *k = false;
             removed += 1;
-        }
-    }
-    removed
-}
-
-/// Backflow through the inflow boundary: fluid upstream of `edge`
-/// ([`InflowState::backflow_x`]) has left the model there and is marked
-/// for removal; returns how many. It happens when the reservoir stands
-/// above the requested inflow depth (a master lowering h_in with q faster
-/// than the reservoir drains): the water above the buffer then runs back
-/// over it. Left in the buffer's region, such a particle sank between the
-/// buffer's rows, which keep their places and velocity, and was crushed
-/// there (the flood wave at H/Δx 40 stopped at 23.70 s with a 66.7 %
-/// density deviation); before that, with no removal at all, it ran out of
-/// the domain and stopped the run.
-pub fn backflow_after_step(p: &Particles, edge: f64, keep: &mut [bool]) -> usize {
-    let mut removed = 0;
-    for ((k, kind), x) in keep.iter_mut().zip(&p.kind).zip(&p.x) {
-        if *k && *kind == Kind::Fluid && *x < edge {
-            *k = false;
-            removed += 1;
-        }
-    }
-    removed
-}
-
-/// Marks fluid and outflow particles inside any sink rectangle; returns how many.
-pub fn sinks_after_step(p: &Particles, sinks: &[crate::scene::Sink], keep: &mut [bool]) -> usize {
-    let mut removed = 0;
-    for i in 0..p.len() {
-        if keep[i] && matches!(p.kind[i], Kind::Fluid | Kind::Outflow) {
-            let (x, z) = (p.x[i], p.z[i]);
-            if sinks
-                .iter()
-                .any(|s| x >= s.x[0] && x <= s.x[1] && z >= s.z[0] && z <= s.z[1])
-            {
-                keep[i] = false;
-                removed += 1;
-            }
         }
     }
     removed
@@ -308,8 +321,13 @@ mod tests {
         p.push(0.15, 0.4, -0.1, 0.0, 1000.0, 0.1, Kind::Fluid, 1);
         p.push(0.05, 0.1, 0.2, 0.0, 1000.0, 0.1, Kind::Inflow, 2);
         p.push(0.05, -0.1, 0.0, 0.0, 1000.0, 0.1, Kind::Wall, 3);
-        let mut keep = vec![true; 4];
-        assert_eq!(backflow_after_step(&p, 0.1, &mut keep), 1);
+        let t = Thresholds {
+            backflow: Some(0.1),
+            ..Thresholds::default()
+        };
+        let keep: Vec<bool> = (0..4)
+            .map(|i| after_step_of(p.kind[i], p.x[i], p.z[i], &t).1)
+            .collect();
         assert_eq!(keep, [false, true, true, true]);
     }
 
@@ -324,9 +342,14 @@ mod tests {
         p.push(-0.10, 0.2, -0.1, 0.0, 1000.0, 0.1, Kind::Fluid, 0);
         p.push(-0.02, 0.2, -0.1, 0.0, 1000.0, 0.1, Kind::Fluid, 1);
         p.push(-0.10, 0.175, 0.2, 0.0, 1000.0, 0.1, Kind::Inflow, 2);
-        let mut keep = vec![true; 3];
         assert!(-0.10 > s.edge());
-        assert_eq!(backflow_after_step(&p, s.backflow_x(), &mut keep), 1);
+        let t = Thresholds {
+            backflow: Some(s.backflow_x()),
+            ..Thresholds::default()
+        };
+        let keep: Vec<bool> = (0..3)
+            .map(|i| after_step_of(p.kind[i], p.x[i], p.z[i], &t).1)
+            .collect();
         assert_eq!(keep, [false, true, true]);
     }
 
