@@ -108,30 +108,6 @@ impl InflowState {
         *next_id += 1;
     }
 
-    /// After a step of `dt`: buffer particles past the threshold become
-    /// fluid (returns their number), and new ones are injected.
-    pub fn after_step(
-        &mut self,
-        p: &mut Particles,
-        dt: f64,
-        next_id: &mut u64,
-        mass: f64,
-        rho: impl Fn(f64) -> f64,
-    ) -> usize {
-        let t = Thresholds {
-            inflow: Some(self.x),
-            ..Thresholds::default()
-        };
-        let mut entered = 0;
-        for i in 0..p.len() {
-            let (kind, _, turned) = after_step_of(p.kind[i], p.x[i], p.z[i], &t);
-            p.kind[i] = kind;
-            entered += turned as usize;
-        }
-        self.inject(p, dt, next_id, mass, rho);
-        entered
-    }
-
     /// The buffer's rows moved on by `dt`: a new buffer particle at the
     /// inlet edge of each row wherever there is room for one.
     pub fn inject(
@@ -368,7 +344,16 @@ mod tests {
                     p.x[i] += p.u[i] * dt;
                 }
             }
-            entered += s.after_step(&mut p, dt, &mut id, 2.5, |_| 1000.0);
+            let t = Thresholds {
+                inflow: Some(s.x),
+                ..Thresholds::default()
+            };
+            for i in 0..p.len() {
+                let (kind, _, turned) = after_step_of(p.kind[i], p.x[i], p.z[i], &t);
+                p.kind[i] = kind;
+                entered += turned as usize;
+            }
+            s.inject(&mut p, dt, &mut id, 2.5, |_| 1000.0);
         }
         assert_eq!(p.count(Kind::Inflow), 40);
         // 1 s of q = 0.2 m²/s is 0.2 m² = 80 particles of dx².
