@@ -132,7 +132,7 @@ const REFRESH_ENTRIES: usize = 4;
 /// A point query ([`crate::sph::point_sampling`]) visits the 5 × 5 cells
 /// around its point, which hold every particle within support + this of
 /// it.
-pub(super) fn own_room(side: f64, support: f64, margin: f64) -> f64 {
+fn own_room(side: f64, support: f64, margin: f64) -> f64 {
     side - 0.5 * (support + margin)
 }
 
@@ -877,12 +877,17 @@ impl Simulation {
         Ok(())
     }
 
+    /// The support, the margin and the own room ([`own_room`]) that
+    /// [`BuiltLists::record`] and [`BuiltLists::derive`] take.
+    pub(super) fn record_consts(&self) -> [f64; 3] {
+        let (support, margin) = (self.prm.kernel.support(), SKIN_MARGIN * self.dx);
+        [support, margin, own_room(self.grid.cell, support, margin)]
+    }
+
     /// [`BuiltLists::derive`] for the current record.
     pub(super) fn derive_built(&mut self) {
-        let (support, margin) = (self.prm.kernel.support(), SKIN_MARGIN * self.dx);
-        let own = own_room(self.grid.cell, support, margin);
-        self.built
-            .derive(&self.pool, &self.grid, [support, margin, own]);
+        let consts = self.record_consts();
+        self.built.derive(&self.pool, &self.grid, consts);
     }
 }
 

@@ -38,15 +38,15 @@ impl Simulation {
                 .map(|f| f.backflow_x().max(self.domain[0][0] + 0.5 * self.dx)),
             sinks: &self.scene.sink,
         };
-        let n = self.p.len();
+        let (n, len) = (self.p.len(), chunk_len(self.p.len()));
         let mut keep = vec![true; n];
         let (x, z) = (&self.p.x, &self.p.z);
         let counts = affine::run(
             &self.pool,
-            affine::chunk_pairs(&mut self.p.kind, &mut keep, chunk_len(n)),
+            affine::chunk_pairs(&mut self.p.kind, &mut keep, len),
             |_| 1,
             |(c, (kinds, keeps))| {
-                let at = c * chunk_len(n);
+                let at = c * len;
                 let mut count = [0usize; 2];
                 for (k, (kind, kept)) in kinds.iter_mut().zip(keeps.iter_mut()).enumerate() {
                     let i = at + k;

@@ -5,9 +5,7 @@
 //! failure check after it.
 
 use super::fluid_blocks::{self, FluidBlocks, BLOCK};
-use super::list_reuse::{
-    closing_speed, grown, list_radius2, own_room, union, EMPTY_BOX, LIST_STEPS,
-};
+use super::list_reuse::{closing_speed, grown, list_radius2, union, EMPTY_BOX, LIST_STEPS};
 use super::phases::Laps;
 use super::{affine, cells};
 use super::{chunk_len, Simulation, StepInfo, SKIN_MARGIN};
@@ -87,8 +85,7 @@ impl Simulation {
                 let around = &cell_velocities[g.cell_index(ix, iz)];
                 list_radius2([support, full], dx, dt, closing_speed([u[i], w[i]], around))
             };
-            let margin = SKIN_MARGIN * dx;
-            let consts = [support, margin, own_room(g.cell, support, margin)];
+            let consts = self.record_consts();
             built.record(&self.pool, g, [x, z], &self.p.kind, radius2, consts);
         } else {
             built.r2.clear();
