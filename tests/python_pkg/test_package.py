@@ -222,8 +222,14 @@ def test_the_gil_is_released_during_advance_to():
     started, done = threading.Event(), threading.Event()
 
     def work():
+        # Calls of 0.05 s of model time until 0.6 s of wall time have gone:
+        # long enough to judge on a fast machine too (one advance_to(0.3)
+        # took 0.19 s on a CI host), and almost all of it inside advance_to.
         started.set()
-        sim.advance_to(0.3)
+        t, w0 = 0.0, time.perf_counter()
+        while time.perf_counter() - w0 < 0.6 and t < 2.5:  # scene ends at 3.01 s
+            t += 0.05
+            sim.advance_to(t)
         done.set()
 
     n0, t0 = 0, time.perf_counter()
