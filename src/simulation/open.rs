@@ -124,26 +124,36 @@ impl Simulation {
             gauges.push((l, flowing));
         }
         let (p, x0, rho0, dx) = (&self.p, &self.y0[0], self.eos.rho0, self.dx);
-        let found: Vec<(usize, f64)> = self.pool.install(|| {
-            (0..p.len())
+        // Each chunk's crossings in particle order, the chunks in order (an
+        // indexed collect): the sums below add them as `crossings` does.
+        let len = chunk_len(p.len()).max(1024);
+        let found: Vec<Vec<(usize, f64)>> = self.pool.install(|| {
+            (0..p.len().div_ceil(len))
                 .into_par_iter()
-                .with_min_len(1024)
-                .flat_map_iter(|i| {
-                    gauges
-                        .iter()
-                        .enumerate()
-                        .filter_map(move |(k, (line, kinds))| {
-                            if !kinds.contains(&p.kind[i]) {
-                                return None;
+                .map(|c| {
+                    let range = c * len..((c + 1) * len).min(p.len());
+                    let mut out = Vec::new();
+                    // Gauge by gauge: each gauge's crossings stay in particle
+                    // order, and the sums add nothing across gauges.
+                    for (k, (line, kinds)) in gauges.iter().enumerate() {
+                        let (from, to) = (&x0[range.clone()], &p.x[range.clone()]);
+                        for (j, ((&a, &b), &z)) in
+                            from.iter().zip(to).zip(&p.z[range.clone()]).enumerate()
+                        {
+                            let i = range.start + j;
+                            if let Some(d) = gauges::crossed(line, [a, b], z, dx) {
+                                if kinds.contains(&p.kind[i]) {
+                                    out.push((k, d * p.mass[i] / rho0));
+                                }
                             }
-                            gauges::crossed(line, [x0[i], p.x[i]], p.z[i], dx)
-                                .map(|d| (k, d * p.mass[i] / rho0))
-                        })
+                        }
+                    }
+                    out
                 })
                 .collect()
         });
         let mut sums = vec![0.0; gauges.len()];
-        for (k, v) in found {
+        for (k, v) in found.into_iter().flatten() {
             sums[k] += v;
         }
         // The slots in fixed places: lines, inflow, outflow.

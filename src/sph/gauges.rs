@@ -69,6 +69,14 @@ pub fn crossings(
 /// any (see [`crossings`], which adds these times m/ρ0 in particle order).
 #[inline]
 pub fn crossed(line: &Line, from_to: [f64; 2], z: f64, dx: f64) -> Option<f64> {
+    // A cell wholly on one side at both ends carried nothing through: its
+    // `past` is 0 or 1 exactly at both (x − x_line ≥ Δx/2 gives a quotient
+    // ≥ 0.5, division being monotone), so this skips only zeros, and the
+    // divisions of nearly every particle.
+    let (a, b, half) = (from_to[0] - line.x, from_to[1] - line.x, 0.5 * dx);
+    if (a >= half && b >= half) || (a <= -half && b <= -half) {
+        return None;
+    }
     if z < line.z[0] || z > line.z[1] {
         return None;
     }
