@@ -111,6 +111,21 @@ pub(super) const LIST_SLACK: f64 = 2.0;
 /// each: 414, 411, 419, 452 ns per particle-step.
 pub(super) const LIST_EXTRA: f64 = 0.05;
 
+/// How far (m, or m² for the squared rooms) the exact check
+/// ([`Simulation::lists_cover_exactly`]) must find a particle past its own
+/// room, a gap to the cells two away closed at the step's end, or a list
+/// short, to count it against the partial rebuild
+/// ([`Simulation::refresh_lists`]). That rebuild bounds the end's
+/// displacement a + t u by |a| + |t u| for the own room, the strips' box
+/// of a + t u by the sum of their boxes of a and of t u, and a list's
+/// closing by the sum of the two corners' distances: never tighter, so it
+/// fails where one of the first two is found, and renews every list found
+/// short, failing where they are more than its share. The amount covers
+/// the two tests' different roundings (of order 1e-16 here), so that a
+/// rebuild that could pass is never skipped, and the lists stay the same
+/// bits.
+const UNMENDABLE: f64 = 1e-12;
+
 /// A partial rebuild ([`Simulation::refresh_lists`]) renews at most one
 /// list in this many; beyond, all are built.
 const REFRESH_SHARE: usize = 16;
@@ -623,45 +638,78 @@ impl Simulation {
         cells::union_3x3(pool, &mut boxes, &mut spans, dims, &mut tmp, empty, union);
         self.reuse_tmp = tmp;
         let (boxes_ref, ring_ref) = (&boxes, &ring);
-        let covered = |i: usize| {
+        // Whether i's list covers the step: 0 it does; 1 it does not, but a
+        // partial rebuild may mend it; 2 the lists must all be built. And
+        // whether the list is short (a pair within it may close in).
+        let covered = |i: usize| -> (u8, bool) {
             let [a, e] = disp(i);
             // Every particle stays within its own room of where it was
             // sorted (see [`own_room`]).
-            let own = (a[0] * a[0] + a[1] * a[1]).max(e[0] * e[0] + e[1] * e[1]);
+            let (own_now, own_end) = (a[0] * a[0] + a[1] * a[1], e[0] * e[0] + e[1] * e[1]);
             let closer = |bx: &Boxes| farthest2(a, &bx[..4]).max(farthest2(e, &bx[4..]));
             let c = b.cell[i] as usize;
             // The farthest any particle of the 3 × 3 cells around can
             // have come closer (the pairs the list may hold).
-            let listed = closer(&boxes_ref[c]) <= b.room2[i];
+            let closest = closer(&boxes_ref[c]);
+            let listed = closest <= b.room2[i];
             // A particle of the 5 × 5 cells beyond them lies in the
             // strip of cells two away on one side ([`strips`]), and
             // the gap on that side alone keeps it beyond the support:
             // how far any of them can have closed it along that axis.
             let (r, bx) = (&b.ring[i], &ring_ref[c]);
             let (now, end) = (closing(a, &bx[..4]), closing(e, &bx[4..]));
-            let beyond = r[0] == f64::INFINITY || (0..4).all(|k| now[k].max(end[k]) <= r[k]);
-            own <= b.own2[i] && listed && beyond
+            let open = r[0] == f64::INFINITY;
+            let short = closest > b.room2[i] + UNMENDABLE;
+            if !open && (0..4).any(|k| end[k] > r[k] + UNMENDABLE)
+                || own_end > b.own2[i] + UNMENDABLE
+            {
+                // The partial rebuild's test bounds the step's end no
+                // tighter (see [`UNMENDABLE`]): it would fail.
+                return (2, short);
+            }
+            let beyond = open || (0..4).all(|k| now[k].max(end[k]) <= r[k]);
+            let ok = own_now.max(own_end) <= b.own2[i] && listed && beyond;
+            (u8::from(!ok), short)
         };
-        // A chunk that finds a list short stops the chunks not yet begun.
-        let short = std::sync::atomic::AtomicBool::new(false);
-        let ok = affine::run(
+        // The partial rebuild renews every short list (its test is no
+        // tighter), and fails when they are more than its share.
+        let most = self.grid.fluid_count() / REFRESH_SHARE;
+        // A chunk that finds a list the partial rebuild cannot mend, or
+        // the short lists past its share, stops the chunks not yet begun;
+        // one that finds a list short scans on, for such a list.
+        use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering::Relaxed};
+        let (hopeless, shorts) = (AtomicBool::new(false), AtomicUsize::new(0));
+        let worst = affine::run(
             &self.pool,
             affine::ranges(n, chunk_len(n)),
             |r| r.len(),
-            |mut r| {
-                use std::sync::atomic::Ordering::Relaxed;
-                let ok = !short.load(Relaxed) && r.all(covered);
-                if !ok {
-                    short.store(true, Relaxed);
+            |r| {
+                if hopeless.load(Relaxed) {
+                    return 2;
                 }
-                ok
+                let (mut worst, mut count) = (0, 0);
+                for i in r {
+                    let (status, short) = covered(i);
+                    worst = worst.max(status);
+                    count += usize::from(short);
+                    if worst == 2 {
+                        break;
+                    }
+                }
+                if worst == 2 || shorts.fetch_add(count, Relaxed) + count > most {
+                    hopeless.store(true, Relaxed);
+                    worst = 2;
+                }
+                worst
             },
         )
         .into_iter()
-        .all(|c| c);
+        .max()
+        .unwrap_or(0);
         self.reuse_ring = ring;
         self.reuse_boxes = boxes;
-        ok
+        self.mendable = worst < 2;
+        worst == 0
     }
 
     /// Renews only the lists that no longer cover a step of at most `t`,
@@ -685,7 +733,7 @@ impl Simulation {
     ///
     /// [`NeighbourList::rebuild_some`]: crate::sph::neighbours::NeighbourList::rebuild_some
     pub(super) fn refresh_lists(&mut self, t: f64, reach: f64) -> bool {
-        if !(self.lists_kept(t) && reach.is_finite()) {
+        if !(self.mendable && self.lists_kept(t) && reach.is_finite()) {
             return false;
         }
         let mut boxes = std::mem::take(&mut self.refresh_boxes);

@@ -181,6 +181,10 @@ pub struct Simulation {
     built: list_reuse::BuiltLists,
     /// Steps that kept the lists of an earlier one.
     list_reuses: u64,
+    /// Whether the last exact list check ([`Simulation::lists_cover_exactly`])
+    /// left the partial rebuild a chance: no list it cannot mend, and no
+    /// more short lists than it renews.
+    mendable: bool,
     /// Apply the first RK stage in the pass that computes its rates, with
     /// the step the limits other than the force limit give (always, but in
     /// the test that compares it with the separate pass).

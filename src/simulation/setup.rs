@@ -233,6 +233,7 @@ impl Simulation {
             phases: PhaseTimes::default(),
             reuse_boxes: Vec::new(),
             reuse_ring: Vec::new(),
+            mendable: true,
             reuse_tmp: Vec::new(),
             refresh_boxes: Default::default(),
         };

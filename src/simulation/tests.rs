@@ -530,6 +530,38 @@ fn the_quick_list_check_keeps_lists_only_where_the_exact_one_does() {
     }
 }
 
+/// A check that finds a list the partial rebuild cannot mend (a particle
+/// past its own room, or a gap to the cells two away closed, at the step's
+/// end) skips that rebuild: over case D to 1 s (the nappe on the bed), at
+/// each such step the partial rebuild, tried all the same, fails, and the
+/// check also finds steps with short lists only, which it leaves to the
+/// partial rebuild.
+#[test]
+fn the_partial_rebuild_is_skipped_only_where_it_would_fail() {
+    let mut s = coarse_weir();
+    s.set_h_over_dx(20.0).unwrap();
+    let mut sim = Simulation::new(s).unwrap();
+    let (mut hopeless, mut mendable) = (0, 0);
+    while sim.time() < 1.0 {
+        sim.step_until(1.0).unwrap();
+        let t = sim.last.dt;
+        if sim.lists_cover_exactly(t) {
+            continue;
+        }
+        if sim.mendable {
+            mendable += 1;
+        } else {
+            hopeless += 1;
+            sim.mendable = true;
+            assert!(!sim.refresh_lists(t, 2.0 * t), "t = {}: mended", sim.time());
+        }
+    }
+    assert!(
+        hopeless > 10 && mendable > 10,
+        "{hopeless} skipped, {mendable} left to it"
+    );
+}
+
 /// The phase clock partitions the steps: every phase of a step is visited,
 /// and none is counted twice (their sum stays within the wall time of the
 /// calls); case D at H/Δx = 10 on 1 thread, whose outflow and inflow make
