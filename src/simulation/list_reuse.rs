@@ -239,7 +239,9 @@ pub(super) struct BuiltLists {
     /// The room of the pairs beyond the 3 × 3 cells around the build cell,
     /// one per side (−x, +x, −z, +z): the gap at the build between i and
     /// the cells two away on that side (at least one cell side), less the
-    /// support and the margin; infinite for an outflow particle (no list).
+    /// support and the margin; infinite for an outflow particle (no list,
+    /// which its build `kind` tells), and on a side whose strip holds no
+    /// particle once a partial rebuild has re-based it.
     pub ring: Vec<[f64; 4]>,
     /// How far each particle may still move from `xr`, `zr`, squared (−1
     /// where it may not): within [`own_room`] of where it was sorted.
@@ -658,7 +660,7 @@ impl Simulation {
             // how far any of them can have closed it along that axis.
             let (r, bx) = (&b.ring[i], &ring_ref[c]);
             let (now, end) = (closing(a, &bx[..4]), closing(e, &bx[4..]));
-            let open = r[0] == f64::INFINITY;
+            let open = b.kind[i] == Kind::Outflow;
             let short = closest > b.room2[i] + UNMENDABLE;
             if !open && (0..4).any(|k| end[k] > r[k] + UNMENDABLE)
                 || own_end > b.own2[i] + UNMENDABLE
@@ -763,7 +765,7 @@ impl Simulation {
         // list must be renewed, 2 the lists must all be built.
         let (boxes, ring5) = (&self.reuse_boxes, &self.reuse_ring);
         let b = &mut self.built;
-        let cell = &b.cell;
+        let (cell, kind) = (&b.cell, &b.kind);
         let status: Vec<u8> = pool.install(|| {
             (
                 b.xr.par_iter_mut(),
@@ -780,14 +782,17 @@ impl Simulation {
                     let c = cell[i] as usize;
                     *room2 = shrunk(*room2, farthest2(a, &boxes[c][..4]).sqrt());
                     *own2 = shrunk(*own2, (a[0] * a[0] + a[1] * a[1]).sqrt());
-                    if ring[0] != f64::INFINITY {
+                    // A side whose strip holds no particle closes by −∞:
+                    // its gap becomes infinite, the others' stay checked.
+                    let open = kind[i] == Kind::Outflow;
+                    if !open {
                         let closed = closing(a, &ring5[c][..4]);
                         (0..4).for_each(|k| ring[k] -= closed[k]);
                     }
                     let e = [t * p.u[i], t * p.w[i]];
                     let own = e[0] * e[0] + e[1] * e[1] <= *own2;
                     let coming = closing(e, &tu5[c]);
-                    let beyond = ring[0] == f64::INFINITY || (0..4).all(|k| coming[k] <= ring[k]);
+                    let beyond = open || (0..4).all(|k| coming[k] <= ring[k]);
                     if !(own && beyond) {
                         2
                     } else if farthest2(e, &tu3[c]) <= *room2 {

@@ -269,6 +269,71 @@ fn lists_are_dropped_when_particles_from_two_cells_away_close_in() {
     );
 }
 
+/// A partial rebuild re-bases each side's gap to the cells two away; a
+/// side whose strip holds no particle becomes infinitely far, and only
+/// that side: the others are still checked. In the tank with a column of
+/// cells emptied, two particles of the column two to its right, in cells
+/// two rows apart, brought within the support after a partial rebuild
+/// must drop the lists. (Until 2026-12-25 an infinite gap on the left side
+/// also marked a particle without a list, so the re-based record let such
+/// a pair pass.)
+#[test]
+fn a_partial_rebuild_keeps_checking_the_sides_beside_an_empty_strip() {
+    let mut s = Scene::builtin("tank").unwrap();
+    s.set_h_over_dx(20.0).unwrap();
+    let mut sim = Simulation::new(s).unwrap();
+    let (dx, support, cell) = (sim.dx, sim.prm.kernel.support(), sim.grid.cell);
+    let column = |sim: &Simulation, k: usize| sim.grid.cell_coords(sim.p.x[k], sim.p.z[k]).0;
+    // i: a fluid particle near the middle, moved to just above its cell's
+    // bottom; j moved below it, a cell side and 0.05 Δx down, past the
+    // bottom of the row below. The cells two columns to their left emptied.
+    let n = sim.p.len();
+    let i = (0..n)
+        .filter(|&k| sim.p.kind[k] == Kind::Fluid)
+        .min_by(|&a, &b| {
+            let d = |k: usize| (sim.p.x[k] - 0.5).abs() + (sim.p.z[k] - 0.25).abs();
+            d(a).total_cmp(&d(b))
+        });
+    let i = i.unwrap();
+    let o = sim.grid.origin[1];
+    let bottom = |z: f64| o + ((z - o) / cell).floor() * cell;
+    let (xi, zi) = (sim.p.x[i], bottom(sim.p.z[i]) + 0.005 * cell);
+    let zj = zi - cell - 0.05 * dx;
+    let j = (0..n)
+        .find(|&k| {
+            let near = (sim.p.z[k] - zj).abs() < 0.6 * dx && (sim.p.x[k] - xi).abs() < 0.6 * dx;
+            k != i && sim.p.kind[k] == Kind::Fluid && near
+        })
+        .unwrap();
+    let m = 0.45 * dx;
+    assert!(m <= sim.skin - SKIN_MARGIN * dx && zi - zj - 2.0 * m < support);
+    let (id_i, id_j) = (sim.p.id[i], sim.p.id[j]);
+    (sim.p.z[i], sim.p.x[j], sim.p.z[j]) = (zi, xi, zj);
+    let emptied = column(&sim, i) - 2;
+    let keep: Vec<bool> = (0..n).map(|k| column(&sim, k) != emptied).collect();
+    sim.p.retain(&keep);
+    lists_at_full_reach(&mut sim);
+    let find = |id| sim.p.id.iter().position(|&k| k == id).unwrap();
+    let (i, j) = (find(id_i), find(id_j));
+    let row = |k: usize| sim.grid.cell_coords(sim.p.x[k], sim.p.z[k]).1;
+    assert_eq!((column(&sim, j), row(j) + 2), (emptied + 2, row(i)));
+    // A partial rebuild with nothing to renew: the record re-based.
+    assert!(sim.lists_cover_exactly(1e-6));
+    assert!(sim.refresh_lists(1e-6, 1.0));
+    assert_eq!(
+        sim.built.ring[i][0],
+        f64::INFINITY,
+        "the left strip is empty"
+    );
+    sim.p.z[i] -= m;
+    sim.p.z[j] += m;
+    assert!(sim.p.z[i] - sim.p.z[j] < support);
+    assert!(
+        !sim.lists_cover(1e-6, 0.0),
+        "the pair is within the support but in no list"
+    );
+}
+
 /// Whenever the check keeps the lists, they hold every pair within the
 /// support: lists built at their full reach in the tank (its lattice
 /// jittered by up to ±0.3 Δx), then the fluid displaced by random waves in
