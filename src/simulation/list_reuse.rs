@@ -216,6 +216,14 @@ fn shrunk(r2: f64, by: f64) -> f64 {
     }
 }
 
+/// Whether a particle of this kind at the build has no list (an outflow
+/// particle): its record's rooms and gaps are infinite, and no check
+/// reads them.
+#[inline(always)]
+fn listless(kind: Kind) -> bool {
+    kind == Kind::Outflow
+}
+
 /// What the current lists were built from.
 #[derive(Clone, Debug, Default)]
 pub(super) struct BuiltLists {
@@ -280,8 +288,7 @@ fn derived_of(
 ) -> (u32, f64, [f64; 4]) {
     let (ix, iz) = grid.cell_coords(x, z);
     let cell = grid.cell_index(ix, iz) as u32;
-    if kind == Kind::Outflow {
-        // No list.
+    if listless(kind) {
         return (cell, f64::INFINITY, [f64::INFINITY; 4]);
     }
     let side = grid.cell;
@@ -660,7 +667,7 @@ impl Simulation {
             // how far any of them can have closed it along that axis.
             let (r, bx) = (&b.ring[i], &ring_ref[c]);
             let (now, end) = (closing(a, &bx[..4]), closing(e, &bx[4..]));
-            let open = b.kind[i] == Kind::Outflow;
+            let open = listless(b.kind[i]);
             let short = closest > b.room2[i] + UNMENDABLE;
             if !open && (0..4).any(|k| end[k] > r[k] + UNMENDABLE)
                 || own_end > b.own2[i] + UNMENDABLE
@@ -784,7 +791,7 @@ impl Simulation {
                     *own2 = shrunk(*own2, (a[0] * a[0] + a[1] * a[1]).sqrt());
                     // A side whose strip holds no particle closes by −∞:
                     // its gap becomes infinite, the others' stay checked.
-                    let open = kind[i] == Kind::Outflow;
+                    let open = listless(kind[i]);
                     if !open {
                         let closed = closing(a, &ring5[c][..4]);
                         (0..4).for_each(|k| ring[k] -= closed[k]);
