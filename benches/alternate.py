@@ -19,6 +19,16 @@ runs at the scene's own resolution:
     python3 benches/alternate.py --base-commit 2ef7ad9 --whole \
         --cases weir-paper@80,dambreak --threads 2 --rounds 2
 
+With `--side-by-side`, the two builds run at the same time instead, one
+thread each, each pinned to a CPU of its own, and the CPUs are swapped
+every round: both see the same seconds of the host. On this project's
+shared 2-vCPU machine, whose speed drifts 1.2–1.9× within minutes, that
+resolves a 2–3 % difference that alternation in turn leaves inside its
+range (docs/BENCHMARKS.md, "How to measure"):
+
+    python3 benches/alternate.py --base-commit 2ef7ad9 --side-by-side \
+        --cases weir-paper@40 --steps 300 --from 0.5 --rounds 8
+
 `--base-commit C` builds commit C in a git worktree beside this one
 (`target/alternate/C`, release profile) and removes the worktree after the
 build; `--base PATH` takes a binary that is already built. The new build
@@ -38,6 +48,7 @@ import statistics
 import subprocess
 import sys
 import tempfile
+import threading
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -66,6 +77,19 @@ def others_running(binaries):
     return found
 
 
+def children():
+    """The pids of this script's child processes, from /proc."""
+    me, found = os.getpid(), []
+    for d in os.listdir("/proc") if os.path.isdir("/proc") else []:
+        try:
+            with open(f"/proc/{d}/stat") as f:
+                if int(f.read().rsplit(")", 1)[1].split()[1]) == me:
+                    found.append(int(d))
+        except (OSError, ValueError, IndexError):
+            continue
+    return found
+
+
 def build_commit(commit):
     """Builds `commit` in a temporary worktree; returns its binary's path."""
     target = os.path.join(ROOT, "target", "alternate", commit)
@@ -83,24 +107,34 @@ def build_commit(commit):
     return binary
 
 
-def bench(binary, args, out):
-    """One `bench` run; returns {(case, threads): ns per particle-step}."""
+def pinned(cpu):
+    """A `preexec_fn` that pins the child to `cpu` (None: no pinning)."""
+    if cpu is None:
+        return None
+    return lambda: os.sched_setaffinity(0, {cpu})
+
+
+def bench(binary, args, out, cpu=None):
+    """One `bench` run (on `cpu` alone if given); returns {(case, threads):
+    ns per particle-step}."""
     cmd = [binary, "bench", "--cases", args.cases, "--steps", str(args.steps), "--out", out]
     if args.threads:
         cmd += ["--threads", args.threads]
     if args.from_t is not None:
         cmd += ["--from", str(args.from_t)]
-    run = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    run = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                         preexec_fn=pinned(cpu))
     if run.returncode != 0:
-        sys.exit(f"{binary} bench failed:\n{run.stderr.strip()}")
+        raise SystemExit(f"{binary} bench failed:\n{run.stderr.strip()}")
     with open(os.path.join(out, "bench.json")) as f:
         rows = json.load(f)["rows"]
     return {(f"{r['scene']}@{r['h_over_dx']:g}", r["threads"]): r["ns_per_particle_step"]
             for r in rows}
 
 
-def whole(binary, args, out):
-    """Whole runs, one per case and thread count; returns {(case, threads): (wall s, steps)}."""
+def whole(binary, args, out, cpu=None):
+    """Whole runs, one per case and thread count (on `cpu` alone if given);
+    returns {(case, threads): (wall s, steps)}."""
     got = {}
     threads = args.threads.split(",") if args.threads else [None]
     for case in args.cases.split(","):
@@ -113,9 +147,10 @@ def whole(binary, args, out):
                 cmd += ["--threads", t]
             if args.t_end is not None:
                 cmd += ["--t-end", str(args.t_end)]
-            run = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+            run = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                                 text=True, preexec_fn=pinned(cpu))
             if run.returncode != 0:
-                sys.exit(f"{binary} run failed:\n{run.stderr.strip()}")
+                raise SystemExit(f"{binary} run failed:\n{run.stderr.strip()}")
             with open(os.path.join(out, "summary.json")) as f:
                 summary = json.load(f)
             got[(case, summary["threads"])] = (summary["wall_s"], summary["steps"])
@@ -161,7 +196,16 @@ def main():
     ap.add_argument("--whole", action="store_true",
                     help="whole runs (weirsph run) instead of bench's timed steps")
     ap.add_argument("--t-end", type=float, help="with --whole: run --t-end S")
+    ap.add_argument("--side-by-side", action="store_true",
+                    help="run the two builds at once, 1 thread each, on a CPU each (swapped every round)")
     args = ap.parse_args()
+    if args.side_by_side:
+        cpus = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else []
+        if len(cpus) < 2:
+            sys.exit("--side-by-side needs two CPUs (and Linux, for the pinning)")
+        if args.threads not in (None, "1"):
+            sys.exit("--side-by-side runs 1 thread per build: leave --threads out or give 1")
+        args.threads = "1"
     if args.t_end is not None and not args.whole:
         sys.exit("--t-end needs --whole")
     if args.rounds < 1 or args.steps < 1:
@@ -184,10 +228,40 @@ def main():
             print(f"round {r + 1} runs beside other weirsph processes, its ratio is not clean: "
                   + "; ".join(f"pid {pid} {cmd}" for pid, cmd in beside), file=sys.stderr, flush=True)
         got = {}
-        for who in order:
-            binary = base_bin if who == "base" else args.new
-            measure = whole if args.whole else bench
-            got[who] = measure(binary, args, os.path.join(work, who))
+        measure = whole if args.whole else bench
+        binaries = {"base": base_bin, "new": args.new}
+        if args.side_by_side:
+            # Both at once, on two CPUs, swapped every round.
+            failed = []
+
+            def one(who, cpu):
+                try:
+                    got[who] = measure(binaries[who], args, os.path.join(work, who), cpu)
+                except SystemExit as e:
+                    failed.append(str(e))
+
+            jobs = [threading.Thread(target=one, args=(who, cpus[k]), daemon=True)
+                    for k, who in enumerate(order)]
+            for j in jobs:
+                j.start()
+            try:
+                for j in jobs:
+                    while j.is_alive():
+                        j.join(0.5)
+            except BaseException:
+                # Stopped: end the two runs too.
+                for pid in children():
+                    try:
+                        os.kill(pid, signal.SIGTERM)
+                    except OSError:
+                        pass
+                raise
+            if failed:
+                sys.exit(failed[0])
+        else:
+            for who in order:
+                got[who] = measure(binaries[who], args, os.path.join(work, who))
+        for who in ("base", "new"):
             runs[who].append(got[who])
         for key in got["base"]:
             if key in got["new"]:
