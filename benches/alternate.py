@@ -22,9 +22,10 @@ runs at the scene's own resolution:
 With `--side-by-side`, the two builds run at the same time instead, one
 thread each, each pinned to a CPU of its own, and the CPUs are swapped
 every round: both see the same seconds of the host. On this project's
-shared 2-vCPU machine, whose speed drifts 1.2–1.9× within minutes, that
-resolves a 2–3 % difference that alternation in turn leaves inside its
-range (docs/BENCHMARKS.md, "How to measure"):
+shared 2-vCPU machine, whose speed drifts 1.2–1.9× within minutes, most
+such rounds agreed within a few per cent where alternation's ranged over
+0.7–1.9 (session 37); each CPU still has neighbours of its own on the
+host, so read the median (docs/BENCHMARKS.md, "How to measure"):
 
     python3 benches/alternate.py --base-commit 2ef7ad9 --side-by-side \
         --cases weir-paper@40 --steps 300 --from 0.5 --rounds 8
