@@ -24,8 +24,9 @@ thread each, each pinned to a CPU of its own, and the CPUs are swapped
 every round: both see the same seconds of the host. On this project's
 shared 2-vCPU machine, whose speed drifts 1.2–1.9× within minutes, most
 such rounds agreed within a few per cent where alternation's ranged over
-0.7–1.9 (session 37); each CPU still has neighbours of its own on the
-host, so read the median (docs/BENCHMARKS.md, "How to measure"):
+0.7–1.9 (session 37), but a build against itself later ranged 0.97–1.53:
+each CPU has neighbours of its own on the host, so calibrate with the
+same binary as both builds first (docs/BENCHMARKS.md, "How to measure"):
 
     python3 benches/alternate.py --base-commit 2ef7ad9 --side-by-side \
         --cases weir-paper@40 --steps 300 --from 0.5 --rounds 8
@@ -68,9 +69,10 @@ def others_running(binaries):
         try:
             with open(f"/proc/{d}/cmdline", "rb") as f:
                 cmd = [c.decode(errors="replace") for c in f.read().split(b"\0") if c]
-            with open(f"/proc/{d}/stat") as f:
-                parent = int(f.read().rsplit(")", 1)[1].split()[1])
-        except (OSError, ValueError, IndexError):
+        except OSError:
+            continue
+        parent = parent_of(d)
+        if parent is None:
             continue
         first = [os.path.basename(c) for c in cmd[:2]]
         if parent != me and (first[:1] and first[0] in names or "alternate.py" in first):
@@ -78,17 +80,20 @@ def others_running(binaries):
     return found
 
 
+def parent_of(pid):
+    """The parent pid of process `pid` (a /proc entry's name), or None."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return int(f.read().rsplit(")", 1)[1].split()[1])
+    except (OSError, ValueError, IndexError):
+        return None
+
+
 def children():
     """The pids of this script's child processes, from /proc."""
-    me, found = os.getpid(), []
-    for d in os.listdir("/proc") if os.path.isdir("/proc") else []:
-        try:
-            with open(f"/proc/{d}/stat") as f:
-                if int(f.read().rsplit(")", 1)[1].split()[1]) == me:
-                    found.append(int(d))
-        except (OSError, ValueError, IndexError):
-            continue
-    return found
+    me = os.getpid()
+    pids = os.listdir("/proc") if os.path.isdir("/proc") else []
+    return [int(d) for d in pids if d.isdigit() and parent_of(d) == me]
 
 
 def build_commit(commit):
