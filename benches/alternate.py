@@ -163,6 +163,37 @@ def whole(binary, args, out, cpu=None):
     return got
 
 
+def side_by_side(measure, binaries, order, cpus, args, work):
+    """Both builds measured at once, `order[k]` pinned to `cpus[k]`; on a
+    stop (Ctrl-C, SIGTERM) both runs are ended too."""
+    got, failed = {}, []
+
+    def one(who, cpu):
+        try:
+            got[who] = measure(binaries[who], args, os.path.join(work, who), cpu)
+        except SystemExit as e:
+            failed.append(str(e))
+
+    jobs = [threading.Thread(target=one, args=(who, cpus[k]), daemon=True)
+            for k, who in enumerate(order)]
+    for j in jobs:
+        j.start()
+    try:
+        for j in jobs:
+            while j.is_alive():
+                j.join(0.5)
+    except BaseException:
+        for pid in children():
+            try:
+                os.kill(pid, signal.SIGTERM)
+            except OSError:
+                pass
+        raise
+    if failed:
+        sys.exit(failed[0])
+    return got
+
+
 def report(args, runs):
     """The per-case table: each build's least time and the median ratio with its range."""
     if args.whole:
@@ -237,33 +268,7 @@ def main():
         measure = whole if args.whole else bench
         binaries = {"base": base_bin, "new": args.new}
         if args.side_by_side:
-            # Both at once, on two CPUs, swapped every round.
-            failed = []
-
-            def one(who, cpu):
-                try:
-                    got[who] = measure(binaries[who], args, os.path.join(work, who), cpu)
-                except SystemExit as e:
-                    failed.append(str(e))
-
-            jobs = [threading.Thread(target=one, args=(who, cpus[k]), daemon=True)
-                    for k, who in enumerate(order)]
-            for j in jobs:
-                j.start()
-            try:
-                for j in jobs:
-                    while j.is_alive():
-                        j.join(0.5)
-            except BaseException:
-                # Stopped: end the two runs too.
-                for pid in children():
-                    try:
-                        os.kill(pid, signal.SIGTERM)
-                    except OSError:
-                        pass
-                raise
-            if failed:
-                sys.exit(failed[0])
+            got = side_by_side(measure, binaries, order, cpus, args, work)
         else:
             for who in order:
                 got[who] = measure(binaries[who], args, os.path.join(work, who))
